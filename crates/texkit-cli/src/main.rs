@@ -3,6 +3,7 @@
 mod args;
 mod cmd;
 mod gallery;
+mod progress;
 
 use clap::{Parser, Subcommand};
 
@@ -19,6 +20,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    Compare(cmd::compare::Args),
     Gallery(cmd::gallery::Args),
     Mipmap(cmd::mipmap::Args),
     Render(cmd::render::Args),
@@ -38,6 +40,7 @@ fn main() -> std::process::ExitCode {
         }
     }
     let result = match cli.command {
+        Command::Compare(a) => cmd::compare::run(a),
         Command::Gallery(a) => cmd::gallery::run(a),
         Command::Mipmap(a) => cmd::mipmap::run(a),
         Command::Render(a) => cmd::render::run(a),

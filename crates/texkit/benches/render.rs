@@ -1,5 +1,6 @@
-//! Workload W1 (shared ANCHORS.md): `scenes/w1.toml`, 1024 x 1024, trilinear,
-//! both threads. Run: `cargo bench -p texkit --bench render`.
+//! Workload W1 (shared ANCHORS.md): `scenes/w1.toml`, 1024 x 1024, every
+//! real-time filter, both threads. Run: `cargo bench -p texkit --bench render`
+//! (one filter: `cargo bench -p texkit --bench render -- w1_1024/ewa`).
 
 use std::hint::black_box;
 
@@ -10,9 +11,16 @@ fn w1(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/w1.toml");
     let scene = Scene::load(path).expect("scenes/w1.toml loads");
     let mut g = c.benchmark_group("w1_1024");
-    g.sample_size(20);
+    g.sample_size(10);
     g.throughput(Throughput::Elements(1024 * 1024));
-    for filter in [Filter::Nearest, Filter::Bilinear, Filter::Trilinear] {
+    for filter in [
+        Filter::Nearest,
+        Filter::Bilinear,
+        Filter::Trilinear,
+        Filter::Aniso,
+        Filter::Ewa,
+        Filter::Sat,
+    ] {
         let mut s = scene.clone();
         for t in &mut s.textures {
             *t = t.clone().with_filter(filter);

@@ -23,9 +23,11 @@
 //! ```
 
 pub mod color;
+pub mod compare;
 pub mod error;
 pub mod geometry;
 pub mod image;
+pub mod metrics;
 mod names;
 pub mod procedural;
 pub mod raster;
@@ -38,7 +40,7 @@ pub use crate::error::{Error, Result};
 pub use crate::geometry::{Mesh, Transform, Vertex};
 pub use crate::image::{ColorSpace, Image, Limits};
 pub use crate::raster::Interp;
-pub use crate::render::{render, Aov};
+pub use crate::render::{render, render_reference, Aov};
 pub use crate::scene::{Camera, Light, Lighting, Material, Scene};
 pub use crate::texture::{
     Filter, FilterOptions, LodRule, MipFilter, MipMap, TexCoord, Texture2D, Wrap2, WrapMode,

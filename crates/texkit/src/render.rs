@@ -23,7 +23,7 @@ use crate::raster::interp::{affine_planes, perspective_planes, with_derivatives,
 use crate::raster::scanline::{ScanTriangle, MAX_COORD};
 use crate::raster::Interp;
 use crate::scene::{opaque, BaseColor, Light, Lighting, Material, Scene, View};
-use crate::texture::{level_of_detail, TexCoord};
+use crate::texture::{level_of_detail, Ellipse, TexCoord};
 
 /// Output pixels on a side of a tile.
 const TILE: u32 = 32;
@@ -62,6 +62,46 @@ struct DrawTriangle {
 pub fn render(
     scene: &Scene,
     aov: Aov,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Image<Rgba>> {
+    render_with(scene, aov, 1, progress)
+}
+
+/// Largest total samples a pixel side of [`render_reference`].
+pub const MAX_REFERENCE_SAMPLES: u32 = 256;
+
+/// The box-filtered ground truth of `scene`'s colour, as ANCHORS.md's W1
+/// reference is made: `scene.output.spp` = N gives N x N sub-pixels for
+/// visibility, and each visible sub-pixel is supersampled further with
+/// M x M stratified point samples, each a bilinear lookup on level 0, M =
+/// ceil(the sub-pixel footprint's major axis in texels), at most
+/// `max_samples` / N (so at most `max_samples` samples a pixel side).
+/// Solid textures take the most samples. Every texture's filter is
+/// replaced by bilinear.
+pub fn render_reference(
+    scene: &Scene,
+    max_samples: u32,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Image<Rgba>> {
+    if !(1..=MAX_REFERENCE_SAMPLES).contains(&max_samples) {
+        return Err(Error::invalid(
+            "reference samples",
+            format!("{max_samples}; expected 1 to {MAX_REFERENCE_SAMPLES} a pixel side"),
+        ));
+    }
+    let mut s = scene.clone();
+    for t in &mut s.textures {
+        *t = t.clone().with_filter(crate::texture::Filter::Bilinear);
+    }
+    let inner = (max_samples / s.output.spp.max(1)).max(1);
+    render_with(&s, Aov::Color, inner, progress)
+}
+
+/// Renders with up to `inner` x `inner` texture samples a sub-pixel.
+fn render_with(
+    scene: &Scene,
+    aov: Aov,
+    inner: u32,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Image<Rgba>> {
     let out = &scene.output;
@@ -132,7 +172,16 @@ pub fn render(
         .enumerate()
         .map(|(t, bin)| {
             let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
-            let tile = render_tile(scene, &view, &to_object, &triangles, bin, x0, y0, aov);
+            let tile = render_tile(
+                scene,
+                &view,
+                &to_object,
+                &triangles,
+                bin,
+                (x0, y0),
+                aov,
+                inner,
+            );
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             tile
         })
@@ -260,6 +309,8 @@ const NONE: u32 = u32::MAX;
 struct Fragment {
     /// Index in the tile's sub-pixel grid.
     pixel: u32,
+    /// Its share of the sub-pixel (1 unless texture-supersampled).
+    weight: f32,
     uv: Vec2,
     dx: Vec2,
     dy: Vec2,
@@ -277,9 +328,9 @@ fn render_tile(
     to_object: &[Mat4],
     triangles: &[DrawTriangle],
     bin: &[u32],
-    x0: u32,
-    y0: u32,
+    (x0, y0): (u32, u32),
     aov: Aov,
+    inner: u32,
 ) -> Vec<Rgba> {
     let n = scene.output.spp;
     let (w, h) = (
@@ -325,6 +376,33 @@ fn render_tile(
                         || matches!(m.base_color, BaseColor::Solid(_))))
         })
         .collect();
+    let fragment = |k: usize, tri: &DrawTriangle, x: f64, y: f64, weight: f32| {
+        let p = &tri.planes;
+        let r = 1.0 / p.q.at(x, y);
+        let (u, dudx, dudy) = with_derivatives(p, 0, x, y, r);
+        let (v, dvdx, dvdy) = with_derivatives(p, 1, x, y, r);
+        let (position, normal) = if needs_geometry[tri.material as usize] {
+            let attr = |a: usize| (p.f[a].at(x, y) * r) as f32;
+            (
+                Vec3::new(attr(2), attr(3), attr(4)),
+                Vec3::new(attr(5), attr(6), attr(7)).normalize_or_zero(),
+            )
+        } else {
+            (Vec3::ZERO, Vec3::ZERO)
+        };
+        Fragment {
+            pixel: k as u32,
+            weight,
+            uv: Vec2::new(u as f32, v as f32),
+            dx: Vec2::new(dudx as f32, dvdx as f32),
+            dy: Vec2::new(dudy as f32, dvdy as f32),
+            position,
+            normal,
+            depth: (1.0 / depth[k]) as f32,
+            material: tri.material,
+            object: tri.object,
+        }
+    };
     let mut frags = Vec::with_capacity(id.len());
     for row in 0..sh {
         let y = (sy0 + row) as f64 + 0.5;
@@ -336,41 +414,41 @@ fn render_tile(
             }
             let tri = &triangles[t as usize];
             let x = (sx0 + col) as f64 + 0.5;
-            let p = &tri.planes;
-            let r = 1.0 / p.q.at(x, y);
-            let (u, dudx, dudy) = with_derivatives(p, 0, x, y, r);
-            let (v, dvdx, dvdy) = with_derivatives(p, 1, x, y, r);
-            let (position, normal) = if needs_geometry[tri.material as usize] {
-                let attr = |a: usize| (p.f[a].at(x, y) * r) as f32;
-                (
-                    Vec3::new(attr(2), attr(3), attr(4)),
-                    Vec3::new(attr(5), attr(6), attr(7)).normalize_or_zero(),
-                )
+            let f = fragment(k, tri, x, y, 1.0);
+            let m = if inner > 1 {
+                supersampling(scene, &f, inner)
             } else {
-                (Vec3::ZERO, Vec3::ZERO)
+                1
             };
-            frags.push(Fragment {
-                pixel: k as u32,
-                uv: Vec2::new(u as f32, v as f32),
-                dx: Vec2::new(dudx as f32, dvdx as f32),
-                dy: Vec2::new(dudy as f32, dvdy as f32),
-                position,
-                normal,
-                depth: (1.0 / depth[k]) as f32,
-                material: tri.material,
-                object: tri.object,
-            });
+            if m == 1 {
+                frags.push(f);
+                continue;
+            }
+            // M x M stratified points inside the sub-pixel.
+            let weight = 1.0 / (m * m) as f32;
+            for b in 0..m {
+                let yy = (sy0 + row) as f64 + (f64::from(b) + 0.5) / f64::from(m);
+                for a in 0..m {
+                    let xx = (sx0 + col) as f64 + (f64::from(a) + 0.5) / f64::from(m);
+                    frags.push(fragment(k, tri, xx, yy, weight));
+                }
+            }
         }
     }
     let background = match aov {
         Aov::Color => opaque(scene.output.background),
         _ => Rgba::TRANSPARENT,
     };
-    let mut samples = vec![background; (sw * sh) as usize];
+    let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
     let colours = shade(scene, view, to_object, &frags, aov);
     for (f, c) in frags.iter().zip(colours) {
-        samples[f.pixel as usize] = c;
+        samples[f.pixel as usize] += c.to_vec4() * f.weight;
     }
+    let samples: Vec<Rgba> = samples
+        .into_iter()
+        .zip(&id)
+        .map(|(c, &t)| if t == NONE { background } else { c.into() })
+        .collect();
     if n == 1 {
         return samples;
     }
@@ -390,6 +468,26 @@ fn render_tile(
         }
     }
     tile
+}
+
+/// Texture samples a side for a reference fragment: enough for about one
+/// sample a texel along the footprint's major axis, at most `inner`.
+fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
+    match scene.materials[f.material as usize].base_color {
+        BaseColor::Constant(_) => 1,
+        BaseColor::Solid(_) => inner,
+        BaseColor::Texture(t) => {
+            let tex = &scene.textures[t];
+            let size = Vec2::new(tex.width() as f32, tex.height() as f32);
+            let (dx, dy) = TexCoord::new(f.uv, f.dx, f.dy).finite_derivatives();
+            let major = Ellipse::of(dx * size, dy * size).major;
+            if major.is_finite() {
+                (major.ceil() as u32).clamp(1, inner)
+            } else {
+                inner
+            }
+        }
+    }
 }
 
 /// Shades fragments: texture lookups batched per texture, then lighting.

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod compare;
 pub mod gallery;
 pub mod mipmap;
 pub mod render;

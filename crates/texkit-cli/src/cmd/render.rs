@@ -1,14 +1,12 @@
 //! `texkit render`: render a scene file to an image.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use texkit::{Aov, ColorSpace, FilterOptions, Interp, Scene};
 
 use crate::args::library;
+use crate::progress::Tiles;
 
 /// Render a scene file (TOML) with the scanline renderer.
 ///
@@ -24,7 +22,8 @@ pub struct Args {
     /// Attribute interpolation: perspective (default) or affine.
     #[arg(long, value_parser = library::<Interp>)]
     interp: Option<Interp>,
-    /// Filter for every texture: nearest, bilinear or trilinear (default: the scene's).
+    /// Filter for every texture: nearest, bilinear, trilinear, aniso, ewa, sat
+    /// or convolve, with options as `ewa,max_aniso=8` (default: the scene's).
     #[arg(long, value_parser = library::<FilterOptions>)]
     filter: Option<FilterOptions>,
     /// N x N stratified samples a pixel (default: the scene's, else 1).
@@ -58,22 +57,9 @@ pub fn run(a: Args) -> Result<()> {
             *t = t.clone().with_filter(f);
         }
     }
-    let start = Instant::now();
-    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} tiles {elapsed}")
-            .expect("a valid template"),
-    );
-    let shown = AtomicBool::new(false);
-    let image = texkit::render(&scene, a.aov, &|done, total| {
-        if start.elapsed() > Duration::from_secs(1) && !shown.swap(true, Ordering::Relaxed) {
-            bar.set_length(total as u64);
-            bar.set_draw_target(ProgressDrawTarget::stderr());
-        }
-        bar.set_position(done as u64);
-    })?;
-    bar.finish_and_clear();
-    let elapsed = start.elapsed().as_secs_f64();
+    let tiles = Tiles::new("tiles");
+    let image = texkit::render(&scene, a.aov, &|done, total| tiles.update(done, total))?;
+    let elapsed = tiles.finish();
     image.save(&a.output, ColorSpace::Srgb)?;
     let o = &scene.output;
     eprintln!(

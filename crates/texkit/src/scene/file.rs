@@ -23,7 +23,7 @@
 //! # size = 256                  # pattern size in texels
 //! # squares = 8                 # checker squares on a side
 //! # colors = [[1, 1, 1], [0, 0, 0]]   # checker colours, linear RGB
-//! filter = "trilinear"          # nearest, bilinear, trilinear
+//! filter = "trilinear"          # nearest, bilinear, trilinear, aniso, ewa, sat, convolve
 //! wrap = "repeat"               # repeat, clamp, mirror, border
 //! lod = "axis"                  # axis, diagonal
 //! srgb = true                   # false for data textures

@@ -6,9 +6,18 @@
 //!   on levels floor(D) and floor(D) + 1, blended by the fraction of D;
 //!   D <= 0 is the seed's upsampling case, bilinear on level 0.
 //!
+//! - `aniso`: probes along the footprint's major axis ([`super::aniso`]).
+//! - `ewa`: Heckbert's elliptical weighted average ([`super::ewa`]).
+//! - `sat`: Crow's summed-area table box ([`super::sat`]).
+//! - `convolve`: direct convolution over the footprint ([`super::convolve`]).
+//!
 //! D is measured in texels of level 0 by one of two rules ([`LodRule`]):
 //! `axis` (default, as OpenGL) D = log2(max(|dx|, |dy|)), or the seed's
 //! Figure 24 `diagonal` D = log2(max(|dx + dy|, |dx - dy|)).
+//!
+//! Options, written `filter,key=value,...`: `lod` (axis), `max_aniso`
+//! (16; 1 to 64, for aniso and ewa) and `footprint` (parallelogram or
+//! ellipse, for convolve).
 
 use std::fmt;
 use std::str::FromStr;
@@ -29,17 +38,56 @@ pub enum Filter {
     /// Mip-mapped: bilinear on the two levels around D, blended.
     #[default]
     Trilinear,
+    /// Trilinear probes along the footprint's major axis.
+    Aniso,
+    /// Elliptical weighted average (Gaussian) over the footprint ellipse.
+    Ewa,
+    /// Box average over the footprint's bounding box from a summed-area table.
+    Sat,
+    /// Exact average over the footprint on level 0 (slow; the reference).
+    Convolve,
 }
 
-names!(Filter, "filter", { Nearest => "nearest", Bilinear => "bilinear", Trilinear => "trilinear" }, aliases { "point" => Nearest, "linear" => Bilinear, "mipmap" => Trilinear, "linear-mipmap-linear" => Trilinear });
+names!(Filter, "filter", {
+    Nearest => "nearest",
+    Bilinear => "bilinear",
+    Trilinear => "trilinear",
+    Aniso => "aniso",
+    Ewa => "ewa",
+    Sat => "sat",
+    Convolve => "convolve"
+}, aliases {
+    "point" => Nearest,
+    "linear" => Bilinear,
+    "mipmap" => Trilinear,
+    "linear-mipmap-linear" => Trilinear,
+    "anisotropic" => Aniso
+});
 
 impl Filter {
     /// Whether the filter reads the lookup's derivatives.
     #[must_use]
     pub const fn uses_derivatives(self) -> bool {
-        matches!(self, Filter::Trilinear)
+        !matches!(self, Filter::Nearest | Filter::Bilinear)
     }
 }
+
+/// The footprint shape of the `convolve` filter (seed Figure 21).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Footprint {
+    /// The parallelogram spanned by the derivatives: the pixel's square.
+    #[default]
+    Parallelogram,
+    /// The ellipse inscribed in it: the image of the pixel's inscribed disc.
+    Ellipse,
+}
+
+names!(Footprint, "footprint", { Parallelogram => "parallelogram", Ellipse => "ellipse" });
+
+/// Largest `max_aniso`.
+pub const MAX_ANISO_LIMIT: u16 = 64;
+/// Default `max_aniso`.
+pub const DEFAULT_MAX_ANISO: u16 = 16;
 
 /// The rule that turns a footprint into the mip level D.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -75,6 +123,11 @@ pub struct FilterOptions {
     pub filter: Filter,
     /// How the mip level is derived from the footprint.
     pub lod: LodRule,
+    /// The largest major / minor axis ratio `aniso` and `ewa` follow; beyond
+    /// it the minor axis is widened (1 to [`MAX_ANISO_LIMIT`]).
+    pub max_aniso: u16,
+    /// The shape `convolve` averages over.
+    pub footprint: Footprint,
 }
 
 impl FilterOptions {
@@ -84,7 +137,24 @@ impl FilterOptions {
         FilterOptions {
             filter,
             lod: LodRule::Axis,
+            max_aniso: DEFAULT_MAX_ANISO,
+            footprint: Footprint::Parallelogram,
         }
+    }
+
+    /// The same options with another `max_aniso` (clamped to 1 to
+    /// [`MAX_ANISO_LIMIT`]).
+    #[must_use]
+    pub fn with_max_aniso(mut self, max_aniso: u16) -> Self {
+        self.max_aniso = max_aniso.clamp(1, MAX_ANISO_LIMIT);
+        self
+    }
+
+    /// The same options with another `convolve` footprint.
+    #[must_use]
+    pub const fn with_footprint(mut self, footprint: Footprint) -> Self {
+        self.footprint = footprint;
+        self
     }
 
     /// The same options with another LOD rule.
@@ -107,6 +177,12 @@ impl fmt::Display for FilterOptions {
         if self.lod != LodRule::default() {
             write!(f, ",lod={}", self.lod)?;
         }
+        if self.max_aniso != DEFAULT_MAX_ANISO {
+            write!(f, ",max_aniso={}", self.max_aniso)?;
+        }
+        if self.footprint != Footprint::default() {
+            write!(f, ",footprint={}", self.footprint)?;
+        }
         Ok(())
     }
 }
@@ -123,7 +199,27 @@ impl FromStr for FilterOptions {
             })?;
             match key.trim() {
                 "lod" => opts.lod = value.parse()?,
-                other => return Err(Error::unknown("filter option", other, &["lod"])),
+                "max_aniso" => {
+                    opts.max_aniso = value
+                        .trim()
+                        .parse()
+                        .ok()
+                        .filter(|m| (1..=MAX_ANISO_LIMIT).contains(m))
+                        .ok_or_else(|| {
+                            Error::invalid(
+                                "max_aniso",
+                                format!("'{value}'; expected a whole number from 1 to {MAX_ANISO_LIMIT}"),
+                            )
+                        })?;
+                }
+                "footprint" => opts.footprint = value.parse()?,
+                other => {
+                    return Err(Error::unknown(
+                        "filter option",
+                        other,
+                        &["lod", "max_aniso", "footprint"],
+                    ))
+                }
             }
         }
         Ok(opts)
@@ -169,8 +265,21 @@ mod tests {
         let e = "bilinar".parse::<Filter>().unwrap_err().to_string();
         assert_eq!(
             e,
-            "unknown filter 'bilinar'; expected one of: nearest, bilinear, trilinear"
+            "unknown filter 'bilinar'; expected one of: nearest, bilinear, trilinear, aniso, ewa, sat, convolve"
         );
+        let o: FilterOptions = "ewa,max_aniso=8".parse().unwrap();
+        assert_eq!(o.max_aniso, 8);
+        assert_eq!(o.to_string(), "ewa,max_aniso=8");
+        let o: FilterOptions = "convolve,footprint=ellipse".parse().unwrap();
+        assert_eq!(o.to_string().parse::<FilterOptions>().unwrap(), o);
+        for bad in [
+            "aniso,max_aniso=0",
+            "aniso,max_aniso=65",
+            "aniso,max_aniso=x",
+        ] {
+            let e = bad.parse::<FilterOptions>().unwrap_err().to_string();
+            assert!(e.contains("1 to 64"), "{e}");
+        }
         assert!("trilinear,aniso=4".parse::<FilterOptions>().is_err());
         assert!("trilinear,lod".parse::<FilterOptions>().is_err());
     }

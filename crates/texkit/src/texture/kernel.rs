@@ -481,6 +481,8 @@ mod tests {
                         wrap: Wrap2 { u, v },
                         border: Vec4::new(0.25, 0.5, 0.75, 1.0),
                         lod,
+                        max_aniso: 16.0,
+                        footprint: crate::texture::filter::Footprint::Parallelogram,
                     };
                     for span in [1.0, 40.0] {
                         let mut c = coords(rng, 203, span);

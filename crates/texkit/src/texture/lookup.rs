@@ -20,7 +20,7 @@ use glam::{Vec2, Vec4};
 use super::coord::TexCoord;
 #[cfg(test)]
 use super::filter::level_of_detail;
-use super::filter::LodRule;
+use super::filter::{Footprint, LodRule};
 use super::texel::Texel;
 use super::wrap::{remap, Wrap2};
 use crate::image::Image;
@@ -37,10 +37,14 @@ pub(crate) struct Sampling {
     pub wrap: Wrap2,
     pub border: Vec4,
     pub lod: LodRule,
+    /// `max_aniso` of the filter options, as a float.
+    pub max_aniso: f32,
+    /// The `convolve` footprint.
+    pub footprint: Footprint,
 }
 
 #[inline(always)]
-fn texel_space(t: f32, n: u32) -> f32 {
+pub(crate) fn texel_space(t: f32, n: u32) -> f32 {
     (t * n as f32).clamp(-COORD_LIMIT, COORD_LIMIT)
 }
 
@@ -72,29 +76,101 @@ pub(crate) fn nearest<T: Texel>(level: &Image<T>, uv: Vec2, s: &Sampling) -> Vec
 }
 
 /// Bilinear: the four texels around (u W - 0.5, v H - 0.5).
-#[cfg(test)]
+#[inline]
 pub(crate) fn bilinear<T: Texel>(level: &Image<T>, uv: Vec2, s: &Sampling) -> Vec4 {
     if !uv.is_finite() {
         return s.border;
     }
+    let x = texel_space(uv.x, level.width()) - 0.5;
+    let y = texel_space(uv.y, level.height()) - 0.5;
+    bilinear_texel(level, x, y, s)
+}
+
+/// Bilinear at texel-space (x, y) = (u W - 0.5, v H - 0.5), finite and
+/// within [`COORD_LIMIT`].
+#[inline(always)]
+pub(crate) fn bilinear_texel<T: Texel>(level: &Image<T>, x: f32, y: f32, s: &Sampling) -> Vec4 {
     let (w, h) = (level.width(), level.height());
-    let x = texel_space(uv.x, w) - 0.5;
-    let y = texel_space(uv.y, h) - 0.5;
     let (i, j) = (floor_i32(x), floor_i32(y));
     let (fx, fy) = (x - i as f32, y - j as f32);
-    let x0 = remap(i, w, s.wrap.u);
-    let x1 = remap(i + 1, w, s.wrap.u);
-    let y0 = remap(j, h, s.wrap.v);
-    let y1 = remap(j + 1, h, s.wrap.v);
     let texels = level.texels();
     let stride = w as usize;
-    let fetch = |x: Option<u32>, y: Option<u32>| match (x, y) {
-        (Some(x), Some(y)) => texels[y as usize * stride + x as usize].load(),
-        _ => s.border,
+    let [a, b, c, d] = if i >= 0 && j >= 0 && i < w as i32 - 1 && j < h as i32 - 1 {
+        // All four inside: no wrapping.
+        let k = j as usize * stride + i as usize;
+        [
+            texels[k].load(),
+            texels[k + 1].load(),
+            texels[k + stride].load(),
+            texels[k + stride + 1].load(),
+        ]
+    } else {
+        let x0 = remap(i, w, s.wrap.u);
+        let x1 = remap(i + 1, w, s.wrap.u);
+        let y0 = remap(j, h, s.wrap.v);
+        let y1 = remap(j + 1, h, s.wrap.v);
+        let fetch = |x: Option<u32>, y: Option<u32>| match (x, y) {
+            (Some(x), Some(y)) => texels[y as usize * stride + x as usize].load(),
+            _ => s.border,
+        };
+        [fetch(x0, y0), fetch(x1, y0), fetch(x0, y1), fetch(x1, y1)]
     };
-    let top = fetch(x0, y0).lerp(fetch(x1, y0), fx);
-    let bottom = fetch(x0, y1).lerp(fetch(x1, y1), fx);
+    let top = a.lerp(b, fx);
+    let bottom = c.lerp(d, fx);
     top.lerp(bottom, fy)
+}
+
+/// The weighted sum of bilinear lookups at evenly spaced texel-space points
+/// (x0 + k sx, y0 + k sy), k = 0 .. weights.len(), each point as
+/// [`bilinear_texel`] takes it (finite, within [`COORD_LIMIT`]). Four
+/// points at a time: positions, fractions and weights in SIMD lanes, the
+/// texels of points whose four taps are inside the level read directly.
+#[inline]
+pub(crate) fn bilinear_line<T: Texel>(
+    level: &Image<T>,
+    (x0, y0): (f32, f32),
+    (sx, sy): (f32, f32),
+    weights: &[f32],
+    s: &Sampling,
+) -> Vec4 {
+    let (w, h) = (level.width() as i32, level.height() as i32);
+    let texels = level.texels();
+    let stride = w as usize;
+    let lane = Vec4::new(0.0, 1.0, 2.0, 3.0);
+    let mut raw = Vec4::ZERO;
+    let mut slow = Vec4::ZERO;
+    for (g, wt) in weights.chunks(4).enumerate() {
+        let k = lane + Vec4::splat(4.0 * g as f32);
+        let (xs, ys) = (Vec4::splat(x0) + k * sx, Vec4::splat(y0) + k * sy);
+        let (fx, fy) = (xs.floor(), ys.floor());
+        let (ax, ay) = (xs - fx, ys - fy);
+        let mut pw = [0f32; 4];
+        pw[..wt.len()].copy_from_slice(wt);
+        let pw = Vec4::from_array(pw);
+        let (bx, by) = (Vec4::ONE - ax, Vec4::ONE - ay);
+        let (w00, w10) = ((bx * by * pw).to_array(), (ax * by * pw).to_array());
+        let (w01, w11) = ((bx * ay * pw).to_array(), (ax * ay * pw).to_array());
+        let (ix, iy) = (fx.to_array(), fy.to_array());
+        for l in 0..wt.len() {
+            let (i, j) = (ix[l] as i32, iy[l] as i32);
+            if i >= 0 && j >= 0 && i < w - 1 && j < h - 1 {
+                let k = j as usize * stride + i as usize;
+                raw += texels[k].raw() * w00[l]
+                    + texels[k + 1].raw() * w10[l]
+                    + texels[k + stride].raw() * w01[l]
+                    + texels[k + stride + 1].raw() * w11[l];
+            } else {
+                let m = (4 * g + l) as f32;
+                let (x, y) = (x0 + m * sx, y0 + m * sy);
+                let (x, y) = (
+                    x.clamp(-COORD_LIMIT, COORD_LIMIT),
+                    y.clamp(-COORD_LIMIT, COORD_LIMIT),
+                );
+                slow += bilinear_texel(level, x, y, s) * wt[l];
+            }
+        }
+    }
+    raw * T::SCALE + slow
 }
 
 /// Trilinear: Williams' two-level blend, with the seed's upsampling case.
@@ -106,20 +182,26 @@ pub(crate) fn trilinear<T: Texel>(levels: &[Image<T>], c: &TexCoord, s: &Samplin
     let base = &levels[0];
     let (dx, dy) = c.finite_derivatives();
     let size = Vec2::new(base.width() as f32, base.height() as f32);
-    let d = level_of_detail(dx, dy, size, s.lod);
+    trilinear_at(levels, c.uv, level_of_detail(dx, dy, size, s.lod), s)
+}
+
+/// Trilinear at a given level of detail `d` (in levels of the pyramid; a
+/// NaN `d`, from an overflowing footprint, reads level 0).
+#[inline]
+pub(crate) fn trilinear_at<T: Texel>(levels: &[Image<T>], uv: Vec2, d: f32, s: &Sampling) -> Vec4 {
     // A zero footprint gives -infinity; overflowing ones (inf - inf) NaN.
     if d.is_nan() || d <= 0.0 {
-        return bilinear(base, c.uv, s);
+        return bilinear(&levels[0], uv, s);
     }
     let last = levels.len() - 1;
     let d0 = d.floor();
     let k = d0 as usize;
     if k >= last {
-        return bilinear(&levels[last], c.uv, s);
+        return bilinear(&levels[last], uv, s);
     }
     let t = d - d0;
-    let w0 = bilinear(&levels[k], c.uv, s);
-    let w1 = bilinear(&levels[k + 1], c.uv, s);
+    let w0 = bilinear(&levels[k], uv, s);
+    let w1 = bilinear(&levels[k + 1], uv, s);
     w0 * (1.0 - t) + w1 * t
 }
 

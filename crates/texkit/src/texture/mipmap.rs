@@ -18,9 +18,12 @@
 //!
 //! [`MipMap::packed_storage`] lays the pyramid out as in the seed's Figure 23.
 
+use std::sync::{Arc, OnceLock};
+
 use glam::Vec4;
 use rayon::prelude::*;
 
+use super::sat::SummedAreaTable;
 use super::texel::{srgb8_to_unorm16_table, Texel};
 use super::wrap::{remap, Wrap2, WrapMode};
 use crate::color::Rgba;
@@ -98,6 +101,8 @@ pub(crate) enum Levels {
 pub struct MipMap {
     pub(crate) levels: Levels,
     filter: MipFilter,
+    /// Level 0's summed-area table, built on first use by the `sat` filter.
+    sat: OnceLock<std::result::Result<Arc<SummedAreaTable>, String>>,
 }
 
 /// The number of levels of a `width` x `height` pyramid.
@@ -118,6 +123,7 @@ impl MipMap {
         Ok(MipMap {
             levels: Levels::Float(build(base, filter, wrap)),
             filter,
+            sat: OnceLock::new(),
         })
     }
 
@@ -155,6 +161,7 @@ impl MipMap {
         MipMap {
             levels: Levels::Unorm16(build(base, filter, wrap)),
             filter,
+            sat: OnceLock::new(),
         }
     }
 
@@ -162,6 +169,22 @@ impl MipMap {
     #[must_use]
     pub fn filter(&self) -> MipFilter {
         self.filter
+    }
+
+    /// Level 0's summed-area table, built once on first call (the `sat`
+    /// filter calls this; it needs 32 bytes a texel).
+    pub fn summed_area_table(&self) -> Result<&SummedAreaTable> {
+        self.sat
+            .get_or_init(|| {
+                match &self.levels {
+                    Levels::Unorm16(l) => SummedAreaTable::from_texels(&l[0]),
+                    Levels::Float(l) => SummedAreaTable::from_texels(&l[0]),
+                }
+                .map(Arc::new)
+                .map_err(|e| e.to_string())
+            })
+            .as_deref()
+            .map_err(|e| Error::invalid("filter 'sat'", e.clone()))
     }
 
     /// How many levels there are (level 0 is the full-size texture).

@@ -1,19 +1,26 @@
 //! 2D textures and how they are sampled: wrap modes, lookups with their
 //! footprints, filters, and the mip pyramid.
 
+pub mod aniso;
+pub mod convolve;
 pub mod coord;
+pub mod ewa;
 pub mod filter;
+pub mod footprint;
 mod kernel;
 #[cfg(target_arch = "x86_64")]
 mod kernel_avx2;
 mod lookup;
 pub mod mipmap;
+pub mod sat;
 mod texel;
 pub mod texture2d;
 pub mod wrap;
 
 pub use coord::TexCoord;
-pub use filter::{level_of_detail, Filter, FilterOptions, LodRule};
+pub use filter::{level_of_detail, Filter, FilterOptions, Footprint, LodRule};
+pub use footprint::Ellipse;
 pub use mipmap::{level_count, MipFilter, MipMap, PACKED_STORAGE_OVERHEAD};
+pub use sat::SummedAreaTable;
 pub use texture2d::{texel_centre, Texture2D};
 pub use wrap::{remap, Wrap2, WrapMode};

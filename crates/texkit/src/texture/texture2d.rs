@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use glam::Vec2;
+use glam::{Vec2, Vec4};
 use rayon::prelude::*;
 
 use super::coord::TexCoord;
@@ -14,6 +14,7 @@ use super::lookup::{self, Sampling};
 use super::mipmap::{Levels, MipFilter, MipMap};
 use super::texel::Texel;
 use super::wrap::Wrap2;
+use super::{aniso, convolve, ewa, sat};
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::{decode_file, ColorSpace, Decoded, Image, Limits};
@@ -178,7 +179,16 @@ impl Texture2D {
             wrap: self.wrap,
             border: self.border.to_vec4(),
             lod: self.options.lod,
+            max_aniso: f32::from(self.options.max_aniso),
+            footprint: self.options.footprint,
         };
+        if self.options.filter == Filter::Sat {
+            if let Ok(table) = self.mip.summed_area_table() {
+                return per_lookup(coords, out, &s, |c, dx, dy| {
+                    sat::sat_lookup(table, c.uv, dx, dy, s.wrap, s.border)
+                });
+            }
+        }
         match &self.mip.levels {
             Levels::Unorm16(l) => dispatch(l, self.options.filter, &s, coords, out),
             Levels::Float(l) => dispatch(l, self.options.filter, &s, coords, out),
@@ -202,10 +212,41 @@ fn dispatch<T: Texel>(
         Filter::Bilinear => in_chunks(coords, out, |c, o| {
             kernel::run(Kernel::Bilinear, &levels[..1], c, o, s)
         }),
-        Filter::Trilinear => in_chunks(coords, out, |c, o| {
+        // A summed-area table that could not be built: trilinear instead.
+        Filter::Trilinear | Filter::Sat => in_chunks(coords, out, |c, o| {
             kernel::run(Kernel::Trilinear, levels, c, o, s)
         }),
+        Filter::Aniso => per_lookup(coords, out, s, |c, dx, dy| {
+            aniso::aniso(levels, c.uv, dx, dy, s)
+        }),
+        Filter::Ewa => per_lookup(coords, out, s, |c, dx, dy| {
+            ewa::ewa(levels, c.uv, dx, dy, s)
+        }),
+        Filter::Convolve => per_lookup(coords, out, s, |c, dx, dy| {
+            convolve::convolve(&levels[0], c.uv, dx, dy, s)
+        }),
     }
+}
+
+/// Runs a one-at-a-time filter over the lookups in parallel chunks; it gets
+/// finite uv and finite derivatives (non-finite uv gives the border colour).
+fn per_lookup(
+    coords: &[TexCoord],
+    out: &mut [Rgba],
+    s: &Sampling,
+    filter: impl Fn(&TexCoord, Vec2, Vec2) -> Vec4 + Sync,
+) {
+    in_chunks(coords, out, |c, o| {
+        for (o, c) in o.iter_mut().zip(c) {
+            *o = if c.uv.is_finite() {
+                let (dx, dy) = c.finite_derivatives();
+                let c = TexCoord::new(s.wrap.reduce(c.uv), dx, dy);
+                filter(&c, dx, dy).into()
+            } else {
+                s.border.into()
+            };
+        }
+    });
 }
 
 /// Runs `work` over matching chunks of lookups and outputs, in parallel

@@ -44,6 +44,20 @@ pub fn remap(i: i32, n: u32, mode: WrapMode) -> Option<u32> {
     }
 }
 
+/// `t` (a uv coordinate) moved by whole periods of `mode` into [0, 1)
+/// (repeat) or [0, 2) (mirror); unchanged for clamp and border. The texels
+/// it refers to are the same, and a footprint around it mostly indexes
+/// inside the texture, where [`remap`] is cheapest.
+#[inline(always)]
+#[must_use]
+pub(crate) fn reduce(t: f32, mode: WrapMode) -> f32 {
+    match mode {
+        WrapMode::Repeat => t - t.floor(),
+        WrapMode::Mirror => t - 2.0 * (0.5 * t).floor(),
+        WrapMode::Clamp | WrapMode::Border => t,
+    }
+}
+
 /// Wrap modes for the two axes of a 2D texture.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Wrap2 {
@@ -54,6 +68,13 @@ pub struct Wrap2 {
 }
 
 impl Wrap2 {
+    /// `uv` reduced by [`reduce`] on each axis.
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn reduce(self, uv: glam::Vec2) -> glam::Vec2 {
+        glam::Vec2::new(reduce(uv.x, self.u), reduce(uv.y, self.v))
+    }
+
     /// The same mode on both axes.
     #[must_use]
     pub const fn both(mode: WrapMode) -> Self {

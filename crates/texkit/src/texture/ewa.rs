@@ -1,0 +1,227 @@
+//! Heckbert's elliptical weighted average (EWA, 1989), as pbrt-v4 does it
+//! (beyond the seed's section 4, which names the problem: a square
+//! footprint cannot follow an oblique pixel).
+//!
+//! - The ellipse {J p : |p| <= s} of [`super::footprint`], s =
+//!   [`ELLIPSE_SCALE`] = 0.85 (semi-axes 0.85 times the lengths of the
+//!   derivative vectors), in level-0 texels; its minor axis is widened to at
+//!   least major / `max_aniso` (default 16).
+//! - Level D = log2(minor): on it the minor semi-axis is about one texel.
+//!   Levels floor(D) and floor(D) + 1 are blended by the fraction of D;
+//!   D <= 0 reads level 0 alone.
+//! - On a level the ellipse's covariance gets one texel squared added on
+//!   each axis, so at least one texel of support keeps magnification
+//!   smooth, then every texel centre inside it is weighted by the Gaussian
+//!   exp(-ALPHA r^2) - exp(-ALPHA), ALPHA = 2, r^2 the ellipse's quadratic
+//!   form (1 on its boundary), read from [`WEIGHTS`].
+//! - At most [`MAX_TEXELS`] texels a lookup: a footprint larger than that on
+//!   its level is read from a coarser level.
+
+use glam::{Vec2, Vec4};
+
+use super::footprint::Ellipse;
+use super::lookup::{floor_i32, texel_space, trilinear_at, Sampling};
+use super::texel::Texel;
+use super::wrap::remap;
+use crate::image::Image;
+
+/// The ellipse's semi-axes are this times the derivative vectors. pbrt
+/// takes 1; against the box-filtered pixel (the reference `texkit compare`
+/// measures with) 0.85 is best on W1: RMSE 0.0152 against 0.0228 at 1 and
+/// 0.0188 at 0.75 (docs/PERFORMANCE.md).
+pub const ELLIPSE_SCALE: f32 = 0.85;
+/// The Gaussian's falloff (pbrt's).
+pub const ALPHA: f64 = 2.0;
+/// Entries of [`WEIGHTS`].
+pub const TABLE_SIZE: usize = 128;
+/// The most texels one lookup reads on a level (about; the bounding box of
+/// the ellipse is what is checked).
+pub const MAX_TEXELS: f32 = 2048.0;
+
+/// WEIGHTS[i] = exp(-ALPHA r2) - exp(-ALPHA) at r2 = i / (TABLE_SIZE - 1),
+/// rounded to f32 (shortest decimal form). The unit test
+/// `weights_match_their_definition` regenerates it.
+#[rustfmt::skip]
+pub const WEIGHTS: [f32; TABLE_SIZE] = [
+    0.86466473, 0.84904003, 0.83365947, 0.81851923, 0.80361557, 0.7889448, 0.7745032, 0.7602873,
+    0.7462934, 0.73251826, 0.7189583, 0.7056103, 0.6924708, 0.6795366, 0.66680443, 0.6542713,
+    0.6419339, 0.62978935, 0.6178345, 0.60606647, 0.5944823, 0.58307916, 0.5718542, 0.56080455,
+    0.5499276, 0.5392206, 0.52868086, 0.51830584, 0.5080929, 0.4980395, 0.48814324, 0.4784016,
+    0.46881217, 0.45937255, 0.45008042, 0.4409335, 0.43192947, 0.42306614, 0.4143413, 0.40575278,
+    0.39729846, 0.38897622, 0.38078403, 0.37271982, 0.36478162, 0.35696745, 0.34927538, 0.3417035,
+    0.3342499, 0.32691282, 0.31969032, 0.3125807, 0.30558217, 0.29869297, 0.2919114, 0.28523582,
+    0.27866453, 0.2721959, 0.26582837, 0.25956032, 0.2533902, 0.24731648, 0.24133767, 0.23545228,
+    0.22965884, 0.22395593, 0.21834211, 0.21281601, 0.20737627, 0.20202151, 0.19675042,
+    0.19156168, 0.18645403, 0.18142617, 0.17647688, 0.17160492, 0.16680907, 0.16208816,
+    0.15744102, 0.15286648, 0.14836341, 0.14393072, 0.13956727, 0.13527201, 0.13104385,
+    0.12688176, 0.12278471, 0.11875167, 0.11478164, 0.11087365, 0.10702671, 0.10323988,
+    0.09951222, 0.0958428, 0.09223072, 0.088675074, 0.085174985, 0.08172958, 0.07833801,
+    0.07499944, 0.07171302, 0.06847796, 0.065293446, 0.062158685, 0.059072904, 0.056035336,
+    0.05304523, 0.050101846, 0.047204453, 0.044352327, 0.041544765, 0.038781073, 0.03606056,
+    0.033382554, 0.030746393, 0.028151419, 0.025596991, 0.023082476, 0.02060725, 0.018170698,
+    0.015772216, 0.01341121, 0.0110870935, 0.008799291, 0.006547234, 0.0043303655, 0.0021481344,
+    0.0
+];
+
+/// The EWA lookup of `uv` with derivatives `dx`, `dy` (finite, uv units).
+pub(crate) fn ewa<T: Texel>(
+    levels: &[Image<T>],
+    uv: Vec2,
+    dx: Vec2,
+    dy: Vec2,
+    s: &Sampling,
+) -> Vec4 {
+    let base = &levels[0];
+    let size = Vec2::new(base.width() as f32, base.height() as f32);
+    let e = Ellipse::of(dx * size * ELLIPSE_SCALE, dy * size * ELLIPSE_SCALE).clamped(s.max_aniso);
+    if !(e.major.is_finite() && e.minor.is_finite()) {
+        return trilinear_at(levels, uv, f32::INFINITY, s);
+    }
+    let last = levels.len() - 1;
+    let d = e.minor.log2().max(0.0);
+    let mut k = (d as usize).min(last);
+    let mut t = if k == last { 0.0 } else { d - k as f32 };
+    // Coarser levels until the footprint's bounding box fits the cap.
+    while k < last && bounding_box_texels(&e, 2f32.powi(-(k as i32))) > MAX_TEXELS {
+        k += 1;
+        t = 0.0;
+    }
+    if bounding_box_texels(&e, 2f32.powi(-(k as i32))) > MAX_TEXELS {
+        // Wider than the whole texture even on the last level.
+        return trilinear_at(levels, uv, f32::INFINITY, s);
+    }
+    let a1 = e.major_dir * e.major;
+    let a2 = e.minor_dir() * e.minor;
+    let on = |k: usize| {
+        let l = &levels[k];
+        let scale = Vec2::new(l.width() as f32, l.height() as f32) / size;
+        ewa_level(l, uv, a1 * scale, a2 * scale, s)
+    };
+    if t <= 0.0 || k == last {
+        on(k)
+    } else {
+        on(k) * (1.0 - t) + on(k + 1) * t
+    }
+}
+
+/// Texels in the bounding box of the supported ellipse on a level `scale`
+/// times the size of level 0.
+fn bounding_box_texels(e: &Ellipse, scale: f32) -> f32 {
+    let (a, b) = (e.major * scale, e.minor * scale);
+    4.0 * (a * a + 1.0).sqrt() * (b * b + 1.0).sqrt()
+}
+
+/// The weighted average over one level of the ellipse with semi-axis
+/// vectors `a1`, `a2` (texels of that level) around `uv`.
+fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, a1: Vec2, a2: Vec2, s: &Sampling) -> Vec4 {
+    let (w, h) = (level.width(), level.height());
+    // Covariance of the ellipse plus one texel squared of support.
+    let p = a1.x * a1.x + a2.x * a2.x + 1.0;
+    let q = a1.x * a1.y + a2.x * a2.y;
+    let r = a1.y * a1.y + a2.y * a2.y + 1.0;
+    let det = p * r - q * q;
+    let cx = texel_space(uv.x, w) - 0.5;
+    let cy = texel_space(uv.y, h) - 0.5;
+    // Walk chords along the ellipse's longer extent: rows when it is wider
+    // than tall, columns otherwise. In (inner, outer) coordinates the
+    // quadratic form is r2 = A x^2 + B x y + C y^2, from the inverse
+    // covariance, and (`stride`, `step`) are the texel index steps.
+    let rows = p >= r;
+    let (a, b, c) = if rows {
+        (r / det, -2.0 * q / det, p / det)
+    } else {
+        (p / det, -2.0 * q / det, r / det)
+    };
+    let (ci, co, ni, no, mode_i, mode_o) = if rows {
+        (cx, cy, w, h, s.wrap.u, s.wrap.v)
+    } else {
+        (cy, cx, h, w, s.wrap.v, s.wrap.u)
+    };
+    let (inner_step, outer_step) = if rows {
+        (1, w as usize)
+    } else {
+        (w as usize, 1)
+    };
+    let extent = if rows { r.sqrt() } else { p.sqrt() };
+    let inv_2a = 0.5 / a;
+    let k = 4.0 * a * c - b * b;
+    let texels = level.texels();
+    let lut = (TABLE_SIZE - 1) as f32;
+    let mut raw = Vec4::ZERO;
+    let mut total = 0f32;
+    let mut border_weight = 0f32;
+    for j in ceil_i32(co - extent)..=floor_i32(co + extent) {
+        let y = j as f32 - co;
+        // The chord: A x^2 + (B y) x + (C y^2 - 1) < 0.
+        let disc = 4.0 * a - k * y * y;
+        if disc <= 0.0 {
+            continue;
+        }
+        let (mid, half) = (-b * y * inv_2a, disc.sqrt() * inv_2a);
+        let (i0, i1) = (ceil_i32(ci + mid - half), floor_i32(ci + mid + half));
+        if i1 < i0 {
+            continue;
+        }
+        // r2 along the chord by forward differences:
+        // r2(x + 1) - r2(x) = A (2 x + 1) + B y.
+        let x0 = i0 as f32 - ci;
+        let mut r2 = a * x0 * x0 + b * x0 * y + c * y * y;
+        let mut d = a * (2.0 * x0 + 1.0) + b * y;
+        let mut weight = || {
+            let t = (r2 * lut + 0.5).clamp(0.0, lut) as usize;
+            r2 += d;
+            d += 2.0 * a;
+            WEIGHTS[t]
+        };
+        let outer = remap(j, no, mode_o).map(|o| o as usize * outer_step);
+        match outer {
+            Some(o) if i0 >= 0 && i1 < ni as i32 => {
+                // The whole chord inside the texture.
+                let mut at = o + i0 as usize * inner_step;
+                for _ in i0..=i1 {
+                    let wt = weight();
+                    raw += texels[at].raw() * wt;
+                    total += wt;
+                    at += inner_step;
+                }
+            }
+            _ => {
+                for i in i0..=i1 {
+                    let wt = weight();
+                    match (outer, remap(i, ni, mode_i)) {
+                        (Some(o), Some(i)) => raw += texels[o + i as usize * inner_step].raw() * wt,
+                        _ => border_weight += wt,
+                    }
+                    total += wt;
+                }
+            }
+        }
+    }
+    if total > 0.0 {
+        (raw * T::SCALE + s.border * border_weight) / total
+    } else {
+        super::lookup::bilinear(level, uv, s)
+    }
+}
+
+/// ceil for |x| <= COORD_LIMIT.
+#[inline(always)]
+fn ceil_i32(x: f32) -> i32 {
+    -floor_i32(-x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_match_their_definition() {
+        for (i, &w) in WEIGHTS.iter().enumerate() {
+            let r2 = i as f64 / (TABLE_SIZE - 1) as f64;
+            let exact = (-ALPHA * r2).exp() - (-ALPHA).exp();
+            // Rounded to f32: within one f32 step.
+            assert!((f64::from(w) - exact).abs() <= 1e-7, "entry {i}");
+        }
+        assert_eq!(WEIGHTS[TABLE_SIZE - 1], 0.0);
+    }
+}
