@@ -104,6 +104,54 @@ fn render_with(
     inner: u32,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Image<Rgba>> {
+    check(scene)?;
+    let out = &scene.output;
+    let n = out.spp;
+    let view = scene.camera.view(out.width * n, out.height * n)?;
+    let triangles = setup(scene, &view)?;
+    let (tx, ty) = (out.width.div_ceil(TILE), out.height.div_ceil(TILE));
+    let bins = bin(&triangles, tx, ty, TILE * n);
+    let to_object: Vec<Mat4> = scene
+        .objects
+        .iter()
+        .map(|o| o.transform.inverse())
+        .collect();
+    let done = AtomicUsize::new(0);
+    let total = bins.len();
+    let tiles: Vec<Vec<Rgba>> = bins
+        .par_iter()
+        .enumerate()
+        .map(|(t, bin)| {
+            let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
+            let tile = render_tile(
+                scene,
+                &view,
+                &to_object,
+                &triangles,
+                bin,
+                (x0, y0),
+                aov,
+                inner,
+            );
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            tile
+        })
+        .collect();
+    let mut pixels = vec![Rgba::TRANSPARENT; out.width as usize * out.height as usize];
+    for (t, tile) in tiles.iter().enumerate() {
+        let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
+        let w = TILE.min(out.width - x0) as usize;
+        for (r, src) in tile.chunks_exact(w).enumerate() {
+            let start = (y0 as usize + r) * out.width as usize + x0 as usize;
+            pixels[start..start + w].copy_from_slice(src);
+        }
+    }
+    let image = Image::from_vec(out.width, out.height, pixels)?;
+    Ok(image)
+}
+
+/// Checks what [`render`] needs of a scene: sizes, sample counts, indices.
+fn check(scene: &Scene) -> Result<()> {
     let out = &scene.output;
     Limits::DEFAULT.check("output image", out.width.into(), out.height.into())?;
     if !(1..=MAX_SPP).contains(&out.spp) {
@@ -155,48 +203,52 @@ fn render_with(
             }
         }
     }
-    let n = out.spp;
-    let view = scene.camera.view(out.width * n, out.height * n)?;
-    let triangles = setup(scene, &view)?;
-    let (tx, ty) = (out.width.div_ceil(TILE), out.height.div_ceil(TILE));
-    let bins = bin(&triangles, tx, ty, TILE * n);
-    let to_object: Vec<Mat4> = scene
-        .objects
-        .iter()
-        .map(|o| o.transform.inverse())
-        .collect();
-    let done = AtomicUsize::new(0);
-    let total = bins.len();
-    let tiles: Vec<Vec<Rgba>> = bins
-        .par_iter()
-        .enumerate()
-        .map(|(t, bin)| {
-            let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
-            let tile = render_tile(
-                scene,
-                &view,
-                &to_object,
-                &triangles,
-                bin,
-                (x0, y0),
-                aov,
-                inner,
-            );
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            tile
-        })
-        .collect();
-    let mut pixels = vec![Rgba::TRANSPARENT; out.width as usize * out.height as usize];
-    for (t, tile) in tiles.iter().enumerate() {
-        let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
-        let w = TILE.min(out.width - x0) as usize;
-        for (r, src) in tile.chunks_exact(w).enumerate() {
-            let start = (y0 as usize + r) * out.width as usize + x0 as usize;
-            pixels[start..start + w].copy_from_slice(src);
+    for t in &scene.textures {
+        if t.filter().filter == crate::texture::Filter::Sat {
+            t.mipmap().summed_area_table()?;
         }
     }
-    let image = Image::from_vec(out.width, out.height, pixels)?;
-    Ok(image)
+    Ok(())
+}
+
+/// What the renderer sees through pixel (column, row) = `pixels[k]` at its
+/// centre: the uv of the visible surface and its exact screen derivatives
+/// (as the base-colour lookup receives them at `spp` 1), or `None` where
+/// no surface covers the centre.
+pub fn probe(scene: &Scene, pixels: &[(u32, u32)]) -> Result<Vec<Option<TexCoord>>> {
+    let mut s = scene.clone();
+    s.output.spp = 1;
+    check(&s)?;
+    let view = s.camera.view(s.output.width, s.output.height)?;
+    let triangles = setup(&s, &view)?;
+    Ok(pixels
+        .iter()
+        .map(|&(i, j)| {
+            let (i, j) = (i64::from(i), i64::from(j));
+            let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
+            let mut best: Option<(f64, &DrawTriangle)> = None;
+            for t in &triangles {
+                if !(t.scan.rows.0..=t.scan.rows.1).contains(&j) {
+                    continue;
+                }
+                let (a, b) = t.scan.span(j);
+                let q = t.planes.depth.at(x, y);
+                if (a..=b).contains(&i) && best.is_none_or(|(d, _)| q > d) {
+                    best = Some((q, t));
+                }
+            }
+            best.map(|(_, t)| {
+                let r = 1.0 / t.planes.q.at(x, y);
+                let (u, dudx, dudy) = with_derivatives(&t.planes, 0, x, y, r);
+                let (v, dvdx, dvdy) = with_derivatives(&t.planes, 1, x, y, r);
+                TexCoord::new(
+                    Vec2::new(u as f32, v as f32),
+                    Vec2::new(dudx as f32, dvdx as f32),
+                    Vec2::new(dudy as f32, dvdy as f32),
+                )
+            })
+        })
+        .collect())
 }
 
 /// Clip-space vertex of a mesh vertex: attributes u, v, position, normal.

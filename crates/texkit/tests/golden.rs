@@ -67,6 +67,16 @@ fn gallery_scenes_match_their_golden_images() {
         ("fig18_perspective", scene(fig18)),
         ("fig19_nearest", with_filter(scene(fig19), Filter::Nearest)),
         ("fig19_trilinear", scene(fig19)),
+        ("fig19_aniso", with_filter(scene(fig19), Filter::Aniso)),
+        ("fig19_ewa", with_filter(scene(fig19), Filter::Ewa)),
+        ("fig19_sat", with_filter(scene(fig19), Filter::Sat)),
+        (
+            "fig20_convolve",
+            with_filter(
+                scene(include_str!("../../../scenes/fig20_footprint.toml")),
+                Filter::Convolve,
+            ),
+        ),
         (
             "fig05_triangle",
             scene(include_str!("../../../scenes/fig05_triangle.toml")),

@@ -263,3 +263,39 @@ transform = { translate = [5, 0, 0] }
         .to_string();
     assert!(e.contains("wood, marble"), "{e}");
 }
+
+#[test]
+fn probe_sees_what_the_renderer_draws() {
+    let s = w1(Interp::Perspective);
+    let (w, h) = (s.output.width, s.output.height);
+    let uv = render(&s, Aov::Uv, &|_, _| {}).unwrap();
+    let pixels: Vec<(u32, u32)> = (0..h)
+        .step_by(7)
+        .flat_map(|j| (0..w).step_by(13).map(move |i| (i, j)))
+        .collect();
+    let probes = texkit::render::probe(&s, &pixels).unwrap();
+    for (&(i, j), p) in pixels.iter().zip(&probes) {
+        let a = uv.get(i, j);
+        match p {
+            None => assert_eq!(a.a, 0.0, "pixel {i}, {j} is covered but probe sees nothing"),
+            Some(c) => {
+                assert_eq!((c.uv.x, c.uv.y), (a.r, a.g), "pixel {i}, {j}");
+                // The derivatives match the analytic mapping's differences.
+                if let (Some(l), Some(r)) = (
+                    analytic_uv(&s.camera, w, h, i.saturating_sub(1), j),
+                    analytic_uv(&s.camera, w, h, i + 1, j),
+                ) {
+                    if i > 0 && c.uv.length() < 100.0 {
+                        let fd = ((r.0 - l.0) / 2.0) as f32;
+                        assert!(
+                            (c.dx.x - fd).abs() <= 1e-3 * fd.abs().max(1e-3),
+                            "{i}, {j}: {} vs {fd}",
+                            c.dx.x
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(probes.iter().any(Option::is_none) && probes.iter().any(Option::is_some));
+}

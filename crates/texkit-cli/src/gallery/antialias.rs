@@ -1,14 +1,81 @@
 //! Figures of the seed's section 4 (texture anti-aliasing).
 
 use texkit::glam::Vec2;
-use texkit::{Filter, Image, MipFilter, MipMap, Rgba, TexCoord, Texture2D, Wrap2, WrapMode};
-
 use texkit::procedural::pattern::test_card;
+use texkit::render::probe;
+use texkit::texture::{Footprint, SummedAreaTable};
+use texkit::{
+    render, Aov, Filter, FilterOptions, Image, MipFilter, MipMap, Rgba, Scene, TexCoord, Texture2D,
+    Wrap2, WrapMode,
+};
 
-use super::{paste, Figure};
+use super::{draw_dot, draw_ellipse, draw_line, draw_polygon, magnify, paste, row, Figure};
 
 const GAP: u32 = 4;
 const PAPER: Rgba = Rgba::new(1.0, 1.0, 1.0, 1.0);
+
+pub const FIG20_FOOTPRINT: Figure = Figure {
+    number: 20,
+    name: "pixel_footprint",
+    section: "4",
+    title: "The footprint of a pixel in texture space",
+    caption: "Left, a coarse 32 x 24 render of a plane at a grazing angle (magnified), four \
+              pixels marked; right, the texture (one period, the panel tiled twice), with the \
+              footprint of each marked pixel in its colour: the parallelogram spanned by the \
+              exact derivatives (du/dx, dv/dx) and (du/dy, dv/dy). Farther pixels cover more \
+              texels and longer, thinner shapes; a weighted average over the footprint is \
+              what every filter approximates.",
+    render: footprint,
+};
+
+pub const FIG21_CONVOLUTION: Figure = Figure {
+    number: 21,
+    name: "direct_convolution",
+    section: "4.1",
+    title: "Direct convolution: simple shapes approximate the covered area",
+    caption: "Left, the footprints of Figure 20 approximated by the two shapes of the \
+              convolve filter: the parallelogram (black) and its inscribed ellipse (colour). \
+              Middle and right, the plane rendered at 128 x 96 with convolve over the \
+              parallelogram and over the ellipse: the exact average of the bilinear texture \
+              over each shape on level 0.",
+    render: convolution,
+};
+
+pub const FIG24_DIAGONALS: Figure = Figure {
+    number: 24,
+    name: "lod_diagonals",
+    section: "4.2",
+    title: "Mip-mapping texture level derivation by length of diagonals",
+    caption: "One pixel's footprint (black) with its projected diagonals d1 = dx + dy and \
+              d2 = dx - dy (red, blue). The seed's rule D = log2(max(|d1|, |d2|)) reads the \
+              level whose texels are as wide as the longer diagonal (red square); OpenGL's \
+              axis rule D = log2(max(|dx|, |dy|)) reads a finer one (green square).",
+    render: diagonals,
+};
+
+pub const FIG26_SAT: Figure = Figure {
+    number: 26,
+    name: "sat_generation",
+    section: "4.3",
+    title: "Summed area table generation",
+    caption: "Left, a 16 x 16 texture (magnified); middle, its summed-area table S(u0, v0), the \
+              sum of all texels in the rectangle (0, 0) - (u0, v0), shown as S / S(W, H); the \
+              outlined rectangle is the region summed into the marked entry. The table is \
+              accumulated in f64 after subtracting the mean, so sums stay exact enough for \
+              8192 x 8192 textures.",
+    render: sat_generation,
+};
+
+pub const FIG27_SAT_ACCESS: Figure = Figure {
+    number: 27,
+    name: "sat_access",
+    section: "4.3",
+    title: "Summed area table access",
+    caption: "The sum over a box from four reads: S(x1, y1) (red) - S(x0, y1) (green) - \
+              S(x1, y0) (blue) + S(x0, y0) (yellow). Right, two swatches: the box mean from \
+              the four reads and the brute-force mean of its texels, equal.",
+    render: sat_access,
+};
 
 pub const FIG22_PYRAMID: Figure = Figure {
     number: 22,
@@ -97,4 +164,275 @@ fn upsampling() -> texkit::Result<Image<Rgba>> {
         paste(&mut out, &panel, GAP + n as u32 * (SIZE + GAP), GAP);
     }
     Ok(out)
+}
+
+const FIG20: &str = include_str!("../../../../scenes/fig20_footprint.toml");
+
+/// The marked pixels of Figures 20, 21 and 24, far to near, and their colours.
+const MARKED: [((u32, u32), Rgba); 4] = [
+    ((16, 6), Rgba::new(0.9, 0.1, 0.1, 1.0)),
+    ((9, 10), Rgba::new(0.1, 0.6, 0.1, 1.0)),
+    ((22, 15), Rgba::new(0.1, 0.3, 0.9, 1.0)),
+    ((14, 21), Rgba::new(0.8, 0.1, 0.8, 1.0)),
+];
+
+/// Texture-panel scale: one texture period is this many panel pixels.
+const PERIOD: f32 = 256.0;
+
+fn footprint_scene() -> texkit::Result<Scene> {
+    Scene::from_toml(FIG20, std::path::Path::new("."))
+}
+
+/// The marked pixels' lookups: uv and exact derivatives.
+fn marked_lookups(s: &Scene) -> texkit::Result<Vec<TexCoord>> {
+    let pixels: Vec<(u32, u32)> = MARKED.iter().map(|m| m.0).collect();
+    probe(s, &pixels)?
+        .into_iter()
+        .map(|c| {
+            c.ok_or_else(|| texkit::Error::Io {
+                path: "scenes/fig20_footprint.toml".into(),
+                source: std::io::Error::other("a marked pixel misses the plane"),
+            })
+        })
+        .collect()
+}
+
+/// The texture tiled 2 x 2, and where a lookup's centre falls on it (the
+/// centre moved by whole periods into the middle of the panel).
+fn tiled_texture() -> texkit::Result<Image<Rgba>> {
+    let card = test_card(256)?;
+    // Lightened, so the drawn footprints stand out.
+    Image::from_fn(512, 512, |x, y| {
+        let c = card.get(x % 256, y % 256).to_vec4() * 0.3 + 0.7;
+        Rgba::new(c.x, c.y, c.z, 1.0)
+    })
+}
+
+/// Offsets that draw a line three pixels wide.
+const THICK: [Vec2; 3] = [Vec2::ZERO, Vec2::X, Vec2::Y];
+
+fn panel_centre(c: &TexCoord) -> Vec2 {
+    (c.uv - c.uv.floor()) * PERIOD + Vec2::splat(PERIOD / 2.0)
+}
+
+/// The four corners of a lookup's footprint parallelogram on the panel.
+fn parallelogram(c: &TexCoord) -> [Vec2; 4] {
+    let (o, dx, dy) = (panel_centre(c), c.dx * PERIOD * 0.5, c.dy * PERIOD * 0.5);
+    [o - dx - dy, o + dx - dy, o + dx + dy, o - dx + dy]
+}
+
+/// The coarse render, magnified 8 x, with the marked pixels outlined.
+fn marked_render(s: &Scene) -> texkit::Result<Image<Rgba>> {
+    let mut img = magnify(&render(s, Aov::Color, &|_, _| {})?, 8)?;
+    for &((i, j), colour) in &MARKED {
+        let (x, y) = (i as f32 * 8.0, j as f32 * 8.0);
+        for inset in [0.0, 1.0] {
+            draw_polygon(
+                &mut img,
+                &[
+                    Vec2::new(x + inset, y + inset),
+                    Vec2::new(x + 7.0 - inset, y + inset),
+                    Vec2::new(x + 7.0 - inset, y + 7.0 - inset),
+                    Vec2::new(x + inset, y + 7.0 - inset),
+                ],
+                colour,
+            );
+        }
+    }
+    Ok(img)
+}
+
+fn footprint() -> texkit::Result<Image<Rgba>> {
+    let s = footprint_scene()?;
+    let mut tex = tiled_texture()?;
+    for (c, &(_, colour)) in marked_lookups(&s)?.iter().zip(&MARKED) {
+        let corners = parallelogram(c);
+        for d in THICK {
+            draw_polygon(&mut tex, &corners.map(|p| p + d), colour);
+        }
+        draw_dot(&mut tex, panel_centre(c), 2, colour);
+    }
+    row(&[marked_render(&s)?, tex])
+}
+
+fn convolution() -> texkit::Result<Image<Rgba>> {
+    let s = footprint_scene()?;
+    let mut tex = tiled_texture()?;
+    for (c, &(_, colour)) in marked_lookups(&s)?.iter().zip(&MARKED) {
+        draw_polygon(&mut tex, &parallelogram(c), Rgba::BLACK);
+        // The image of the pixel's inscribed disc: centre + (dx cos t + dy sin t) / 2.
+        let (o, dx, dy) = (panel_centre(c), c.dx * PERIOD * 0.5, c.dy * PERIOD * 0.5);
+        for d in THICK {
+            draw_ellipse(&mut tex, o + d, dx, dy, colour);
+        }
+    }
+    let mut big = s.clone();
+    big.output.width = 128;
+    big.output.height = 96;
+    let shape = |f: Footprint| {
+        let o = FilterOptions::new(Filter::Convolve).with_footprint(f);
+        render(
+            &texkit::compare::with_filter(&big, o),
+            Aov::Color,
+            &|_, _| {},
+        )
+    };
+    row(&[
+        tex,
+        magnify(&shape(Footprint::Parallelogram)?, 2)?,
+        magnify(&shape(Footprint::Ellipse)?, 2)?,
+    ])
+}
+
+fn diagonals() -> texkit::Result<Image<Rgba>> {
+    let s = footprint_scene()?;
+    let c = marked_lookups(&s)?[1];
+    // Zoomed so the footprint's longer diagonal spans 300 of the 512 pixels.
+    let (dx, dy) = (c.dx * PERIOD, c.dy * PERIOD);
+    let diagonal = (dx + dy).length().max((dx - dy).length());
+    let axis = dx.length().max(dy.length());
+    let zoom = 300.0 / diagonal;
+    let card = test_card(256)?;
+    let centre = (c.uv - c.uv.floor()) * PERIOD;
+    let mut tex = Image::from_fn(512, 512, |x, y| {
+        let t = centre + (Vec2::new(x as f32, y as f32) - 256.0) / zoom;
+        let k = card.get(
+            t.x.rem_euclid(256.0) as u32 % 256,
+            t.y.rem_euclid(256.0) as u32 % 256,
+        );
+        let v = k.to_vec4() * 0.3 + 0.7;
+        Rgba::new(v.x, v.y, v.z, 1.0)
+    })?;
+    let o = Vec2::splat(256.0);
+    let (dx, dy) = (dx * zoom, dy * zoom);
+    let red = Rgba::new(0.9, 0.1, 0.1, 1.0);
+    let blue = Rgba::new(0.1, 0.3, 0.9, 1.0);
+    let green = Rgba::new(0.1, 0.6, 0.1, 1.0);
+    let corners = [
+        o - (dx + dy) * 0.5,
+        o + (dx - dy) * 0.5,
+        o + (dx + dy) * 0.5,
+        o - (dx - dy) * 0.5,
+    ];
+    // The level's texel: a square of side 2^D around the centre.
+    let square = |side: f32| {
+        let h = side * zoom * 0.5;
+        [
+            o + Vec2::new(-h, -h),
+            o + Vec2::new(h, -h),
+            o + Vec2::new(h, h),
+            o + Vec2::new(-h, h),
+        ]
+    };
+    for d in THICK {
+        draw_polygon(&mut tex, &corners.map(|p| p + d), Rgba::BLACK);
+        draw_line(&mut tex, corners[0] + d, corners[2] + d, red);
+        draw_line(&mut tex, corners[1] + d, corners[3] + d, blue);
+        draw_polygon(&mut tex, &square(diagonal).map(|p| p + d), red);
+        draw_polygon(&mut tex, &square(axis).map(|p| p + d), green);
+    }
+    Ok(tex)
+}
+
+/// A 16 x 16 texture of coloured blocks, for the summed-area figures.
+fn blocks() -> texkit::Result<Image<Rgba>> {
+    Image::from_fn(16, 16, |x, y| {
+        let h = (x / 2 * 5 + y / 2 * 3) % 7;
+        Rgba::new(
+            0.15 + 0.7 * f32::from(h & 1 == 1),
+            0.15 + 0.1 * h as f32,
+            0.15 + 0.7 * f32::from(h & 4 == 4),
+            1.0,
+        )
+    })
+}
+
+const CELL: u32 = 16;
+
+fn sat_generation() -> texkit::Result<Image<Rgba>> {
+    let img = blocks()?;
+    let sat = SummedAreaTable::new(&img)?;
+    let total = sat.box_mean(0.0, 0.0, 16.0, 16.0, Wrap2::default(), Rgba::TRANSPARENT);
+    // Entry (x, y) is the sum over [0, x + 1] x [0, y + 1].
+    let table = Image::from_fn(16, 16, |x, y| {
+        let (x1, y1) = (f64::from(x + 1), f64::from(y + 1));
+        let m = sat.box_mean(0.0, 0.0, x1, y1, Wrap2::default(), Rgba::TRANSPARENT);
+        let k = (x1 * y1 / 256.0) as f32;
+        let l = |a: f32, t: f32| a * k / t;
+        Rgba::new(l(m.r, total.r), l(m.g, total.g), l(m.b, total.b), 1.0)
+    })?;
+    let mut tex = magnify(&img, CELL)?;
+    let mut tab = magnify(&table, CELL)?;
+    let (u0, v0) = (10.0, 6.0);
+    let black = Rgba::BLACK;
+    let c = CELL as f32;
+    for d in [0.0, 1.0] {
+        draw_polygon(
+            &mut tex,
+            &[
+                Vec2::new(d, d),
+                Vec2::new(u0 * c - d, d),
+                Vec2::new(u0 * c - d, v0 * c - d),
+                Vec2::new(d, v0 * c - d),
+            ],
+            black,
+        );
+    }
+    draw_dot(
+        &mut tab,
+        Vec2::new((u0 - 0.5) * c, (v0 - 0.5) * c),
+        3,
+        Rgba::new(0.9, 0.1, 0.1, 1.0),
+    );
+    row(&[tex, tab])
+}
+
+fn sat_access() -> texkit::Result<Image<Rgba>> {
+    let img = blocks()?;
+    let sat = SummedAreaTable::new(&img)?;
+    let (x0, y0, x1, y1) = (3u32, 4u32, 12u32, 13u32);
+    let mut tex = magnify(&img, CELL)?;
+    let c = CELL as f32;
+    let (a, b) = (
+        Vec2::new(x0 as f32, y0 as f32) * c,
+        Vec2::new(x1 as f32, y1 as f32) * c,
+    );
+    for d in [Vec2::ZERO, Vec2::ONE] {
+        draw_polygon(
+            &mut tex,
+            &[
+                a + d,
+                Vec2::new(b.x, a.y) + d,
+                b + d,
+                Vec2::new(a.x, b.y) + d,
+            ],
+            Rgba::BLACK,
+        );
+    }
+    for (p, colour) in [
+        (b, Rgba::new(0.9, 0.1, 0.1, 1.0)),
+        (Vec2::new(a.x, b.y), Rgba::new(0.1, 0.7, 0.1, 1.0)),
+        (Vec2::new(b.x, a.y), Rgba::new(0.1, 0.3, 0.9, 1.0)),
+        (a, Rgba::new(0.95, 0.85, 0.1, 1.0)),
+    ] {
+        draw_dot(&mut tex, p, 4, Rgba::BLACK);
+        draw_dot(&mut tex, p, 3, colour);
+    }
+    let fast = sat.box_mean(
+        x0.into(),
+        y0.into(),
+        x1.into(),
+        y1.into(),
+        Wrap2::default(),
+        Rgba::TRANSPARENT,
+    );
+    let mut sum = texkit::glam::Vec4::ZERO;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            sum += img.get(x, y).to_vec4();
+        }
+    }
+    let brute: Rgba = (sum / ((x1 - x0) * (y1 - y0)) as f32).into();
+    let swatch = |c: Rgba| Image::new(96, 96, c);
+    row(&[tex, swatch(fast)?, swatch(brute)?])
 }

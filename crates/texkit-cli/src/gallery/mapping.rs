@@ -6,7 +6,7 @@ use texkit::glam::Vec2;
 use texkit::procedural::pattern::{checker_image, test_card};
 use texkit::{render, Aov, Filter, Image, Interp, Rgba, Scene};
 
-use super::{row, Figure};
+use super::{draw_line, row, Figure};
 
 const FIG01: &str = include_str!("../../../../scenes/fig01_texture_gradient.toml");
 const FIG02: &str = include_str!("../../../../scenes/fig02_mapping.toml");
@@ -85,9 +85,11 @@ pub const FIG19_POLE: Figure = Figure {
     name: "sphere_pole",
     section: "4",
     title: "Very fine structures at the pole of the sphere yield artifacts",
-    caption: "A fine checkerboard on a uv sphere seen from above its pole: left, the nearest \
-              texel, which aliases into moire where a pixel covers many texels; right, \
-              trilinear mip-mapping with the renderer's exact footprints.",
+    caption: "A fine checkerboard on a uv sphere seen from above its pole, with every \
+              real-time filter: nearest (moire where a pixel covers many texels), \
+              trilinear mip-mapping (blurred where the footprint is long and thin, \
+              towards the pole and the rim), aniso (probes along the footprint), ewa \
+              (elliptical weighted average) and sat (summed-area table box).",
     render: pole,
 };
 
@@ -154,22 +156,14 @@ fn affine() -> texkit::Result<Image<Rgba>> {
 }
 
 fn pole() -> texkit::Result<Image<Rgba>> {
-    let n = with_filter(scene(FIG19)?, Filter::Nearest);
-    let t = with_filter(scene(FIG19)?, Filter::Trilinear);
-    row(&[
-        render(&n, Aov::Color, &|_, _| {})?,
-        render(&t, Aov::Color, &|_, _| {})?,
-    ])
-}
-
-/// A one-pixel line from a to b (pixel coordinates), clipped to the image.
-fn draw_line(img: &mut Image<Rgba>, a: Vec2, b: Vec2, c: Rgba) {
-    let steps = (b - a).abs().max_element().ceil().max(1.0) as u32;
-    for k in 0..=steps {
-        let p = a + (b - a) * (k as f32 / steps as f32);
-        let (x, y) = (p.x.floor(), p.y.floor());
-        if x >= 0.0 && y >= 0.0 && (x as u32) < img.width() && (y as u32) < img.height() {
-            img.set(x as u32, y as u32, c);
-        }
-    }
+    let s = scene(FIG19)?;
+    let panels = [
+        Filter::Nearest,
+        Filter::Trilinear,
+        Filter::Aniso,
+        Filter::Ewa,
+        Filter::Sat,
+    ]
+    .map(|f| render(&with_filter(s.clone(), f), Aov::Color, &|_, _| {}));
+    row(&panels.into_iter().collect::<texkit::Result<Vec<_>>>()?)
 }

@@ -4,6 +4,7 @@
 mod antialias;
 mod mapping;
 
+use texkit::glam::Vec2;
 use texkit::{Image, Rgba};
 
 /// One figure of the seed.
@@ -38,9 +39,14 @@ pub static FIGURES: &[Figure] = &[
     mapping::FIG07_PYRAMID,
     mapping::FIG18_AFFINE,
     mapping::FIG19_POLE,
+    antialias::FIG20_FOOTPRINT,
+    antialias::FIG21_CONVOLUTION,
     antialias::FIG22_PYRAMID,
     antialias::FIG23_STORAGE,
+    antialias::FIG24_DIAGONALS,
     antialias::FIG25_UPSAMPLING,
+    antialias::FIG26_SAT,
+    antialias::FIG27_SAT_ACCESS,
 ];
 
 /// The gallery page: every figure with its caption.
@@ -93,4 +99,56 @@ pub fn row(panels: &[Image<Rgba>]) -> texkit::Result<Image<Rgba>> {
         x += p.width() + GAP;
     }
     Ok(out)
+}
+
+/// A one-pixel line from a to b (pixel coordinates), clipped to the image.
+pub fn draw_line(img: &mut Image<Rgba>, a: Vec2, b: Vec2, c: Rgba) {
+    let steps = (b - a).abs().max_element().ceil().clamp(1.0, 1e5) as u32;
+    for k in 0..=steps {
+        let p = a + (b - a) * (k as f32 / steps as f32);
+        let (x, y) = (p.x.floor(), p.y.floor());
+        if x >= 0.0 && y >= 0.0 && (x as u32) < img.width() && (y as u32) < img.height() {
+            img.set(x as u32, y as u32, c);
+        }
+    }
+}
+
+/// A closed polygon through `points`.
+pub fn draw_polygon(img: &mut Image<Rgba>, points: &[Vec2], c: Rgba) {
+    for (k, &a) in points.iter().enumerate() {
+        draw_line(img, a, points[(k + 1) % points.len()], c);
+    }
+}
+
+/// The ellipse centre + a cos t + b sin t.
+pub fn draw_ellipse(img: &mut Image<Rgba>, centre: Vec2, a: Vec2, b: Vec2, c: Rgba) {
+    let points: Vec<Vec2> = (0..96)
+        .map(|k| {
+            let t = k as f32 / 96.0 * std::f32::consts::TAU;
+            centre + a * t.cos() + b * t.sin()
+        })
+        .collect();
+    draw_polygon(img, &points, c);
+}
+
+/// A filled square of side 2 r + 1 around p.
+pub fn draw_dot(img: &mut Image<Rgba>, p: Vec2, r: i32, c: Rgba) {
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let (x, y) = (
+                p.x.floor() as i64 + i64::from(dx),
+                p.y.floor() as i64 + i64::from(dy),
+            );
+            if x >= 0 && y >= 0 && x < i64::from(img.width()) && y < i64::from(img.height()) {
+                img.set(x as u32, y as u32, c);
+            }
+        }
+    }
+}
+
+/// `img` magnified `k` times (nearest), so small textures read as texels.
+pub fn magnify(img: &Image<Rgba>, k: u32) -> texkit::Result<Image<Rgba>> {
+    Image::from_fn(img.width() * k, img.height() * k, |x, y| {
+        img.get(x / k, y / k)
+    })
 }
