@@ -32,9 +32,12 @@ pub struct Args {
     /// Where to write the colours (CSV; default: standard output).
     #[arg(long, short)]
     output: Option<PathBuf>,
-    /// nearest, bilinear or trilinear.
+    /// nearest, bilinear, trilinear, aniso, ewa, sat or convolve.
     #[arg(long, default_value = "trilinear", value_parser = library::<Filter>)]
     filter: Filter,
+    /// The largest footprint axis ratio aniso and ewa follow (1 to 64).
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u16).range(1..=64))]
+    max_aniso: u16,
     /// repeat, clamp, mirror or border (transparent black).
     #[arg(long, default_value = "repeat", value_parser = library::<WrapMode>)]
     wrap: WrapMode,
@@ -63,8 +66,11 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         ColorSpace::Srgb
     };
-    let tex = Texture2D::load(&a.texture, space, MipFilter::Box, a.wrap)?
-        .with_filter(FilterOptions::new(a.filter).with_lod(a.lod));
+    let tex = Texture2D::load(&a.texture, space, MipFilter::Box, a.wrap)?.with_filter(
+        FilterOptions::new(a.filter)
+            .with_lod(a.lod)
+            .with_max_aniso(a.max_aniso),
+    );
     let mut out = vec![Rgba::TRANSPARENT; coords.len()];
     tex.sample_many(&coords, &mut out)?;
     let mut csv = String::with_capacity(out.len() * 40 + 8);
