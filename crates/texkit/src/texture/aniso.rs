@@ -42,7 +42,7 @@ pub(crate) fn aniso<T: Texel>(
     if !(e.major.is_finite() && e.minor.is_finite()) {
         return trilinear_at(levels, uv, f32::INFINITY, s);
     }
-    let d = e.minor.log2();
+    let d = super::filter::log2(e.minor);
     let n = probe_count(e.ratio());
     if n == 1 {
         return trilinear_at(levels, uv, d, s);

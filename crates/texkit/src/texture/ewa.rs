@@ -78,7 +78,7 @@ pub(crate) fn ewa<T: Texel>(
         return trilinear_at(levels, uv, f32::INFINITY, s);
     }
     let last = levels.len() - 1;
-    let d = e.minor.log2().max(0.0);
+    let d = super::filter::log2(e.minor).max(0.0);
     let mut k = (d as usize).min(last);
     let mut t = if k == last { 0.0 } else { d - k as f32 };
     // Coarser levels until the footprint's bounding box fits the cap.

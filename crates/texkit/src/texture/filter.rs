@@ -112,7 +112,44 @@ pub fn level_of_detail(dx: Vec2, dy: Vec2, size: Vec2, rule: LodRule) -> f32 {
         LodRule::Axis => a.length_squared().max(b.length_squared()),
         LodRule::Diagonal => (a + b).length_squared().max((a - b).length_squared()),
     };
-    0.5 * len2.log2()
+    0.5 * log2(len2)
+}
+
+/// log2 for the level of detail, without libm's call (which the batch
+/// kernels would make once a lane): the exponent, plus log2 of the
+/// mantissa m in [sqrt(1/2), sqrt(2)) from the series of
+/// 2 atanh((m - 1) / (m + 1)) / ln 2 to the ninth power (error below 1e-7
+/// of the f32 result). Exact powers of two give exact integers; zero gives
+/// -infinity, infinity infinity and NaN or negative input NaN.
+#[inline(always)]
+#[must_use]
+pub fn log2(x: f32) -> f32 {
+    if !(x > 0.0 && x.is_finite()) {
+        return if x == 0.0 {
+            f32::NEG_INFINITY
+        } else if x == f32::INFINITY {
+            x
+        } else {
+            f32::NAN
+        };
+    }
+    // Subnormals: scale into the normal range first.
+    let (x, bias) = if x < f32::MIN_POSITIVE {
+        (x * (1u64 << 32) as f32, 32)
+    } else {
+        (x, 0)
+    };
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 127 - bias;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    if m > std::f32::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let series = s * (2.0 + s2 * (2.0 / 3.0 + s2 * (2.0 / 5.0 + s2 * (2.0 / 7.0 + s2 * (2.0 / 9.0)))));
+    e as f32 + series * std::f32::consts::LOG2_E
 }
 
 /// A filter and the settings that go with it. Parsed from and printed as
@@ -248,6 +285,28 @@ mod tests {
             level_of_detail(Vec2::ZERO, Vec2::ZERO, size, LodRule::Axis),
             f32::NEG_INFINITY
         );
+    }
+
+    #[test]
+    fn log2_matches_the_exact_logarithm() {
+        let mut x = 1e-44f32;
+        while x < 3e38 {
+            let exact = f64::from(x).log2();
+            let got = f64::from(log2(x));
+            assert!((got - exact).abs() <= 2e-7 * exact.abs().max(1.0), "log2({x}) = {got}, not {exact}");
+            x *= 1.37;
+        }
+        for k in -149i32..128 {
+            let p = if k < -126 {
+                f32::from_bits(1 << (k + 149))
+            } else {
+                f32::from_bits(((k + 127) as u32) << 23)
+            };
+            assert_eq!(log2(p), k as f32);
+        }
+        assert_eq!(log2(0.0), f32::NEG_INFINITY);
+        assert_eq!(log2(f32::INFINITY), f32::INFINITY);
+        assert!(log2(-1.0).is_nan() && log2(f32::NAN).is_nan());
     }
 
     #[test]
