@@ -18,6 +18,7 @@ use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::{Image, Limits};
 use crate::names::names;
+use crate::procedural::solid::Solid;
 use crate::raster::clip::{clip_triangle, ClipVertex};
 use crate::raster::interp::{affine_planes, perspective_planes, with_derivatives, Planes};
 use crate::raster::scanline::{ScanTriangle, MAX_COORD};
@@ -492,7 +493,44 @@ fn render_tile(
         _ => Rgba::TRANSPARENT,
     };
     let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
-    let colours = shade(scene, view, to_object, &frags, aov);
+    let mut colours = shade(scene, view, to_object, &frags, aov);
+    // Cut-outs: where a fragment falls in a hole, the surface behind it.
+    if has_holes(scene) {
+        for (f, c) in frags.iter().zip(colours.iter_mut()) {
+            if !is_hole(scene, to_object, f) {
+                continue;
+            }
+            let k = f.pixel as i64;
+            let (row, col) = (k / sw, k % sw);
+            let (i, j) = (sx0 + col, sy0 + row);
+            let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
+            let mut cut = depth[k as usize];
+            *c = background;
+            for _ in 0..MAX_LAYERS {
+                // The nearest surface behind the cut one at this sub-pixel.
+                let next = bin
+                    .iter()
+                    .map(|&t| &triangles[t as usize])
+                    .filter(|t| {
+                        (t.scan.rows.0..=t.scan.rows.1).contains(&j) && {
+                            let (a, b) = t.scan.span(j);
+                            (a..=b).contains(&i)
+                        }
+                    })
+                    .map(|t| (t.planes.depth.at(x, y), t))
+                    .filter(|&(q, _)| q < cut)
+                    .max_by(|a, b| a.0.total_cmp(&b.0));
+                let Some((q, t)) = next else { break };
+                let mut g = fragment(k as usize, t, x, y, f.weight);
+                g.depth = (1.0 / q) as f32;
+                if !is_hole(scene, to_object, &g) {
+                    *c = shade(scene, view, to_object, std::slice::from_ref(&g), aov)[0];
+                    break;
+                }
+                cut = q;
+            }
+        }
+    }
     for (f, c) in frags.iter().zip(colours) {
         samples[f.pixel as usize] += c.to_vec4() * f.weight;
     }
@@ -520,6 +558,29 @@ fn render_tile(
         }
     }
     tile
+}
+
+/// Surfaces a sub-pixel looks through at most, holes after holes.
+const MAX_LAYERS: usize = 8;
+
+/// Whether any material cuts holes (a solid texture with `holes`).
+fn has_holes(scene: &Scene) -> bool {
+    scene
+        .materials
+        .iter()
+        .any(|m| matches!(m.base_color, BaseColor::Solid(Solid::Bombing(b)) if b.holes))
+}
+
+/// Whether fragment `f` falls in a hole of its material.
+fn is_hole(scene: &Scene, to_object: &[Mat4], f: &Fragment) -> bool {
+    match scene.materials[f.material as usize].base_color {
+        BaseColor::Solid(s @ Solid::Bombing(b)) if b.holes => {
+            s.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
+                .w
+                == 0.0
+        }
+        _ => false,
+    }
 }
 
 /// Texture samples a side for a reference fragment: enough for about one
@@ -611,9 +672,9 @@ fn shade(
             let b = match m.base_color {
                 BaseColor::Constant(c) => c.extend(1.0),
                 BaseColor::Texture(_) => b,
-                BaseColor::Solid(solid) => solid
-                    .eval(to_object[f.object as usize].transform_point3(f.position))
-                    .extend(1.0),
+                BaseColor::Solid(solid) => {
+                    solid.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
+                }
             } * m.tint.extend(1.0);
             let c = light(m, b.truncate(), f, view.origin.as_vec3(), &scene.lights);
             // Composite over the background by the texture's alpha.

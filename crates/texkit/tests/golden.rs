@@ -86,6 +86,10 @@ fn gallery_scenes_match_their_golden_images() {
             scene(include_str!("../../../scenes/fig06_patch.toml")),
         ),
         (
+            "fig08_bombing",
+            scene(include_str!("../../../scenes/fig08_bombing.toml")),
+        ),
+        (
             "fig07_pyramid",
             scene(include_str!("../../../scenes/fig07_pyramid.toml")),
         ),

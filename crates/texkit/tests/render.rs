@@ -203,6 +203,21 @@ fn bad_scenes_are_clear_errors() {
     assert!(e.contains("fov_y"), "{e}");
     let e = err(&W1.replace("[-4000, 0, -1], [4000", "[-4000, 0, nan], [4000"));
     assert!(e.contains("NaN"), "{e}");
+    let bombing = |params: &str| {
+        W1.replace(
+            "base_color = [1, 1, 1]",
+            &format!("base_color = {{ solid = \"bombing\", {params} }}"),
+        )
+    };
+    Scene::from_toml(&bombing("cell = 2, holes = true"), Path::new(".")).unwrap();
+    let e = err(&bombing("density = 1.5"));
+    assert!(e.contains("density") && e.contains("0 to 1"), "{e}");
+    let e = err(&bombing("min_radius = 0.6, max_radius = 0.5"));
+    assert!(e.contains("min_radius <= max_radius"), "{e}");
+    let e = err(&bombing("radius = 1"));
+    assert!(e.contains("radius"), "{e}");
+    let e = err(&bombing("cell = 0"));
+    assert!(e.contains("cell"), "{e}");
     let mut s = w1(Interp::Perspective);
     s.output.spp = 1000;
     assert!(render(&s, Aov::Color, &|_, _| {})
@@ -298,4 +313,72 @@ fn probe_sees_what_the_renderer_draws() {
         }
     }
     assert!(probes.iter().any(Option::is_none) && probes.iter().any(Option::is_some));
+}
+
+#[test]
+fn holes_of_a_bombing_texture_show_the_surface_behind() {
+    let text = r#"
+[output]
+width = 64
+height = 64
+background = [0, 0, 1]
+[camera]
+position = [0, 0, 3]
+look_at = [0, 0, 0]
+fov_y = 40
+[[materials]]
+name = "cheese"
+base_color = { solid = "bombing", cell = 0.5, density = 1, min_radius = 0.3, max_radius = 0.4, holes = true, base = [1, 1, 0] }
+[[materials]]
+name = "red"
+base_color = [1, 0, 0]
+[[objects]]
+type = "quad"
+material = "cheese"
+positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+[[objects]]
+type = "quad"
+material = "red"
+positions = [[-3, -3, -1], [3, -3, -1], [3, 3, -1], [-3, 3, -1]]
+"#;
+    let s = Scene::from_toml(text, Path::new(".")).unwrap();
+    let img = render(&s, Aov::Color, &|_, _| {}).unwrap();
+    let texkit::procedural::solid::Solid::Bombing(b) = (match s.materials[0].base_color {
+        texkit::scene::BaseColor::Solid(x) => x,
+        _ => unreachable!(),
+    }) else {
+        unreachable!()
+    };
+    let probes: Vec<(u32, u32)> = (4..60)
+        .step_by(3)
+        .flat_map(|j| (4..60).step_by(3).map(move |i| (i, j)))
+        .collect();
+    let (mut holes, mut solid) = (0, 0);
+    for &(i, j) in &probes {
+        // Where the pixel's ray meets the front quad (z = 0).
+        let v = s.camera.view(64, 64).unwrap();
+        let d = v.ray(f64::from(i) + 0.5, f64::from(j) + 0.5);
+        let t = -v.origin.z / d.z;
+        let p = v.origin + d * t;
+        if p.x.abs() > 0.98 || p.y.abs() > 0.98 {
+            continue;
+        }
+        let c = img.get(i, j);
+        if b.containing(p).is_some() {
+            holes += 1;
+            assert_eq!(
+                (c.r, c.g, c.b),
+                (1.0, 0.0, 0.0),
+                "pixel {i}, {j} in a hole shows the red quad"
+            );
+        } else {
+            solid += 1;
+            assert_eq!(
+                (c.r, c.g, c.b),
+                (1.0, 1.0, 0.0),
+                "pixel {i}, {j} shows the cheese"
+            );
+        }
+    }
+    assert!(holes > 20 && solid > 20, "{holes} holes, {solid} solid");
 }

@@ -13,6 +13,7 @@ const FIG02: &str = include_str!("../../../../scenes/fig02_mapping.toml");
 const FIG05: &str = include_str!("../../../../scenes/fig05_triangle.toml");
 const FIG06: &str = include_str!("../../../../scenes/fig06_patch.toml");
 const FIG07: &str = include_str!("../../../../scenes/fig07_pyramid.toml");
+const FIG08: &str = include_str!("../../../../scenes/fig08_bombing.toml");
 const FIG18: &str = include_str!("../../../../scenes/fig18_affine_perspective.toml");
 const FIG19: &str = include_str!("../../../../scenes/fig19_sphere_pole.toml");
 
@@ -67,6 +68,18 @@ pub const FIG07_PYRAMID: Figure = Figure {
               object space: bands of x^2 + y^2 in light brown, dark brown and yellow, z \
               arbitrary, with a little Perlin noise added to the radius (Peachey).",
     render: || one(FIG07),
+};
+
+pub const FIG08_BOMBING: Figure = Figure {
+    number: 8,
+    name: "bombing",
+    section: "2.2",
+    title: "Bombing",
+    caption: "A solid texture of spheres with random size and location (one chance per cubic \
+              cell, drawn from a hash of the cell and a seed): cut out of a cube they give the \
+              seed's Swiss cheese, the holes showing the far faces cut the same way; on the \
+              sphere they keep their colours.",
+    render: || one(FIG08),
 };
 
 pub const FIG18_AFFINE: Figure = Figure {

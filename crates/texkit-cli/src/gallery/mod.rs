@@ -37,6 +37,7 @@ pub static FIGURES: &[Figure] = &[
     mapping::FIG05_TRIANGLE,
     mapping::FIG06_PATCH,
     mapping::FIG07_PYRAMID,
+    mapping::FIG08_BOMBING,
     mapping::FIG18_AFFINE,
     mapping::FIG19_POLE,
     antialias::FIG20_FOOTPRINT,

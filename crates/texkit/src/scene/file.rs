@@ -34,6 +34,8 @@
 //! base_color = "bricks"         # a texture name, [r, g, b] (linear), or a solid texture:
 //! # base_color = { solid = "wood", ring_width = 1, axis = "z", noise = 0, frequency = 1 }
 //! # base_color = { solid = "marble", frequency = 4, turbulence = 4, colors = [[..], [..]] }
+//! # base_color = { solid = "bombing", cell = 1, density = 0.6, min_radius = 0.2, max_radius = 0.5,
+//! #                seed = 0, holes = false, base = [r, g, b], colors = [[..], [..], [..]] }
 //! lighting = "lambert"          # unlit, lambert, phong
 //! specular = [0.04, 0.04, 0.04] # phong
 //! shininess = 32                # phong
@@ -147,13 +149,29 @@ struct FileSolid {
     noise: Option<f32>,
     frequency: Option<f32>,
     turbulence: Option<f32>,
+    cell: Option<f32>,
+    density: Option<f32>,
+    min_radius: Option<f32>,
+    max_radius: Option<f32>,
+    seed: Option<u32>,
+    holes: Option<bool>,
+    base: Option<V3>,
 }
 
-const SOLIDS: [&str; 2] = ["wood", "marble"];
+const SOLIDS: [&str; 3] = ["wood", "marble", "bombing"];
 
 fn solid(s: &FileSolid) -> Result<crate::procedural::solid::Solid> {
-    use crate::procedural::solid::Solid;
-    let nums = [s.ring_width, s.noise, s.frequency, s.turbulence];
+    use crate::procedural::solid::{Bombing, Solid};
+    let nums = [
+        s.ring_width,
+        s.noise,
+        s.frequency,
+        s.turbulence,
+        s.cell,
+        s.density,
+        s.min_radius,
+        s.max_radius,
+    ];
     if nums.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Error::invalid(
             "solid texture",
@@ -162,6 +180,9 @@ fn solid(s: &FileSolid) -> Result<crate::procedural::solid::Solid> {
     }
     if let Some(c) = &s.colors {
         finite("solid texture colors", &c.concat())?;
+    }
+    if let Some(b) = &s.base {
+        finite("solid texture base", b)?;
     }
     let colors = |n: usize| -> Result<Option<Vec<Vec3>>> {
         match &s.colors {
@@ -177,6 +198,7 @@ fn solid(s: &FileSolid) -> Result<crate::procedural::solid::Solid> {
     let mut solid = match s.solid.as_str() {
         "wood" => Solid::wood(),
         "marble" => Solid::marble(),
+        "bombing" => Solid::Bombing(Bombing::default()),
         other => return Err(Error::unknown("solid texture", other, &SOLIDS)),
     };
     match &mut solid {
@@ -216,6 +238,39 @@ fn solid(s: &FileSolid) -> Result<crate::procedural::solid::Solid> {
             }
             *frequency = s.frequency.unwrap_or(*frequency);
             *turbulence = s.turbulence.unwrap_or(*turbulence);
+        }
+        Solid::Bombing(b) => {
+            if let Some(v) = colors(3)? {
+                b.colors = [v[0], v[1], v[2]];
+            }
+            b.cell = s.cell.unwrap_or(b.cell);
+            b.density = s.density.unwrap_or(b.density);
+            b.min_radius = s.min_radius.unwrap_or(b.min_radius);
+            b.max_radius = s.max_radius.unwrap_or(b.max_radius);
+            b.seed = s.seed.unwrap_or(b.seed);
+            b.holes = s.holes.unwrap_or(b.holes);
+            b.base = s.base.map_or(b.base, v3);
+            if b.cell <= 0.0 {
+                return Err(Error::invalid(
+                    "cell",
+                    format!("{}; expected a positive number", b.cell),
+                ));
+            }
+            if !(0.0..=1.0).contains(&b.density) {
+                return Err(Error::invalid(
+                    "density",
+                    format!("{}; expected 0 to 1", b.density),
+                ));
+            }
+            if !(0.0 <= b.min_radius && b.min_radius <= b.max_radius && b.max_radius <= 1.0) {
+                return Err(Error::invalid(
+                    "radius",
+                    format!(
+                        "min_radius {} and max_radius {}; expected 0 <= min_radius <= max_radius <= 1 (cells)",
+                        b.min_radius, b.max_radius
+                    ),
+                ));
+            }
         }
     }
     Ok(solid)

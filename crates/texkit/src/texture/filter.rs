@@ -148,7 +148,8 @@ pub fn log2(x: f32) -> f32 {
     }
     let s = (m - 1.0) / (m + 1.0);
     let s2 = s * s;
-    let series = s * (2.0 + s2 * (2.0 / 3.0 + s2 * (2.0 / 5.0 + s2 * (2.0 / 7.0 + s2 * (2.0 / 9.0)))));
+    let series =
+        s * (2.0 + s2 * (2.0 / 3.0 + s2 * (2.0 / 5.0 + s2 * (2.0 / 7.0 + s2 * (2.0 / 9.0)))));
     e as f32 + series * std::f32::consts::LOG2_E
 }
 
@@ -293,7 +294,10 @@ mod tests {
         while x < 3e38 {
             let exact = f64::from(x).log2();
             let got = f64::from(log2(x));
-            assert!((got - exact).abs() <= 2e-7 * exact.abs().max(1.0), "log2({x}) = {got}, not {exact}");
+            assert!(
+                (got - exact).abs() <= 2e-7 * exact.abs().max(1.0),
+                "log2({x}) = {got}, not {exact}"
+            );
             x *= 1.37;
         }
         for k in -149i32..128 {
