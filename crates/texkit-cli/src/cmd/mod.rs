@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod gallery;
 pub mod mipmap;
+pub mod noise;
 pub mod render;
 pub mod sample;
 pub mod warp;

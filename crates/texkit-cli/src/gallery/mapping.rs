@@ -13,6 +13,7 @@ const FIG02: &str = include_str!("../../../../scenes/fig02_mapping.toml");
 const FIG05: &str = include_str!("../../../../scenes/fig05_triangle.toml");
 const FIG06: &str = include_str!("../../../../scenes/fig06_patch.toml");
 const FIG07: &str = include_str!("../../../../scenes/fig07_pyramid.toml");
+const FIG07_MARBLE: &str = include_str!("../../../../scenes/fig07_marble.toml");
 const FIG08: &str = include_str!("../../../../scenes/fig08_bombing.toml");
 const FIG18: &str = include_str!("../../../../scenes/fig18_affine_perspective.toml");
 const FIG19: &str = include_str!("../../../../scenes/fig19_sphere_pole.toml");
@@ -68,6 +69,29 @@ pub const FIG07_PYRAMID: Figure = Figure {
               object space: bands of x^2 + y^2 in light brown, dark brown and yellow, z \
               arbitrary, with a little Perlin noise added to the radius (Peachey).",
     render: || one(FIG07),
+};
+
+pub const FIG07_MARBLE_SPHERE: Figure = Figure {
+    number: 7,
+    name: "marble_sphere",
+    section: "2.2",
+    title: "Companion to Figure 7: a marble sphere",
+    caption: "Perlin's marble, (1 + sin(10 x + 4 turbulence(p))) / 2 through a two-colour ramp, \
+              a solid texture evaluated at each visible point in object space, Blinn-Phong lit.",
+    render: || one(FIG07_MARBLE),
+};
+
+pub const FIG07_NOISE: Figure = Figure {
+    number: 7,
+    name: "noise_turbulence",
+    section: "2.2",
+    title: "Companion to Figure 7: noise, fBm and turbulence",
+    caption: "Slices z = 0.5 of the functions the solid textures are built from, 8 units \
+              across 192 pixels: Perlin's improved noise, fractional Brownian motion \
+              (lacunarity 2, gain 1/2), turbulence (the sum of |noise(2^i p)| / 2^i) and the \
+              marble stripes sin(3 x + 4 turbulence) it disturbs. Four octaves: a fifth \
+              would put more than half a cycle in a pixel and alias.",
+    render: noise_panel,
 };
 
 pub const FIG08_BOMBING: Figure = Figure {
@@ -179,4 +203,25 @@ fn pole() -> texkit::Result<Image<Rgba>> {
     ]
     .map(|f| render(&with_filter(s.clone(), f), Aov::Color, &|_, _| {}));
     row(&panels.into_iter().collect::<texkit::Result<Vec<_>>>()?)
+}
+
+fn noise_panel() -> texkit::Result<Image<Rgba>> {
+    use texkit::glam::DVec3;
+    use texkit::procedural::noise::{fbm, turbulence, Noise};
+    const SIZE: u32 = 192;
+    let n = Noise::improved();
+    let slice = |f: &dyn Fn(DVec3) -> f64| {
+        Image::from_fn(SIZE, SIZE, |x, y| {
+            let p = DVec3::new(f64::from(x), f64::from(y), 0.0) * (8.0 / f64::from(SIZE))
+                + DVec3::new(0.0, 0.0, 0.5);
+            let v = f(p).clamp(0.0, 1.0) as f32;
+            Rgba::new(v, v, v, 1.0)
+        })
+    };
+    row(&[
+        slice(&|p| 0.5 + 0.5 * n.value(p))?,
+        slice(&|p| 0.5 + 0.5 * fbm(&n, p, 4, 2.0, 0.5))?,
+        slice(&|p| turbulence(&n, p, 4))?,
+        slice(&|p| 0.5 + 0.5 * (3.0 * p.x + 4.0 * turbulence(&n, p, 4)).sin())?,
+    ])
 }

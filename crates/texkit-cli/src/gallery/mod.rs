@@ -37,6 +37,8 @@ pub static FIGURES: &[Figure] = &[
     mapping::FIG05_TRIANGLE,
     mapping::FIG06_PATCH,
     mapping::FIG07_PYRAMID,
+    mapping::FIG07_MARBLE_SPHERE,
+    mapping::FIG07_NOISE,
     mapping::FIG08_BOMBING,
     mapping::FIG18_AFFINE,
     mapping::FIG19_POLE,

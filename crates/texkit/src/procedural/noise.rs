@@ -362,9 +362,74 @@ pub fn turbulence(noise: &Noise, p: DVec3, octaves: u32) -> f64 {
     sum
 }
 
+/// [`fbm`] and its analytic gradient.
+#[must_use]
+pub fn fbm_with_gradient(
+    noise: &Noise,
+    p: DVec3,
+    octaves: u32,
+    lacunarity: f64,
+    gain: f64,
+) -> (f64, DVec3) {
+    let (mut sum, mut grad, mut amp, mut freq) = (0.0, DVec3::ZERO, 1.0, 1.0);
+    for _ in 0..octaves.min(32) {
+        let (v, g) = noise.sample_with_gradient(p * freq);
+        sum += amp * v;
+        grad += g * (amp * freq);
+        amp *= gain;
+        freq *= lacunarity;
+    }
+    (sum, grad)
+}
+
+/// [`turbulence`] and its gradient (where no octave is exactly 0, the
+/// kinks of |noise|; there the one-sided sign +1 is taken).
+#[must_use]
+pub fn turbulence_with_gradient(noise: &Noise, p: DVec3, octaves: u32) -> (f64, DVec3) {
+    let (mut sum, mut grad, mut scale) = (0.0, DVec3::ZERO, 1.0);
+    for _ in 0..octaves.min(32) {
+        let (v, g) = noise.sample_with_gradient(p * scale);
+        sum += v.abs() / scale;
+        grad += if v < 0.0 { -g } else { g };
+        scale *= 2.0;
+    }
+    (sum, grad)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fractal_gradients_match_finite_differences() {
+        let n = Noise::improved();
+        for k in 0..40 {
+            let p = DVec3::new(
+                k as f64 * 0.731 - 9.0,
+                k as f64 * 0.377 + 0.1,
+                3.3 - k as f64 * 0.211,
+            );
+            let (v, g) = fbm_with_gradient(&n, p, 5, 2.0, 0.5);
+            assert_eq!(v, fbm(&n, p, 5, 2.0, 0.5));
+            let (t, tg) = turbulence_with_gradient(&n, p, 4);
+            assert_eq!(t, turbulence(&n, p, 4));
+            let h = 1e-6;
+            for axis in 0..3 {
+                let mut e = DVec3::ZERO;
+                e[axis] = h;
+                let fd = (fbm(&n, p + e, 5, 2.0, 0.5) - fbm(&n, p - e, 5, 2.0, 0.5)) / (2.0 * h);
+                assert!(
+                    (fd - g[axis]).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "fbm d{axis}"
+                );
+                let fd = (turbulence(&n, p + e, 4) - turbulence(&n, p - e, 4)) / (2.0 * h);
+                assert!(
+                    (fd - tg[axis]).abs() < 1e-4 * (1.0 + fd.abs()),
+                    "turbulence d{axis} at {p}"
+                );
+            }
+        }
+    }
 
     #[test]
     // 3.14 is the reference's input, not an approximation of pi.

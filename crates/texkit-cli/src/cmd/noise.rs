@@ -1,0 +1,134 @@
+//! `texkit noise`: evaluate Perlin noise at points read from a CSV file.
+
+use std::fmt::Write as _;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use texkit::glam::DVec3;
+use texkit::procedural::noise::{fbm_with_gradient, turbulence_with_gradient, Noise};
+
+/// Which noise to evaluate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Kind {
+    /// Perlin's 1985 gradient noise (cubic fade, 256 random unit gradients).
+    Perlin1985,
+    /// Perlin's 2002 improved noise (his reference permutation by default).
+    Improved,
+    /// Fractional Brownian motion of improved noise (lacunarity 2, gain 1/2).
+    Fbm,
+    /// Perlin's turbulence: the sum of |noise(2^i p)| / 2^i.
+    Turbulence,
+}
+
+/// Evaluate noise at the points of a CSV file (f64).
+///
+/// The input has the header `x,y,z` and one point a row; the output has
+/// the header `value` (with --gradient `value,dx,dy,dz`), one row per input
+/// row, in order. With the default seed, `improved` (and fbm and
+/// turbulence, built on it) uses Perlin's reference permutation, so
+/// `improved` at (3.14, 42, 7) is 0.13691995878400012. A malformed row is
+/// an error naming its line; nothing is written then.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The noise.
+    #[arg(long, value_enum, default_value = "improved")]
+    kind: Kind,
+    /// Permutation seed (default: Perlin's reference permutation; for
+    /// perlin1985, seed 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Octaves of fbm and turbulence (1 to 32).
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=32))]
+    octaves: u32,
+    /// Also write the analytic gradient.
+    #[arg(long)]
+    gradient: bool,
+    /// The points (CSV; `-` reads standard input).
+    #[arg(long, short)]
+    input: PathBuf,
+    /// Where to write the values (CSV; default: standard output).
+    #[arg(long, short)]
+    output: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let mut text = String::new();
+    if a.input == Path::new("-") {
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .context("cannot read standard input")?;
+    } else {
+        text = std::fs::read_to_string(&a.input)
+            .with_context(|| format!("cannot read {}", a.input.display()))?;
+    }
+    let points = parse(&text, &a.input.display().to_string())?;
+    let noise = match (a.kind, a.seed) {
+        (Kind::Perlin1985, seed) => Noise::classic(seed.unwrap_or(0)),
+        (_, None) => Noise::improved(),
+        (_, Some(seed)) => Noise::seeded(seed),
+    };
+    let mut csv = String::with_capacity(points.len() * 64 + 16);
+    csv.push_str(if a.gradient {
+        "value,dx,dy,dz\n"
+    } else {
+        "value\n"
+    });
+    for p in points {
+        let (v, g) = match a.kind {
+            Kind::Perlin1985 | Kind::Improved => noise.sample_with_gradient(p),
+            Kind::Fbm => fbm_with_gradient(&noise, p, a.octaves, 2.0, 0.5),
+            Kind::Turbulence => turbulence_with_gradient(&noise, p, a.octaves),
+        };
+        if a.gradient {
+            writeln!(csv, "{v},{},{},{}", g.x, g.y, g.z)
+        } else {
+            writeln!(csv, "{v}")
+        }
+        .expect("writing to a String");
+    }
+    match &a.output {
+        Some(path) => texkit::image::write_bytes_atomically(path, csv.as_bytes())?,
+        None => {
+            use std::io::Write;
+            std::io::stdout()
+                .lock()
+                .write_all(csv.as_bytes())
+                .context("cannot write standard output")?;
+        }
+    }
+    Ok(())
+}
+
+/// Parses `x,y,z` rows; errors name the file and line.
+fn parse(text: &str, name: &str) -> Result<Vec<DVec3>> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty());
+    let Some((hline, header)) = lines.next() else {
+        bail!("{name}: empty file; expected the header x,y,z");
+    };
+    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
+    if columns != ["x", "y", "z"] {
+        bail!("{name}:{hline}: header '{header}'; expected x,y,z");
+    }
+    let mut points = Vec::new();
+    for (line, row) in lines {
+        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+        if fields.len() != 3 {
+            bail!("{name}:{line}: {} values; expected 3 (x,y,z)", fields.len());
+        }
+        let mut p = [0f64; 3];
+        for (v, f) in p.iter_mut().zip(&fields) {
+            *v = f
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .with_context(|| format!("{name}:{line}: '{f}' is not a finite number"))?;
+        }
+        points.push(DVec3::from(p));
+    }
+    Ok(points)
+}
