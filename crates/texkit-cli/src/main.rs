@@ -20,6 +20,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    Bake(cmd::bake::Args),
     Compare(cmd::compare::Args),
     Gallery(cmd::gallery::Args),
     Mipmap(cmd::mipmap::Args),
@@ -41,6 +42,7 @@ fn main() -> std::process::ExitCode {
         }
     }
     let result = match cli.command {
+        Command::Bake(a) => cmd::bake::run(a),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Gallery(a) => cmd::gallery::run(a),
         Command::Mipmap(a) => cmd::mipmap::run(a),

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod bake;
 pub mod compare;
 pub mod gallery;
 pub mod mipmap;

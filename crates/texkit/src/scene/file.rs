@@ -380,6 +380,17 @@ impl Scene {
     }
 }
 
+impl crate::procedural::solid::Solid {
+    /// A solid texture from the TOML keys a scene file's
+    /// `base_color = { solid = ... }` table takes (without the braces),
+    /// e.g. `solid = "wood"` and `ring_width = 0.2` on separate lines.
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let s: FileSolid =
+            toml::from_str(text).map_err(|e| Error::invalid("solid texture", e.to_string()))?;
+        solid(&s)
+    }
+}
+
 fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     let o = &f.output;
     let output = Output {

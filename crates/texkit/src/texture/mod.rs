@@ -15,6 +15,7 @@ pub mod mipmap;
 pub mod sat;
 mod texel;
 pub mod texture2d;
+pub mod volume;
 pub mod wrap;
 
 pub use coord::TexCoord;
