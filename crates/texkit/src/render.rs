@@ -18,6 +18,7 @@ use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::{Image, Limits};
 use crate::names::names;
+use crate::procedural::filtered::Space;
 use crate::procedural::solid::Solid;
 use crate::raster::clip::{clip_triangle, ClipVertex};
 use crate::raster::interp::{affine_planes, perspective_planes, with_derivatives, Planes};
@@ -77,8 +78,8 @@ pub const MAX_REFERENCE_SAMPLES: u32 = 256;
 /// M x M stratified point samples, each a bilinear lookup on level 0, M =
 /// ceil(the sub-pixel footprint's major axis in texels), at most
 /// `max_samples` / N (so at most `max_samples` samples a pixel side).
-/// Solid textures take the most samples. Every texture's filter is
-/// replaced by bilinear.
+/// Solid and procedural textures take the most samples. Every texture's
+/// filter is replaced by bilinear; procedural textures are point sampled.
 pub fn render_reference(
     scene: &Scene,
     max_samples: u32,
@@ -93,6 +94,12 @@ pub fn render_reference(
     let mut s = scene.clone();
     for t in &mut s.textures {
         *t = t.clone().with_filter(crate::texture::Filter::Bilinear);
+    }
+    // Procedural textures are point sampled: the supersampling filters them.
+    for m in &mut s.materials {
+        if let BaseColor::Procedural(p) = &mut m.base_color {
+            p.antialias = false;
+        }
     }
     let inner = (max_samples / s.output.spp.max(1)).max(1);
     render_with(&s, Aov::Color, inner, progress)
@@ -368,6 +375,9 @@ struct Fragment {
     dx: Vec2,
     dy: Vec2,
     position: Vec3,
+    /// World-space position derivatives along x and y (procedural textures).
+    dpdx: Vec3,
+    dpdy: Vec3,
     normal: Vec3,
     depth: f32,
     material: u32,
@@ -426,7 +436,7 @@ fn render_tile(
             aov == Aov::Normal
                 || (aov == Aov::Color
                     && (m.lighting != Lighting::Unlit
-                        || matches!(m.base_color, BaseColor::Solid(_))))
+                        || matches!(m.base_color, BaseColor::Solid(_) | BaseColor::Procedural(_))))
         })
         .collect();
     let fragment = |k: usize, tri: &DrawTriangle, x: f64, y: f64, weight: f32| {
@@ -434,14 +444,21 @@ fn render_tile(
         let r = 1.0 / p.q.at(x, y);
         let (u, dudx, dudy) = with_derivatives(p, 0, x, y, r);
         let (v, dvdx, dvdy) = with_derivatives(p, 1, x, y, r);
-        let (position, normal) = if needs_geometry[tri.material as usize] {
+        let (position, dpdx, dpdy, normal) = if needs_geometry[tri.material as usize] {
             let attr = |a: usize| (p.f[a].at(x, y) * r) as f32;
+            let (px, py, pz) = (
+                with_derivatives(p, 2, x, y, r),
+                with_derivatives(p, 3, x, y, r),
+                with_derivatives(p, 4, x, y, r),
+            );
             (
-                Vec3::new(attr(2), attr(3), attr(4)),
+                Vec3::new(px.0 as f32, py.0 as f32, pz.0 as f32),
+                Vec3::new(px.1 as f32, py.1 as f32, pz.1 as f32),
+                Vec3::new(px.2 as f32, py.2 as f32, pz.2 as f32),
                 Vec3::new(attr(5), attr(6), attr(7)).normalize_or_zero(),
             )
         } else {
-            (Vec3::ZERO, Vec3::ZERO)
+            (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO)
         };
         Fragment {
             pixel: k as u32,
@@ -450,6 +467,8 @@ fn render_tile(
             dx: Vec2::new(dudx as f32, dvdx as f32),
             dy: Vec2::new(dudy as f32, dvdy as f32),
             position,
+            dpdx,
+            dpdy,
             normal,
             depth: (1.0 / depth[k]) as f32,
             material: tri.material,
@@ -588,7 +607,7 @@ fn is_hole(scene: &Scene, to_object: &[Mat4], f: &Fragment) -> bool {
 fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
     match scene.materials[f.material as usize].base_color {
         BaseColor::Constant(_) => 1,
-        BaseColor::Solid(_) => inner,
+        BaseColor::Solid(_) | BaseColor::Procedural(_) => inner,
         BaseColor::Texture(t) => {
             let tex = &scene.textures[t];
             let size = Vec2::new(tex.width() as f32, tex.height() as f32);
@@ -624,7 +643,9 @@ fn shade(
                             let (dx, dy) = TexCoord::new(f.uv, f.dx, f.dy).finite_derivatives();
                             level_of_detail(dx, dy, size, tex.filter().lod).clamp(-32.0, 32.0)
                         }
-                        BaseColor::Constant(_) | BaseColor::Solid(_) => 0.0,
+                        BaseColor::Constant(_) | BaseColor::Solid(_) | BaseColor::Procedural(_) => {
+                            0.0
+                        }
                     };
                     Rgba::new(f.uv.x, f.uv.y, d, 1.0)
                 })
@@ -674,6 +695,18 @@ fn shade(
                 BaseColor::Texture(_) => b,
                 BaseColor::Solid(solid) => {
                     solid.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
+                }
+                BaseColor::Procedural(p) => {
+                    let o = &to_object[f.object as usize];
+                    match p.space {
+                        Space::Object => p.eval(
+                            o.transform_point3(f.position),
+                            o.transform_vector3(f.dpdx),
+                            o.transform_vector3(f.dpdy),
+                        ),
+                        Space::World => p.eval(f.position, f.dpdx, f.dpdy),
+                        Space::Uv => p.eval(f.uv.extend(0.0), f.dx.extend(0.0), f.dy.extend(0.0)),
+                    }
                 }
             } * m.tint.extend(1.0);
             let c = light(m, b.truncate(), f, view.origin.as_vec3(), &scene.lights);

@@ -382,3 +382,66 @@ positions = [[-3, -3, -1], [3, -3, -1], [3, 3, -1], [-3, 3, -1]]
     }
     assert!(holes > 20 && solid > 20, "{holes} holes, {solid} solid");
 }
+
+#[test]
+fn filtered_procedural_textures_alias_less_than_point_sampled_ones() {
+    for (kind, tol) in [
+        ("kind = \"checker\", size = 2", 0.5),
+        ("kind = \"zone_plate\", k = 0.05", 0.8),
+        ("kind = \"turbulence\", frequency = 0.5, octaves = 8", 0.8),
+    ] {
+        let scene = |antialias: bool| {
+            let text = format!(
+                r#"
+[output]
+width = 96
+height = 64
+[camera]
+position = [0, 1, 0]
+look_at = [0, 0.7920884, -0.9781476]
+up = [0, 1, 0]
+fov_y = 60
+[[textures]]
+name = "p"
+procedural = {{ {kind}, antialias = {antialias} }}
+space = "world"
+[[materials]]
+name = "m"
+base_color = "p"
+[[objects]]
+type = "quad"
+material = "m"
+positions = [[-400, 0, -1], [400, 0, -1], [400, 0, -400], [-400, 0, -400]]
+"#
+            );
+            Scene::from_toml(&text, Path::new(".")).unwrap()
+        };
+        let mut reference = scene(true);
+        reference.output.spp = 4;
+        let truth = texkit::render_reference(&reference, 32, &|_, _| {}).unwrap();
+        let err = |antialias: bool| {
+            let img = render(&scene(antialias), Aov::Color, &|_, _| {}).unwrap();
+            texkit::metrics::rmse(&img, &truth).unwrap()
+        };
+        let (filtered, point) = (err(true), err(false));
+        assert!(
+            filtered < tol * point,
+            "{kind}: RMSE {filtered} filtered, {point} point sampled"
+        );
+    }
+    // Bad procedural keys name the problem.
+    let bad = |p: &str| {
+        let text = format!(
+            "[output]\n[camera]\nposition = [0, 0, 1]\nlook_at = [0, 0, 0]\n[[textures]]\nname = \"p\"\nprocedural = {{ {p} }}\n"
+        );
+        Scene::from_toml(&text, Path::new("."))
+            .unwrap_err()
+            .to_string()
+    };
+    assert!(bad("kind = \"plaid\"").contains("expected one of: wood, marble, bombing, checker"));
+    assert!(bad("kind = \"checker\", dimensions = 4").contains("2 or 3"));
+    assert!(bad("kind = \"noise\", octaves = 99").contains("1 to 16"));
+    assert!(bad("kind = \"checker\", size = -1").contains("positive"));
+    assert!(bad("kind = \"checker\", stripes = 2").contains("stripes"));
+    assert!(bad("kind = \"wood\", ring_width = -0.5").contains("ring_width"));
+}

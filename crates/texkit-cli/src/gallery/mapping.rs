@@ -16,6 +16,7 @@ const FIG07: &str = include_str!("../../../../scenes/fig07_pyramid.toml");
 const FIG07_MARBLE: &str = include_str!("../../../../scenes/fig07_marble.toml");
 const FIG08: &str = include_str!("../../../../scenes/fig08_bombing.toml");
 const FIG18: &str = include_str!("../../../../scenes/fig18_affine_perspective.toml");
+const FIG19_PROCEDURAL: &str = include_str!("../../../../scenes/fig19_procedural_plane.toml");
 const FIG19: &str = include_str!("../../../../scenes/fig19_sphere_pole.toml");
 
 pub const FIG01_GRADIENT: Figure = Figure {
@@ -129,6 +130,32 @@ pub const FIG19_POLE: Figure = Figure {
               (elliptical weighted average) and sat (summed-area table box).",
     render: pole,
 };
+
+pub const FIG19_PROCEDURAL_PLANE: Figure = Figure {
+    number: 19,
+    name: "procedural_plane",
+    section: "2.2, 4",
+    title: "Companion to Figure 19: anti-aliasing a procedural texture",
+    caption: "A procedural checkerboard on a plane to the horizon: left, point sampled, \
+              which aliases into moire where a pixel covers many squares; right, each pixel's \
+              footprint box-filtered analytically (the square wave's integral is a triangle \
+              wave), which fades to the mean grey instead.",
+    render: procedural_plane,
+};
+
+fn procedural_plane() -> texkit::Result<Image<Rgba>> {
+    let filtered = scene(FIG19_PROCEDURAL)?;
+    let mut point = filtered.clone();
+    for m in &mut point.materials {
+        if let texkit::scene::BaseColor::Procedural(p) = &mut m.base_color {
+            p.antialias = false;
+        }
+    }
+    row(&[
+        render(&point, Aov::Color, &|_, _| {})?,
+        render(&filtered, Aov::Color, &|_, _| {})?,
+    ])
+}
 
 fn scene(text: &str) -> texkit::Result<Scene> {
     Scene::from_toml(text, std::path::Path::new("."))

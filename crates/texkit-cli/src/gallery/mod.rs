@@ -42,6 +42,7 @@ pub static FIGURES: &[Figure] = &[
     mapping::FIG08_BOMBING,
     mapping::FIG18_AFFINE,
     mapping::FIG19_POLE,
+    mapping::FIG19_PROCEDURAL_PLANE,
     antialias::FIG20_FOOTPRINT,
     antialias::FIG21_CONVOLUTION,
     antialias::FIG22_PYRAMID,

@@ -27,6 +27,10 @@
 //! wrap = "repeat"               # repeat, clamp, mirror, border
 //! lod = "axis"                  # axis, diagonal
 //! srgb = true                   # false for data textures
+//! # procedural = { kind = "checker", size = 1, dimensions = 3, colors = [[..], [..]], antialias = true }
+//! #   kinds: checker (size, dimensions 2 or 3), zone_plate (k), noise and turbulence
+//! #   (frequency, octaves), and the solid textures wood, marble, bombing (their keys)
+//! # space = "object"             # object, world or uv (procedural textures)
 //! mip_filter = "box"            # box, kaiser, lanczos
 //!
 //! [[materials]]
@@ -129,6 +133,127 @@ struct FileTexture {
     lod: Option<String>,
     srgb: Option<bool>,
     mip_filter: Option<String>,
+    procedural: Option<toml::Table>,
+    space: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileProcedural {
+    kind: String,
+    size: Option<f32>,
+    dimensions: Option<u32>,
+    k: Option<f32>,
+    frequency: Option<f32>,
+    octaves: Option<u32>,
+    colors: Option<[V3; 2]>,
+    antialias: Option<bool>,
+}
+
+const PROCEDURALS: [&str; 7] = [
+    "wood",
+    "marble",
+    "bombing",
+    "checker",
+    "zone_plate",
+    "noise",
+    "turbulence",
+];
+
+/// The base colour a `procedural = { kind = ... }` texture gives.
+fn procedural(t: &FileTexture, table: &toml::Table) -> Result<BaseColor> {
+    use crate::procedural::filtered::{Kind, Procedural, Space};
+    let kind = table
+        .get("kind")
+        .and_then(toml::Value::as_str)
+        .unwrap_or("");
+    let space: Space = t
+        .space
+        .as_deref()
+        .map(str::parse)
+        .transpose()?
+        .unwrap_or_default();
+    let bad = |e: toml::de::Error| {
+        Error::invalid("procedural texture", format!("texture '{}': {e}", t.name))
+    };
+    if SOLIDS.contains(&kind) {
+        if space != Space::Object {
+            return Err(Error::invalid(
+                "procedural texture",
+                format!(
+                    "texture '{}': {kind} is a solid texture, evaluated in object space only",
+                    t.name
+                ),
+            ));
+        }
+        let mut table = table.clone();
+        table.remove("kind");
+        table.insert("solid".into(), kind.into());
+        let s: FileSolid = toml::Value::Table(table).try_into().map_err(bad)?;
+        return Ok(BaseColor::Solid(solid(&s)?));
+    }
+    let p: FileProcedural = toml::Value::Table(table.clone()).try_into().map_err(bad)?;
+    let nums = [p.size, p.k, p.frequency];
+    if nums.iter().flatten().any(|v| !v.is_finite() || *v <= 0.0) {
+        return Err(Error::invalid(
+            "procedural texture",
+            format!(
+                "texture '{}': size, k and frequency must be positive numbers",
+                t.name
+            ),
+        ));
+    }
+    let octaves = p
+        .octaves
+        .unwrap_or(if p.kind == "turbulence" { 6 } else { 1 });
+    if !(1..=16).contains(&octaves) {
+        return Err(Error::invalid(
+            "octaves",
+            format!("{octaves} in texture '{}'; expected 1 to 16", t.name),
+        ));
+    }
+    let kind = match p.kind.as_str() {
+        "checker" => Kind::Checker {
+            size: p.size.unwrap_or(1.0),
+            solid: match p
+                .dimensions
+                .unwrap_or(if space == Space::Uv { 2 } else { 3 })
+            {
+                2 => false,
+                3 => true,
+                d => {
+                    return Err(Error::invalid(
+                        "dimensions",
+                        format!("{d} in texture '{}'; expected 2 or 3", t.name),
+                    ))
+                }
+            },
+        },
+        "zone_plate" => Kind::ZonePlate {
+            k: p.k.unwrap_or(1.0),
+        },
+        "noise" => Kind::Noise {
+            frequency: p.frequency.unwrap_or(1.0),
+            octaves,
+        },
+        "turbulence" => Kind::Turbulence {
+            frequency: p.frequency.unwrap_or(1.0),
+            octaves,
+        },
+        other => return Err(Error::unknown("procedural texture", other, &PROCEDURALS)),
+    };
+    if let Some(c) = &p.colors {
+        finite("procedural texture colors", &c.concat())?;
+    }
+    let colors = p
+        .colors
+        .map_or([Vec3::ZERO, Vec3::ONE], |c| [v3(c[0]), v3(c[1])]);
+    Ok(BaseColor::Procedural(Procedural {
+        kind,
+        space,
+        colors,
+        antialias: p.antialias.unwrap_or(true),
+    }))
 }
 
 #[derive(Deserialize)]
@@ -418,9 +543,31 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     let mut scene = Scene::new(camera, output);
 
     let textures = named("texture", f.textures.iter().map(|t| t.name.as_str()))?;
+    // What each named texture gives a material: a raster texture's index or
+    // a procedural texture.
+    let mut texture_colors = Vec::with_capacity(f.textures.len());
     for t in &f.textures {
-        let tex = texture(t, dir)?;
-        scene.add_texture(tex);
+        match &t.procedural {
+            Some(table) => {
+                if t.file.is_some() || t.pattern.is_some() {
+                    return Err(Error::invalid(
+                        "texture",
+                        format!("'{}' has procedural and file or pattern; give one", t.name),
+                    ));
+                }
+                texture_colors.push(procedural(t, table)?);
+            }
+            None => {
+                if t.space.is_some() {
+                    return Err(Error::invalid(
+                        "texture",
+                        format!("'{}': space is for procedural textures", t.name),
+                    ));
+                }
+                texture_colors.push(BaseColor::Texture(scene.textures.len()));
+                scene.add_texture(texture(t, dir)?);
+            }
+        }
     }
     let materials = named("material", f.materials.iter().map(|m| m.name.as_str()))?;
     for m in &f.materials {
@@ -430,12 +577,14 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
                 BaseColor::Constant(v3(*c))
             }
             FileColor::Solid(sol) => BaseColor::Solid(solid(sol)?),
-            FileColor::Texture(name) => BaseColor::Texture(find(
-                &textures,
-                "texture",
-                name,
-                &format!("material '{}'", m.name),
-            )?),
+            FileColor::Texture(name) => {
+                texture_colors[find(
+                    &textures,
+                    "texture",
+                    name,
+                    &format!("material '{}'", m.name),
+                )?]
+            }
         };
         let mut mat = Material {
             base_color,

@@ -20,6 +20,9 @@ pub enum BaseColor {
     Texture(usize),
     /// A solid texture, evaluated at the object-space surface point.
     Solid(crate::procedural::solid::Solid),
+    /// A procedural texture with its own anti-aliasing, evaluated in its
+    /// space with the point's screen derivatives.
+    Procedural(crate::procedural::filtered::Procedural),
 }
 
 /// The lighting model.
