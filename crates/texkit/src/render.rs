@@ -202,7 +202,12 @@ fn check(scene: &Scene) -> Result<()> {
         }
     }
     for m in &scene.materials {
-        if let BaseColor::Texture(t) = m.base_color {
+        let texture = match m.base_color {
+            BaseColor::Texture(t) => Some(t),
+            BaseColor::TextureBombing(b) => Some(b.texture),
+            _ => None,
+        };
+        if let Some(t) = texture {
             if t >= scene.textures.len() {
                 return Err(Error::invalid(
                     "material",
@@ -607,7 +612,7 @@ fn is_hole(scene: &Scene, to_object: &[Mat4], f: &Fragment) -> bool {
 fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
     match scene.materials[f.material as usize].base_color {
         BaseColor::Constant(_) => 1,
-        BaseColor::Solid(_) | BaseColor::Procedural(_) => inner,
+        BaseColor::Solid(_) | BaseColor::Procedural(_) | BaseColor::TextureBombing(_) => inner,
         BaseColor::Texture(t) => {
             let tex = &scene.textures[t];
             let size = Vec2::new(tex.width() as f32, tex.height() as f32);
@@ -643,9 +648,10 @@ fn shade(
                             let (dx, dy) = TexCoord::new(f.uv, f.dx, f.dy).finite_derivatives();
                             level_of_detail(dx, dy, size, tex.filter().lod).clamp(-32.0, 32.0)
                         }
-                        BaseColor::Constant(_) | BaseColor::Solid(_) | BaseColor::Procedural(_) => {
-                            0.0
-                        }
+                        BaseColor::Constant(_)
+                        | BaseColor::Solid(_)
+                        | BaseColor::Procedural(_)
+                        | BaseColor::TextureBombing(_) => 0.0,
                     };
                     Rgba::new(f.uv.x, f.uv.y, d, 1.0)
                 })
@@ -695,6 +701,9 @@ fn shade(
                 BaseColor::Texture(_) => b,
                 BaseColor::Solid(solid) => {
                     solid.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
+                }
+                BaseColor::TextureBombing(t) => {
+                    t.eval(&scene.textures[t.texture], &TexCoord::new(f.uv, f.dx, f.dy))
                 }
                 BaseColor::Procedural(p) => {
                     let o = &to_object[f.object as usize];

@@ -445,3 +445,59 @@ positions = [[-400, 0, -1], [400, 0, -1], [400, 0, -400], [-400, 0, -400]]
     assert!(bad("kind = \"checker\", stripes = 2").contains("stripes"));
     assert!(bad("kind = \"wood\", ring_width = -0.5").contains("ring_width"));
 }
+
+#[test]
+fn texture_bombing_stamps_its_texture_from_a_scene_file() {
+    let scene = |procedural: &str| {
+        let text = format!(
+            r#"
+[output]
+width = 64
+height = 64
+[camera]
+position = [0, 0, 2.2]
+look_at = [0, 0, 0]
+fov_y = 60
+[[textures]]
+name = "red"
+pattern = "checker"
+size = 8
+colors = [[1, 0, 0], [1, 0, 0]]
+[[textures]]
+name = "b"
+procedural = {{ {procedural} }}
+[[materials]]
+name = "m"
+base_color = "b"
+[[objects]]
+type = "quad"
+material = "m"
+positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+"#
+        );
+        Scene::from_toml(&text, Path::new("."))
+    };
+    let s = scene("kind = \"texture_bombing\", texture = \"red\", cell = 0.25, base = [0, 0, 1]")
+        .unwrap();
+    let img = render(&s, Aov::Color, &|_, _| {}).unwrap();
+    let texels = img.texels();
+    let red = texels
+        .iter()
+        .filter(|c| (c.r, c.g, c.b) == (1.0, 0.0, 0.0))
+        .count();
+    let blue = texels
+        .iter()
+        .filter(|c| (c.r, c.g, c.b) == (0.0, 0.0, 1.0))
+        .count();
+    assert!(red > 200 && blue > 200, "{red} red, {blue} blue pixels");
+    let e = scene("kind = \"texture_bombing\", texture = \"green\"")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'green'") && e.contains("red"), "{e}");
+    let e = scene("kind = \"texture_bombing\"").unwrap_err().to_string();
+    assert!(e.contains("needs texture"), "{e}");
+    let e = scene("kind = \"texture_bombing\", texture = \"red\", scale = 2")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("scale in (0, 1]"), "{e}");
+}

@@ -15,6 +15,7 @@ const FIG06: &str = include_str!("../../../../scenes/fig06_patch.toml");
 const FIG07: &str = include_str!("../../../../scenes/fig07_pyramid.toml");
 const FIG07_MARBLE: &str = include_str!("../../../../scenes/fig07_marble.toml");
 const FIG08: &str = include_str!("../../../../scenes/fig08_bombing.toml");
+const FIG08_TEXTURE: &str = include_str!("../../../../scenes/fig08_texture_bombing.toml");
 const FIG18: &str = include_str!("../../../../scenes/fig18_affine_perspective.toml");
 const FIG19_PROCEDURAL: &str = include_str!("../../../../scenes/fig19_procedural_plane.toml");
 const FIG19: &str = include_str!("../../../../scenes/fig19_sphere_pole.toml");
@@ -105,6 +106,18 @@ pub const FIG08_BOMBING: Figure = Figure {
               seed's Swiss cheese, the holes showing the far faces cut the same way; on the \
               sphere they keep their colours.",
     render: || one(FIG08),
+};
+
+pub const FIG08_TEXTURE_BOMBING: Figure = Figure {
+    number: 8,
+    name: "texture_bombing",
+    section: "2.2",
+    title: "Companion to Figure 8: texture bombing",
+    caption: "Bombing in two dimensions (Glanville, GPU Gems ch. 20): a test card stamped at \
+              a random offset in three quarters of the cells of uv space, each stamp sampled \
+              with its own mip-mapped footprint; a point checks its own cell and the three \
+              before it, since a stamp is smaller than a cell.",
+    render: || one(FIG08_TEXTURE),
 };
 
 pub const FIG18_AFFINE: Figure = Figure {

@@ -40,6 +40,7 @@ pub static FIGURES: &[Figure] = &[
     mapping::FIG07_MARBLE_SPHERE,
     mapping::FIG07_NOISE,
     mapping::FIG08_BOMBING,
+    mapping::FIG08_TEXTURE_BOMBING,
     mapping::FIG18_AFFINE,
     mapping::FIG19_POLE,
     mapping::FIG19_PROCEDURAL_PLANE,

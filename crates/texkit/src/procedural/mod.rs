@@ -4,3 +4,4 @@ pub mod filtered;
 pub mod noise;
 pub mod pattern;
 pub mod solid;
+pub mod texture_bombing;

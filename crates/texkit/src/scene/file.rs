@@ -29,7 +29,8 @@
 //! srgb = true                   # false for data textures
 //! # procedural = { kind = "checker", size = 1, dimensions = 3, colors = [[..], [..]], antialias = true }
 //! #   kinds: checker (size, dimensions 2 or 3), zone_plate (k), noise and turbulence
-//! #   (frequency, octaves), and the solid textures wood, marble, bombing (their keys)
+//! #   (frequency, octaves), the solid textures wood, marble, bombing (their keys), and
+//! #   texture_bombing (texture = a raster texture's name, cell, density, scale, seed, base)
 //! # space = "object"             # object, world or uv (procedural textures)
 //! mip_filter = "box"            # box, kaiser, lanczos
 //!
@@ -148,9 +149,15 @@ struct FileProcedural {
     octaves: Option<u32>,
     colors: Option<[V3; 2]>,
     antialias: Option<bool>,
+    texture: Option<String>,
+    cell: Option<f32>,
+    density: Option<f32>,
+    scale: Option<f32>,
+    seed: Option<u32>,
+    base: Option<V3>,
 }
 
-const PROCEDURALS: [&str; 7] = [
+const PROCEDURALS: [&str; 8] = [
     "wood",
     "marble",
     "bombing",
@@ -158,10 +165,16 @@ const PROCEDURALS: [&str; 7] = [
     "zone_plate",
     "noise",
     "turbulence",
+    "texture_bombing",
 ];
 
-/// The base colour a `procedural = { kind = ... }` texture gives.
-fn procedural(t: &FileTexture, table: &toml::Table) -> Result<BaseColor> {
+/// The base colour a `procedural = { kind = ... }` texture gives; `rasters`
+/// names the raster textures (for texture bombing's stamp).
+fn procedural(
+    t: &FileTexture,
+    table: &toml::Table,
+    rasters: &[(&str, usize)],
+) -> Result<BaseColor> {
     use crate::procedural::filtered::{Kind, Procedural, Space};
     let kind = table
         .get("kind")
@@ -193,6 +206,9 @@ fn procedural(t: &FileTexture, table: &toml::Table) -> Result<BaseColor> {
         return Ok(BaseColor::Solid(solid(&s)?));
     }
     let p: FileProcedural = toml::Value::Table(table.clone()).try_into().map_err(bad)?;
+    if p.kind == "texture_bombing" {
+        return texture_bombing(t, &p, space, rasters);
+    }
     let nums = [p.size, p.k, p.frequency];
     if nums.iter().flatten().any(|v| !v.is_finite() || *v <= 0.0) {
         return Err(Error::invalid(
@@ -516,6 +532,49 @@ impl crate::procedural::solid::Solid {
     }
 }
 
+fn texture_bombing(
+    t: &FileTexture,
+    p: &FileProcedural,
+    space: crate::procedural::filtered::Space,
+    rasters: &[(&str, usize)],
+) -> Result<BaseColor> {
+    use crate::procedural::texture_bombing::TextureBombing;
+    let what = format!("texture '{}'", t.name);
+    if space != crate::procedural::filtered::Space::Uv && t.space.is_some() {
+        return Err(Error::invalid(
+            "procedural texture",
+            format!("{what}: texture_bombing stamps in uv space only"),
+        ));
+    }
+    let stamp = p.texture.as_deref().ok_or_else(|| {
+        Error::invalid(
+            "procedural texture",
+            format!("{what}: texture_bombing needs texture = \"a raster texture's name\""),
+        )
+    })?;
+    let texture = find(rasters, "raster texture", stamp, &what)?;
+    let b = TextureBombing {
+        texture,
+        cell: p.cell.unwrap_or(0.25),
+        density: p.density.unwrap_or(0.8),
+        scale: p.scale.unwrap_or(0.8),
+        seed: p.seed.unwrap_or(0),
+        base: p.base.map_or(Vec3::ONE, v3),
+    };
+    finite("texture_bombing", &[b.cell, b.density, b.scale])?;
+    finite("texture_bombing base", &b.base.to_array())?;
+    if b.cell <= 0.0 || !(0.0..=1.0).contains(&b.density) || b.scale <= 0.0 || b.scale > 1.0 {
+        return Err(Error::invalid(
+            "texture_bombing",
+            format!(
+                "{what}: cell {}, density {}, scale {}; expected cell > 0, density 0 to 1, scale in (0, 1]",
+                b.cell, b.density, b.scale
+            ),
+        ));
+    }
+    Ok(BaseColor::TextureBombing(b))
+}
+
 fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     let o = &f.output;
     let output = Output {
@@ -544,29 +603,33 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
 
     let textures = named("texture", f.textures.iter().map(|t| t.name.as_str()))?;
     // What each named texture gives a material: a raster texture's index or
-    // a procedural texture.
-    let mut texture_colors = Vec::with_capacity(f.textures.len());
-    for t in &f.textures {
-        match &t.procedural {
-            Some(table) => {
-                if t.file.is_some() || t.pattern.is_some() {
-                    return Err(Error::invalid(
-                        "texture",
-                        format!("'{}' has procedural and file or pattern; give one", t.name),
-                    ));
-                }
-                texture_colors.push(procedural(t, table)?);
+    // a procedural texture. Rasters first, so procedural textures may name
+    // them (texture bombing's stamp).
+    let mut texture_colors = vec![BaseColor::Constant(Vec3::ONE); f.textures.len()];
+    let mut rasters = Vec::new();
+    for (i, t) in f.textures.iter().enumerate() {
+        if t.procedural.is_some() {
+            if t.file.is_some() || t.pattern.is_some() {
+                return Err(Error::invalid(
+                    "texture",
+                    format!("'{}' has procedural and file or pattern; give one", t.name),
+                ));
             }
-            None => {
-                if t.space.is_some() {
-                    return Err(Error::invalid(
-                        "texture",
-                        format!("'{}': space is for procedural textures", t.name),
-                    ));
-                }
-                texture_colors.push(BaseColor::Texture(scene.textures.len()));
-                scene.add_texture(texture(t, dir)?);
-            }
+            continue;
+        }
+        if t.space.is_some() {
+            return Err(Error::invalid(
+                "texture",
+                format!("'{}': space is for procedural textures", t.name),
+            ));
+        }
+        rasters.push((t.name.as_str(), scene.textures.len()));
+        texture_colors[i] = BaseColor::Texture(scene.textures.len());
+        scene.add_texture(texture(t, dir)?);
+    }
+    for (i, t) in f.textures.iter().enumerate() {
+        if let Some(table) = &t.procedural {
+            texture_colors[i] = procedural(t, table, &rasters)?;
         }
     }
     let materials = named("material", f.materials.iter().map(|m| m.name.as_str()))?;

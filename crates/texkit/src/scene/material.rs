@@ -23,6 +23,8 @@ pub enum BaseColor {
     /// A procedural texture with its own anti-aliasing, evaluated in its
     /// space with the point's screen derivatives.
     Procedural(crate::procedural::filtered::Procedural),
+    /// A raster texture stamped at random in the cells of uv space.
+    TextureBombing(crate::procedural::texture_bombing::TextureBombing),
 }
 
 /// The lighting model.
