@@ -1,5 +1,6 @@
 //! Textures computed by a procedure rather than read from a file.
 
+mod batch;
 pub mod filtered;
 pub mod noise;
 pub mod pattern;

@@ -45,10 +45,10 @@ enum Kind {
 /// A gradient-noise field.
 #[derive(Clone, Debug)]
 pub struct Noise {
-    perm: [u8; 512],
+    pub(super) perm: [u8; 512],
     /// Gradient table indexed by `hash & mask` (16 edges, or 256 random).
-    gradients: Vec<DVec3>,
-    mask: u8,
+    pub(super) gradients: Vec<DVec3>,
+    pub(super) mask: u8,
     kind: Kind,
 }
 
@@ -309,7 +309,14 @@ impl Noise {
         self.noise3(x, y, 0.0)
     }
 
-    /// Noise at many points, in parallel: `out[i]` is the noise at `points[i]`.
+    /// Whether the fade is Perlin's 2002 quintic (else the 1985 cubic).
+    pub(super) fn quintic(&self) -> bool {
+        self.kind == Kind::Improved
+    }
+
+    /// Noise at many points, in parallel, in f32 arithmetic eight points at
+    /// a time ([`super::batch`]): `out[i]` is the noise at `points[i]`,
+    /// within 2e-6 of [`Noise::noise3`] there.
     pub fn noise3_many(&self, points: &[[f32; 3]], out: &mut [f32]) -> crate::Result<()> {
         use rayon::prelude::*;
         if points.len() != out.len() {
@@ -322,13 +329,10 @@ impl Noise {
                 ),
             ));
         }
+        let batch = super::batch::Batch::new(self);
         out.par_chunks_mut(4096)
             .zip(points.par_chunks(4096))
-            .for_each(|(o, p)| {
-                for (o, p) in o.iter_mut().zip(p) {
-                    *o = self.noise3(p[0].into(), p[1].into(), p[2].into()) as f32;
-                }
-            });
+            .for_each(|(o, p)| batch.run(p, o));
         Ok(())
     }
 
