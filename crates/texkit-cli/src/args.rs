@@ -1,7 +1,38 @@
 //! Parsers that turn flag values into library types, so clap reports the
-//! library's own message ("unknown filter 'x'; expected one of: ...").
+//! library's own message ("unknown filter 'x'; expected one of: ..."), and
+//! the CSV input and output of `sample` and `noise`.
 
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
+
+use anyhow::{Context, Result};
+
+/// The text of `path`, or of standard input for `-`.
+pub fn read_input(path: &Path) -> Result<String> {
+    let mut text = String::new();
+    if path == Path::new("-") {
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .context("cannot read standard input")?;
+    } else {
+        text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+    }
+    Ok(text)
+}
+
+/// Writes `text` to `path` (atomically) or to standard output.
+pub fn write_output(path: Option<&PathBuf>, text: &str) -> Result<()> {
+    match path {
+        Some(path) => texkit::image::write_bytes_atomically(path, text.as_bytes())?,
+        None => std::io::stdout()
+            .lock()
+            .write_all(text.as_bytes())
+            .context("cannot write standard output")?,
+    }
+    Ok(())
+}
 
 /// A clap value parser for any type whose `FromStr` error says what is valid.
 pub fn library<T>(s: &str) -> Result<T, String>

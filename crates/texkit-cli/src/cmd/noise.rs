@@ -1,12 +1,13 @@
 //! `texkit noise`: evaluate Perlin noise at points read from a CSV file.
 
 use std::fmt::Write as _;
-use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use texkit::glam::DVec3;
 use texkit::procedural::noise::{fbm_with_gradient, turbulence_with_gradient, Noise};
+
+use crate::args::{read_input, write_output};
 
 /// Which noise to evaluate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -53,15 +54,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let mut text = String::new();
-    if a.input == Path::new("-") {
-        std::io::stdin()
-            .read_to_string(&mut text)
-            .context("cannot read standard input")?;
-    } else {
-        text = std::fs::read_to_string(&a.input)
-            .with_context(|| format!("cannot read {}", a.input.display()))?;
-    }
+    let text = read_input(&a.input)?;
     let points = parse(&text, &a.input.display().to_string())?;
     let noise = match (a.kind, a.seed) {
         (Kind::Perlin1985, seed) => Noise::classic(seed.unwrap_or(0)),
@@ -87,16 +80,7 @@ pub fn run(a: Args) -> Result<()> {
         }
         .expect("writing to a String");
     }
-    match &a.output {
-        Some(path) => texkit::image::write_bytes_atomically(path, csv.as_bytes())?,
-        None => {
-            use std::io::Write;
-            std::io::stdout()
-                .lock()
-                .write_all(csv.as_bytes())
-                .context("cannot write standard output")?;
-        }
-    }
+    write_output(a.output.as_ref(), &csv)?;
     Ok(())
 }
 

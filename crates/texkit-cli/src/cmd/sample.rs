@@ -1,16 +1,15 @@
 //! `texkit sample`: look a texture up at coordinates read from a CSV file.
 
 use std::fmt::Write as _;
-use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use texkit::glam::Vec2;
 use texkit::{
     ColorSpace, Filter, FilterOptions, LodRule, MipFilter, Rgba, TexCoord, Texture2D, WrapMode,
 };
 
-use crate::args::library;
+use crate::args::{library, read_input, write_output};
 
 const FULL_HEADER: [&str; 6] = ["u", "v", "dudx", "dvdx", "dudy", "dvdy"];
 
@@ -50,15 +49,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let mut text = String::new();
-    if a.input == Path::new("-") {
-        std::io::stdin()
-            .read_to_string(&mut text)
-            .context("cannot read standard input")?;
-    } else {
-        text = std::fs::read_to_string(&a.input)
-            .with_context(|| format!("cannot read {}", a.input.display()))?;
-    }
+    let text = read_input(&a.input)?;
     let name = a.input.display().to_string();
     let coords = parse(&text, &name, a.filter)?;
     let space = if a.linear {
@@ -78,16 +69,7 @@ pub fn run(a: Args) -> Result<()> {
     for c in &out {
         writeln!(csv, "{},{},{},{}", c.r, c.g, c.b, c.a).expect("writing to a String");
     }
-    match &a.output {
-        Some(path) => texkit::image::write_bytes_atomically(path, csv.as_bytes())?,
-        None => {
-            use std::io::Write;
-            std::io::stdout()
-                .lock()
-                .write_all(csv.as_bytes())
-                .context("cannot write standard output")?;
-        }
-    }
+    write_output(a.output.as_ref(), &csv)?;
     Ok(())
 }
 

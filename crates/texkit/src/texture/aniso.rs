@@ -19,7 +19,7 @@ use std::sync::OnceLock;
 use glam::{Vec2, Vec4};
 
 use super::filter::MAX_ANISO_LIMIT;
-use super::footprint::Ellipse;
+use super::footprint::texel_ellipse;
 use super::lookup::{bilinear_line, texel_space, trilinear_at, Sampling};
 use super::texel::Texel;
 use crate::image::Image;
@@ -38,10 +38,9 @@ pub(crate) fn aniso<T: Texel>(
 ) -> Vec4 {
     let base = &levels[0];
     let size = Vec2::new(base.width() as f32, base.height() as f32);
-    let e = Ellipse::of(dx * size, dy * size).clamped(s.max_aniso);
-    if !(e.major.is_finite() && e.minor.is_finite()) {
+    let Some(e) = texel_ellipse(dx, dy, size, 1.0, s.max_aniso) else {
         return trilinear_at(levels, uv, f32::INFINITY, s);
-    }
+    };
     let d = super::filter::log2(e.minor);
     let n = probe_count(e.ratio());
     if n == 1 {

@@ -19,7 +19,7 @@
 
 use glam::{Vec2, Vec4};
 
-use super::footprint::Ellipse;
+use super::footprint::{texel_ellipse, Ellipse};
 use super::lookup::{floor_i32, texel_space, trilinear_at, Sampling};
 use super::texel::Texel;
 use super::wrap::remap;
@@ -73,10 +73,9 @@ pub(crate) fn ewa<T: Texel>(
 ) -> Vec4 {
     let base = &levels[0];
     let size = Vec2::new(base.width() as f32, base.height() as f32);
-    let e = Ellipse::of(dx * size * ELLIPSE_SCALE, dy * size * ELLIPSE_SCALE).clamped(s.max_aniso);
-    if !(e.major.is_finite() && e.minor.is_finite()) {
+    let Some(e) = texel_ellipse(dx, dy, size, ELLIPSE_SCALE, s.max_aniso) else {
         return trilinear_at(levels, uv, f32::INFINITY, s);
-    }
+    };
     let last = levels.len() - 1;
     let d = super::filter::log2(e.minor).max(0.0);
     let mut k = (d as usize).min(last);

@@ -75,6 +75,22 @@ impl Ellipse {
     }
 }
 
+/// The footprint ellipse of derivatives `dx`, `dy` (uv units) scaled by
+/// `scale`, in texels of a `size` texture, its minor axis widened to
+/// major / `max_aniso`; `None` when it overflows (the filters then read the
+/// last level).
+#[inline]
+pub(crate) fn texel_ellipse(
+    dx: Vec2,
+    dy: Vec2,
+    size: Vec2,
+    scale: f32,
+    max_aniso: f32,
+) -> Option<Ellipse> {
+    let e = Ellipse::of(dx * size * scale, dy * size * scale).clamped(max_aniso);
+    (e.major.is_finite() && e.minor.is_finite()).then_some(e)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
