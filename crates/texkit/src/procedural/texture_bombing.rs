@@ -66,16 +66,14 @@ impl TextureBombing {
         })
     }
 
-    /// The stamps that may cover `uv`, lowest priority first.
+    /// The stamps that may cover `uv` (its cell and the three before it),
+    /// lowest priority first; cells without a stamp are `None`, last.
     #[must_use]
-    pub fn stamps_at(&self, uv: DVec2) -> Vec<Stamp> {
+    pub fn stamps_at(&self, uv: DVec2) -> [Option<Stamp>; 4] {
         let cell = (uv / f64::from(self.cell)).floor();
         let (i, j) = (cell.x as i64, cell.y as i64);
-        let mut v: Vec<Stamp> = [(0, 0), (-1, 0), (0, -1), (-1, -1)]
-            .iter()
-            .filter_map(|&(di, dj)| self.stamp(i + di, j + dj))
-            .collect();
-        v.sort_by_key(|s| s.priority);
+        let mut v = [(0, 0), (-1, 0), (0, -1), (-1, -1)].map(|(di, dj)| self.stamp(i + di, j + dj));
+        v.sort_by_key(|s| s.map_or(u64::MAX, |s| s.priority));
         v
     }
 
@@ -87,8 +85,10 @@ impl TextureBombing {
             return colour;
         }
         let size = f64::from(self.cell) * f64::from(self.scale);
+        // Clamped, so a stamp's edge texels do not blend with its far side
+        // (a clone shares the pyramid: an Arc, not a copy).
         let stamp = stamp.clone().with_wrap(WrapMode::Clamp);
-        for s in self.stamps_at(c.uv.as_dvec2()) {
+        for s in self.stamps_at(c.uv.as_dvec2()).into_iter().flatten() {
             let local = (c.uv.as_dvec2() - s.corner) / size;
             if !(0.0..1.0).contains(&local.x) || !(0.0..1.0).contains(&local.y) {
                 continue;
