@@ -41,3 +41,16 @@ where
 {
     s.parse().map_err(|e: texkit::Error| e.to_string())
 }
+
+/// A point or vector written x,y,z; `what` names the flag in errors.
+pub fn parse_point(s: &str, what: &str) -> Result<texkit::glam::Vec3> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>().ok().filter(|v| v.is_finite()))
+        .collect::<Option<_>>()
+        .with_context(|| format!("{what} '{s}'; expected x,y,z (finite numbers)"))?;
+    match v[..] {
+        [x, y, z] => Ok(texkit::glam::Vec3::new(x, y, z)),
+        _ => anyhow::bail!("{what} '{s}'; expected three numbers x,y,z"),
+    }
+}

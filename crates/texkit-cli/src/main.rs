@@ -22,6 +22,7 @@ struct Cli {
 enum Command {
     Bake(cmd::bake::Args),
     Compare(cmd::compare::Args),
+    Envmap(cmd::envmap::Args),
     Gallery(cmd::gallery::Args),
     Mipmap(cmd::mipmap::Args),
     Noise(cmd::noise::Args),
@@ -44,6 +45,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Bake(a) => cmd::bake::run(a),
         Command::Compare(a) => cmd::compare::run(a),
+        Command::Envmap(a) => cmd::envmap::run(a),
         Command::Gallery(a) => cmd::gallery::run(a),
         Command::Mipmap(a) => cmd::mipmap::run(a),
         Command::Noise(a) => cmd::noise::run(a),

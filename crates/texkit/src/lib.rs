@@ -24,6 +24,7 @@
 
 pub mod color;
 pub mod compare;
+pub mod envmap;
 pub mod error;
 pub mod geometry;
 pub mod image;

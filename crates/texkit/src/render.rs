@@ -15,6 +15,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
 use crate::color::Rgba;
+use crate::envmap::EnvCoord;
 use crate::error::{Error, Result};
 use crate::image::{Image, Limits};
 use crate::names::names;
@@ -159,7 +160,7 @@ fn render_with(
 }
 
 /// Checks what [`render`] needs of a scene: sizes, sample counts, indices.
-fn check(scene: &Scene) -> Result<()> {
+pub(crate) fn check(scene: &Scene) -> Result<()> {
     let out = &scene.output;
     Limits::DEFAULT.check("output image", out.width.into(), out.height.into())?;
     if !(1..=MAX_SPP).contains(&out.spp) {
@@ -212,6 +213,30 @@ fn check(scene: &Scene) -> Result<()> {
                 return Err(Error::invalid(
                     "material",
                     format!("texture {t} of {}", scene.textures.len()),
+                ));
+            }
+        }
+    }
+    let envs = scene.environments.len();
+    let uses = scene
+        .materials
+        .iter()
+        .flat_map(Material::environments)
+        .chain(out.environment);
+    for e in uses {
+        if e >= envs {
+            return Err(Error::invalid(
+                "environment",
+                format!("environment {e} of {envs} is used by a material or the output"),
+            ));
+        }
+    }
+    for m in &scene.materials {
+        if let Some(r) = m.reflect {
+            if !(0.0..=1.0).contains(&r.strength) {
+                return Err(Error::invalid(
+                    "reflect strength",
+                    format!("{}; expected 0 to 1", r.strength),
                 ));
             }
         }
@@ -384,6 +409,9 @@ struct Fragment {
     dpdx: Vec3,
     dpdy: Vec3,
     normal: Vec3,
+    /// Derivatives of the unit normal along x and y (mirror reflections).
+    dndx: Vec3,
+    dndy: Vec3,
     depth: f32,
     material: u32,
     object: u32,
@@ -441,29 +469,61 @@ fn render_tile(
             aov == Aov::Normal
                 || (aov == Aov::Color
                     && (m.lighting != Lighting::Unlit
+                        || m.environments().next().is_some()
                         || matches!(m.base_color, BaseColor::Solid(_) | BaseColor::Procedural(_))))
         })
+        .collect();
+    let mirrors: Vec<bool> = scene
+        .materials
+        .iter()
+        .map(|m| m.reflect.is_some())
         .collect();
     let fragment = |k: usize, tri: &DrawTriangle, x: f64, y: f64, weight: f32| {
         let p = &tri.planes;
         let r = 1.0 / p.q.at(x, y);
         let (u, dudx, dudy) = with_derivatives(p, 0, x, y, r);
         let (v, dvdx, dvdy) = with_derivatives(p, 1, x, y, r);
-        let (position, dpdx, dpdy, normal) = if needs_geometry[tri.material as usize] {
-            let attr = |a: usize| (p.f[a].at(x, y) * r) as f32;
-            let (px, py, pz) = (
-                with_derivatives(p, 2, x, y, r),
-                with_derivatives(p, 3, x, y, r),
-                with_derivatives(p, 4, x, y, r),
+        let attribute = |a: usize| {
+            let (x, y, z) = (
+                with_derivatives(p, a, x, y, r),
+                with_derivatives(p, a + 1, x, y, r),
+                with_derivatives(p, a + 2, x, y, r),
             );
             (
-                Vec3::new(px.0 as f32, py.0 as f32, pz.0 as f32),
-                Vec3::new(px.1 as f32, py.1 as f32, pz.1 as f32),
-                Vec3::new(px.2 as f32, py.2 as f32, pz.2 as f32),
-                Vec3::new(attr(5), attr(6), attr(7)).normalize_or_zero(),
+                Vec3::new(x.0 as f32, y.0 as f32, z.0 as f32),
+                Vec3::new(x.1 as f32, y.1 as f32, z.1 as f32),
+                Vec3::new(x.2 as f32, y.2 as f32, z.2 as f32),
             )
+        };
+        let mi = tri.material as usize;
+        let (position, dpdx, dpdy, normal, dndx, dndy) = if mirrors[mi] {
+            let (position, dpdx, dpdy) = attribute(2);
+            let (n, dx, dy) = attribute(5);
+            let len = n.length();
+            let u = n.normalize_or_zero();
+            // d(n / |n|) = (dn - u (u . dn)) / |n|
+            let unit = |d: Vec3| {
+                if len > 0.0 {
+                    (d - u * u.dot(d)) / len
+                } else {
+                    Vec3::ZERO
+                }
+            };
+            (position, dpdx, dpdy, u, unit(dx), unit(dy))
+        } else if needs_geometry[mi] {
+            let attr = |a: usize| (p.f[a].at(x, y) * r) as f32;
+            let (position, dpdx, dpdy) = attribute(2);
+            let normal = Vec3::new(attr(5), attr(6), attr(7)).normalize_or_zero();
+            (position, dpdx, dpdy, normal, Vec3::ZERO, Vec3::ZERO)
         } else {
-            (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO)
+            (
+                Vec3::ZERO,
+                Vec3::ZERO,
+                Vec3::ZERO,
+                Vec3::ZERO,
+                Vec3::ZERO,
+                Vec3::ZERO,
+            )
         };
         Fragment {
             pixel: k as u32,
@@ -475,6 +535,8 @@ fn render_tile(
             dpdx,
             dpdy,
             normal,
+            dndx,
+            dndy,
             depth: (1.0 / depth[k]) as f32,
             material: tri.material,
             object: tri.object,
@@ -516,8 +578,25 @@ fn render_tile(
         Aov::Color => opaque(scene.output.background),
         _ => Rgba::TRANSPARENT,
     };
+    let environment = scene
+        .output
+        .environment
+        .filter(|_| aov == Aov::Color)
+        .map(|e| &scene.environments[e]);
+    // The camera ray through a sub-pixel, with its derivatives.
+    let camera_ray = |k: usize| {
+        let (col, row) = (k as i64 % sw, k as i64 / sw);
+        let (x, y) = ((sx0 + col) as f64 + 0.5, (sy0 + row) as f64 + 0.5);
+        EnvCoord {
+            dir: view.ray(x, y).as_vec3(),
+            dx: (view.right * (2.0 * view.tan_half * view.aspect / f64::from(view.width)))
+                .as_vec3(),
+            dy: (view.up * (-2.0 * view.tan_half / f64::from(view.height))).as_vec3(),
+        }
+    };
+    let eye = view.origin.as_vec3();
     let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
-    let mut colours = shade(scene, view, to_object, &frags, aov);
+    let mut colours = shade(scene, eye, to_object, &frags, aov);
     // Cut-outs: where a fragment falls in a hole, the surface behind it.
     if has_holes(scene) {
         for (f, c) in frags.iter().zip(colours.iter_mut()) {
@@ -529,7 +608,7 @@ fn render_tile(
             let (i, j) = (sx0 + col, sy0 + row);
             let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
             let mut cut = depth[k as usize];
-            *c = background;
+            *c = environment.map_or(background, |e| e.sample(camera_ray(k as usize)));
             for _ in 0..MAX_LAYERS {
                 // The nearest surface behind the cut one at this sub-pixel.
                 let next = bin
@@ -548,7 +627,7 @@ fn render_tile(
                 let mut g = fragment(k as usize, t, x, y, f.weight);
                 g.depth = (1.0 / q) as f32;
                 if !is_hole(scene, to_object, &g) {
-                    *c = shade(scene, view, to_object, std::slice::from_ref(&g), aov)[0];
+                    *c = shade(scene, eye, to_object, std::slice::from_ref(&g), aov)[0];
                     break;
                 }
                 cut = q;
@@ -558,11 +637,20 @@ fn render_tile(
     for (f, c) in frags.iter().zip(colours) {
         samples[f.pixel as usize] += c.to_vec4() * f.weight;
     }
-    let samples: Vec<Rgba> = samples
+    let mut samples: Vec<Rgba> = samples
         .into_iter()
         .zip(&id)
         .map(|(c, &t)| if t == NONE { background } else { c.into() })
         .collect();
+    if let Some(env) = environment {
+        let empty: Vec<usize> = (0..id.len()).filter(|&k| id[k] == NONE).collect();
+        let rays: Vec<EnvCoord> = empty.iter().map(|&k| camera_ray(k)).collect();
+        let mut seen = vec![Rgba::TRANSPARENT; rays.len()];
+        env.sample_many(&rays, &mut seen).expect("lengths match");
+        for (k, c) in empty.into_iter().zip(seen) {
+            samples[k] = Rgba::new(c.r, c.g, c.b, 1.0);
+        }
+    }
     if n == 1 {
         return samples;
     }
@@ -582,6 +670,93 @@ fn render_tile(
         }
     }
     tile
+}
+
+/// A ray's nearest hit on triangle `triangle` of object `object`, for
+/// shading outside the rasterizer (environment maps made by ray casting).
+pub(crate) struct Hit {
+    pub object: usize,
+    pub triangle: usize,
+    /// The ray: origin, direction and the direction's derivatives along the
+    /// image's x and y.
+    pub origin: Vec3,
+    pub ray: EnvCoord,
+    /// Distance along `ray.dir` (not normalised) to the hit.
+    pub t: f32,
+}
+
+/// Shades ray hits as the renderer shades fragments, seen from `eye`; the
+/// texture footprints are the rays' differentials (Igehy 1999) carried onto
+/// each triangle's plane.
+pub(crate) fn shade_hits(scene: &Scene, eye: Vec3, hits: &[Hit]) -> Vec<Rgba> {
+    let to_object: Vec<Mat4> = scene
+        .objects
+        .iter()
+        .map(|o| o.transform.inverse())
+        .collect();
+    let frags: Vec<Fragment> = hits
+        .iter()
+        .enumerate()
+        .map(|(k, h)| {
+            let o = &scene.objects[h.object];
+            let [a, b, c] = o.mesh.triangles[h.triangle].map(|i| o.mesh.vertices[i as usize]);
+            let (e1, e2) = (b.position - a.position, c.position - a.position);
+            let n = e1.cross(e2);
+            let p = h.origin + h.ray.dir * h.t;
+            // Barycentric coordinates are linear in p on the plane: the dual
+            // basis of the two edges.
+            let inv = 1.0 / n.length_squared().max(1e-30);
+            let (g1, g2) = (e2.cross(n) * inv, n.cross(e1) * inv);
+            let (b1, b2) = ((p - a.position).dot(g1), (p - a.position).dot(g2));
+            // Where the neighbouring rays meet the plane.
+            let d_n = h.ray.dir.dot(n);
+            let dp = |dd: Vec3| {
+                let dt = if d_n != 0.0 {
+                    -h.t * dd.dot(n) / d_n
+                } else {
+                    0.0
+                };
+                dd * h.t + h.ray.dir * dt
+            };
+            let (dpdx, dpdy) = (dp(h.ray.dx), dp(h.ray.dy));
+            let lerp = |va: Vec3, vb: Vec3, vc: Vec3, w1: f32, w2: f32| {
+                va + (vb - va) * w1 + (vc - va) * w2
+            };
+            let delta = |va: Vec3, vb: Vec3, vc: Vec3, d: Vec3| {
+                (vb - va) * d.dot(g1) + (vc - va) * d.dot(g2)
+            };
+            let uv3 = |v: &crate::geometry::Vertex| v.uv.extend(0.0);
+            let (ua, ub, uc) = (uv3(&a), uv3(&b), uv3(&c));
+            let normal = lerp(a.normal, b.normal, c.normal, b1, b2);
+            let len = normal.length();
+            let unit = normal.normalize_or_zero();
+            let dn = |d: Vec3| {
+                let dn = delta(a.normal, b.normal, c.normal, d);
+                if len > 0.0 {
+                    (dn - unit * unit.dot(dn)) / len
+                } else {
+                    Vec3::ZERO
+                }
+            };
+            Fragment {
+                pixel: k as u32,
+                weight: 1.0,
+                uv: lerp(ua, ub, uc, b1, b2).truncate(),
+                dx: delta(ua, ub, uc, dpdx).truncate(),
+                dy: delta(ua, ub, uc, dpdy).truncate(),
+                position: p,
+                dpdx,
+                dpdy,
+                normal: unit,
+                dndx: dn(dpdx),
+                dndy: dn(dpdy),
+                depth: (p - eye).length(),
+                material: o.material as u32,
+                object: h.object as u32,
+            }
+        })
+        .collect();
+    shade(scene, eye, &to_object, &frags, Aov::Color)
 }
 
 /// Surfaces a sub-pixel looks through at most, holes after holes.
@@ -628,13 +803,7 @@ fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
 }
 
 /// Shades fragments: texture lookups batched per texture, then lighting.
-fn shade(
-    scene: &Scene,
-    view: &View,
-    to_object: &[Mat4],
-    frags: &[Fragment],
-    aov: Aov,
-) -> Vec<Rgba> {
+fn shade(scene: &Scene, eye: Vec3, to_object: &[Mat4], frags: &[Fragment], aov: Aov) -> Vec<Rgba> {
     let material = |f: &Fragment| &scene.materials[f.material as usize];
     match aov {
         Aov::Uv => {
@@ -691,10 +860,12 @@ fn shade(
             base[k] = c.to_vec4();
         }
     }
+    let mirrored = reflections(scene, eye, frags);
     frags
         .iter()
         .zip(base)
-        .map(|(f, b)| {
+        .zip(mirrored)
+        .map(|((f, b), mirror)| {
             let m = material(f);
             let b = match m.base_color {
                 BaseColor::Constant(c) => c.extend(1.0),
@@ -718,7 +889,21 @@ fn shade(
                     }
                 }
             } * m.tint.extend(1.0);
-            let c = light(m, b.truncate(), f, view.origin.as_vec3(), &scene.lights);
+            let mut c = light(m, b.truncate(), f, eye, &scene.lights);
+            if let Some(e) = m.diffuse_env {
+                let n = facing(f.normal, eye - f.position);
+                let diffuse = b.truncate()
+                    * scene.environments[e].sh9().irradiance(n)
+                    * std::f32::consts::FRAC_1_PI;
+                c = if m.lighting == Lighting::Unlit {
+                    diffuse
+                } else {
+                    c + diffuse
+                };
+            }
+            if let Some(r) = m.reflect {
+                c = c * (1.0 - r.strength) + mirror * r.strength;
+            }
             // Composite over the background by the texture's alpha.
             let bg = scene.output.background;
             let c = c * b.w + bg * (1.0 - b.w);
@@ -727,18 +912,70 @@ fn shade(
         .collect()
 }
 
+/// The normal turned towards `view` (surfaces are two-sided).
+fn facing(n: Vec3, view: Vec3) -> Vec3 {
+    if n.dot(view) < 0.0 {
+        -n
+    } else {
+        n
+    }
+}
+
+/// The environment along each mirror fragment's reflected view ray (zero
+/// for the others), one batch per environment. The ray's derivatives are
+/// the chain rule of r = d - 2 (d . n) n through those of the view
+/// direction d and the unit normal n, so curved mirrors filter their
+/// reflections.
+fn reflections(scene: &Scene, eye: Vec3, frags: &[Fragment]) -> Vec<Vec3> {
+    let mut out = vec![Vec3::ZERO; frags.len()];
+    for (e, env) in scene.environments.iter().enumerate() {
+        let which: Vec<usize> = (0..frags.len())
+            .filter(|&k| {
+                scene.materials[frags[k].material as usize]
+                    .reflect
+                    .is_some_and(|r| r.environment == e)
+            })
+            .collect();
+        if which.is_empty() {
+            continue;
+        }
+        let coords: Vec<EnvCoord> = which
+            .iter()
+            .map(|&k| {
+                let f = &frags[k];
+                let to = f.position - eye;
+                let len = to.length().max(1e-30);
+                let d = to / len;
+                let unit = |dp: Vec3| (dp - d * d.dot(dp)) / len;
+                let (ddx, ddy) = (unit(f.dpdx), unit(f.dpdy));
+                let flip = if f.normal.dot(d) > 0.0 { -1.0 } else { 1.0 };
+                let (n, dnx, dny) = (f.normal * flip, f.dndx * flip, f.dndy * flip);
+                let dn = d.dot(n);
+                let reflect_d =
+                    |dd: Vec3, dnn: Vec3| dd - 2.0 * ((dd.dot(n) + d.dot(dnn)) * n + dn * dnn);
+                EnvCoord {
+                    dir: d - 2.0 * dn * n,
+                    dx: reflect_d(ddx, dnx),
+                    dy: reflect_d(ddy, dny),
+                }
+            })
+            .collect();
+        let mut seen = vec![Rgba::TRANSPARENT; coords.len()];
+        env.sample_many(&coords, &mut seen).expect("lengths match");
+        for (&k, c) in which.iter().zip(seen) {
+            out[k] = c.to_vec4().truncate();
+        }
+    }
+    out
+}
+
 /// The lighting models of [`Material`].
 fn light(m: &Material, base: Vec3, f: &Fragment, eye: Vec3, lights: &[Light]) -> Vec3 {
     if m.lighting == Lighting::Unlit {
         return base;
     }
     let view = (eye - f.position).normalize_or_zero();
-    // Two-sided: the normal faces the viewer.
-    let n = if f.normal.dot(view) < 0.0 {
-        -f.normal
-    } else {
-        f.normal
-    };
+    let n = facing(f.normal, view);
     let mut c = Vec3::ZERO;
     for l in lights {
         let (dir, radiance) = match *l {

@@ -9,6 +9,8 @@ use texkit::procedural::solid::Solid;
 use texkit::texture::volume::Volume;
 use texkit::{ColorSpace, Image, Rgba};
 
+use crate::args::parse_point;
+
 /// Bake a procedural texture into an image (N or NxM) or a volume (NxMxK).
 ///
 /// KIND is a solid texture (wood, marble, bombing), evaluated at the texel
@@ -141,17 +143,5 @@ fn parse_size(s: &str) -> Result<Vec<u32>> {
         1 => Ok(vec![sides[0], sides[0]]),
         2 | 3 => Ok(sides),
         _ => bail!("--size '{s}' has {} sides; expected 1 to 3", sides.len()),
-    }
-}
-
-fn parse_point(s: &str, what: &str) -> Result<Vec3> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f32>().ok().filter(|v| v.is_finite()))
-        .collect::<Option<_>>()
-        .with_context(|| format!("{what} '{s}'; expected x,y,z (finite numbers)"))?;
-    match v[..] {
-        [x, y, z] => Ok(Vec3::new(x, y, z)),
-        _ => bail!("{what} '{s}'; expected three numbers x,y,z"),
     }
 }

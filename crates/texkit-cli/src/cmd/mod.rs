@@ -2,6 +2,7 @@
 
 pub mod bake;
 pub mod compare;
+pub mod envmap;
 pub mod gallery;
 pub mod mipmap;
 pub mod noise;

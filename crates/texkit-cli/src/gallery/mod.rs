@@ -2,6 +2,7 @@
 //! function from built-in inputs to an image.
 
 mod antialias;
+mod environment;
 mod mapping;
 
 use texkit::glam::Vec2;
@@ -41,6 +42,9 @@ pub static FIGURES: &[Figure] = &[
     mapping::FIG07_NOISE,
     mapping::FIG08_BOMBING,
     mapping::FIG08_TEXTURE_BOMBING,
+    environment::FIG09_REFLECTION,
+    environment::FIG09_DIFFUSE,
+    environment::FIG10_GENERATION,
     mapping::FIG18_AFFINE,
     mapping::FIG19_POLE,
     mapping::FIG19_PROCEDURAL_PLANE,

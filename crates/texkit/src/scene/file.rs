@@ -9,6 +9,7 @@
 //! spp = 1                       # N: N x N stratified samples a pixel, box-averaged
 //! interp = "perspective"        # or "affine"
 //! cull_back_faces = false
+//! # environment = "sky"         # an environment seen where no surface is (instead of background)
 //!
 //! [camera]
 //! position = [0, 1, 3]
@@ -45,6 +46,16 @@
 //! specular = [0.04, 0.04, 0.04] # phong
 //! shininess = 32                # phong
 //!
+//! # reflect = { envmap = "sky", strength = 1 }  # mirror reflection, strength 0 to 1
+//! # diffuse_env = "sky"         # diffuse light from an environment (SH9 irradiance)
+//!
+//! [[environments]]
+//! name = "sky"
+//! file = "sky.exr"              # relative to the scene file; or, instead:
+//! # generate = { kind = "cube", center = [0, 1, 0], size = 128 }   # cube, sphere, cylinder, latlong
+//! kind = "latlong"              # the file's layout: latlong, cylinder, sphere, cube (4N x 3N cross)
+//! filter = "trilinear"          # cube maps: nearest, bilinear, trilinear, aniso
+//!
 //! [[objects]]
 //! type = "quad"                 # quad, triangle, plane, cube, sphere, cylinder, cone, pyramid, patch
 //! material = "wall"
@@ -74,6 +85,7 @@ use serde::Deserialize;
 
 use super::{Camera, Light, Lighting, Material, Output, Scene};
 use crate::color::Rgba;
+use crate::envmap::EnvironmentMap;
 use crate::error::{Error, Result};
 use crate::geometry::{primitives, Mesh, Transform};
 use crate::image::ColorSpace;
@@ -98,6 +110,33 @@ struct FileScene {
     objects: Vec<FileObject>,
     #[serde(default)]
     lights: Vec<FileLight>,
+    #[serde(default)]
+    environments: Vec<FileEnvironment>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileEnvironment {
+    name: String,
+    file: Option<PathBuf>,
+    kind: Option<String>,
+    filter: Option<String>,
+    generate: Option<FileGenerate>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileGenerate {
+    kind: String,
+    center: V3,
+    size: Option<u32>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileReflect {
+    envmap: String,
+    strength: Option<f32>,
 }
 
 #[derive(Deserialize, Default)]
@@ -109,6 +148,7 @@ struct FileOutput {
     spp: Option<u32>,
     interp: Option<String>,
     cull_back_faces: Option<bool>,
+    environment: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -425,6 +465,8 @@ struct FileMaterial {
     lighting: Option<String>,
     specular: Option<V3>,
     shininess: Option<f32>,
+    reflect: Option<FileReflect>,
+    diffuse_env: Option<String>,
 }
 
 #[derive(Deserialize, Default)]
@@ -589,6 +631,7 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
             .transpose()?
             .unwrap_or(Interp::Perspective),
         cull_back_faces: o.cull_back_faces.unwrap_or(false),
+        environment: None,
     };
     finite("output.background", &output.background.to_array())?;
     let c = &f.camera;
@@ -631,6 +674,13 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
         if let Some(table) = &t.procedural {
             texture_colors[i] = procedural(t, table, &rasters)?;
         }
+    }
+    let environments = named(
+        "environment",
+        f.environments.iter().map(|e| e.name.as_str()),
+    )?;
+    if let Some(name) = &o.environment {
+        scene.output.environment = Some(find(&environments, "environment", name, "output")?);
     }
     let materials = named("material", f.materials.iter().map(|m| m.name.as_str()))?;
     for m in &f.materials {
@@ -675,6 +725,23 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
             }
             mat.shininess = s;
         }
+        let user = format!("material '{}'", m.name);
+        if let Some(r) = &m.reflect {
+            let strength = r.strength.unwrap_or(1.0);
+            if !(0.0..=1.0).contains(&strength) {
+                return Err(Error::invalid(
+                    "scene",
+                    format!("{user} reflect strength {strength}; expected 0 to 1"),
+                ));
+            }
+            mat.reflect = Some(crate::scene::Reflect {
+                environment: find(&environments, "environment", &r.envmap, &user)?,
+                strength,
+            });
+        }
+        if let Some(name) = &m.diffuse_env {
+            mat.diffuse_env = Some(find(&environments, "environment", name, &user)?);
+        }
         scene.add_material(mat);
     }
     for (i, ob) in f.objects.iter().enumerate() {
@@ -710,7 +777,68 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     for l in &f.lights {
         scene.lights.push(light(l)?);
     }
+    for e in &f.environments {
+        let map = environment(&scene, e, dir).map_err(|err| match err {
+            Error::InvalidArgument { what, message } => Error::invalid(
+                "scene",
+                format!("environment '{}': {what}: {message}", e.name),
+            ),
+            other => other,
+        })?;
+        scene.add_environment(map);
+    }
     Ok(scene)
+}
+
+/// Environment `e`, loaded or made from `scene` as it stands (which holds
+/// the environments before it).
+fn environment(scene: &Scene, e: &FileEnvironment, dir: &Path) -> Result<EnvironmentMap> {
+    use crate::envmap::generate::{generate, readers, Generate};
+    let filter: Option<FilterOptions> = e.filter.as_deref().map(str::parse).transpose()?;
+    let map = match (&e.file, &e.generate) {
+        (Some(file), None) => {
+            let kind = e
+                .kind
+                .as_deref()
+                .map(str::parse)
+                .transpose()?
+                .unwrap_or_default();
+            EnvironmentMap::load(dir.join(file), kind)?
+        }
+        (None, Some(g)) => {
+            if e.kind.is_some() {
+                return Err(Error::invalid(
+                    "environment",
+                    "`kind` is the layout of a file; a generated map has generate.kind",
+                ));
+            }
+            let k = scene.environments.len();
+            let exclude = readers(scene, k);
+            let mut s = scene.clone();
+            // Environments from this one on do not exist yet.
+            for m in &mut s.materials {
+                m.reflect = m.reflect.filter(|r| r.environment < k);
+                m.diffuse_env = m.diffuse_env.filter(|&d| d < k);
+            }
+            s.output.environment = s.output.environment.filter(|&d| d < k);
+            let g = Generate {
+                kind: g.kind.parse()?,
+                center: v3(g.center),
+                size: g.size.unwrap_or(128),
+            };
+            generate(&s, g, &exclude)?
+        }
+        _ => {
+            return Err(Error::invalid(
+                "environment",
+                "give `file` or `generate` (one of them)",
+            ))
+        }
+    };
+    match filter {
+        Some(f) => map.with_filter(f),
+        None => Ok(map),
+    }
 }
 
 /// Index by name, in file order; two entries with one name are an error.

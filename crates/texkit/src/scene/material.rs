@@ -6,6 +6,15 @@
 //!   where N.L > 0. Defaults: specular 0.04 (grey), shininess 32.
 //!
 //! Surfaces are two-sided: the shading normal is turned towards the viewer.
+//!
+//! Environment lighting (seed section 2.3), after the lighting model:
+//! - `diffuse_env`: adds base x E(n) / pi, E the environment's irradiance
+//!   at the normal from its nine spherical harmonics (Ramamoorthi &
+//!   Hanrahan); with `unlit` it replaces the base colour.
+//! - `reflect`: the colour becomes (1 - strength) x colour + strength x the
+//!   environment along the reflected view ray, filtered with the ray's
+//!   footprint (its derivatives come from those of the view direction and
+//!   the interpolated normal).
 
 use glam::Vec3;
 
@@ -41,6 +50,15 @@ pub enum Lighting {
 
 names!(Lighting, "lighting", { Unlit => "unlit", Lambert => "lambert", Phong => "phong" });
 
+/// A mirror reflection of an environment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reflect {
+    /// Index into the scene's environments.
+    pub environment: usize,
+    /// 0 (no reflection) to 1 (a perfect mirror).
+    pub strength: f32,
+}
+
 /// A material.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
@@ -54,6 +72,10 @@ pub struct Material {
     pub shininess: f32,
     /// Multiplies the base colour (glTF's baseColorFactor); default white.
     pub tint: Vec3,
+    /// Mirror reflection of an environment.
+    pub reflect: Option<Reflect>,
+    /// Diffuse lighting by an environment (index into the scene's).
+    pub diffuse_env: Option<usize>,
 }
 
 impl Material {
@@ -66,6 +88,8 @@ impl Material {
             specular: Vec3::splat(0.04),
             shininess: 32.0,
             tint: Vec3::ONE,
+            reflect: None,
+            diffuse_env: None,
         }
     }
 
@@ -76,6 +100,14 @@ impl Material {
             base_color: BaseColor::Texture(texture),
             ..Material::constant(Vec3::ONE)
         }
+    }
+
+    /// The environments the material reads.
+    pub fn environments(&self) -> impl Iterator<Item = usize> {
+        self.reflect
+            .map(|r| r.environment)
+            .into_iter()
+            .chain(self.diffuse_env)
     }
 
     /// The same material with another lighting model.

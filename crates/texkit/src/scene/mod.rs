@@ -10,9 +10,10 @@ use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, View};
 pub use light::Light;
-pub use material::{BaseColor, Lighting, Material};
+pub use material::{BaseColor, Lighting, Material, Reflect};
 
 use crate::color::Rgba;
+use crate::envmap::EnvironmentMap;
 use crate::geometry::Mesh;
 use crate::raster::Interp;
 use crate::texture::Texture2D;
@@ -32,6 +33,9 @@ pub struct Output {
     pub interp: Interp,
     /// Skip triangles that face away from the camera.
     pub cull_back_faces: bool,
+    /// An environment (index into [`Scene::environments`]) seen where no
+    /// surface is hit, instead of `background`.
+    pub environment: Option<usize>,
 }
 
 impl Default for Output {
@@ -43,6 +47,7 @@ impl Default for Output {
             spp: 1,
             interp: Interp::Perspective,
             cull_back_faces: false,
+            environment: None,
         }
     }
 }
@@ -74,6 +79,8 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// The lights.
     pub lights: Vec<Light>,
+    /// Environment maps, referred to by index from materials and the output.
+    pub environments: Vec<EnvironmentMap>,
 }
 
 impl Scene {
@@ -87,6 +94,7 @@ impl Scene {
             materials: Vec::new(),
             objects: Vec::new(),
             lights: Vec::new(),
+            environments: Vec::new(),
         }
     }
 
@@ -100,6 +108,12 @@ impl Scene {
     pub fn add_material(&mut self, m: Material) -> usize {
         self.materials.push(m);
         self.materials.len() - 1
+    }
+
+    /// Adds an environment map and returns its index.
+    pub fn add_environment(&mut self, e: EnvironmentMap) -> usize {
+        self.environments.push(e);
+        self.environments.len() - 1
     }
 
     /// Adds an object (world-space mesh, object space = world space) with a

@@ -84,7 +84,7 @@ fn probe_count(ratio: f32) -> usize {
 }
 
 /// The normalised Gaussian weights of `n` probes.
-fn probe_weights(n: usize) -> &'static [f32] {
+pub(crate) fn probe_weights(n: usize) -> &'static [f32] {
     static TABLE: OnceLock<Vec<Vec<f32>>> = OnceLock::new();
     let table = TABLE.get_or_init(|| {
         (0..=usize::from(MAX_ANISO_LIMIT))

@@ -155,7 +155,7 @@ pub fn log2(x: f32) -> f32 {
 
 /// A filter and the settings that go with it. Parsed from and printed as
 /// `name[,key=value...]`, e.g. `trilinear,lod=diagonal`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct FilterOptions {
     /// The filter.
     pub filter: Filter,
@@ -166,6 +166,13 @@ pub struct FilterOptions {
     pub max_aniso: u16,
     /// The shape `convolve` averages over.
     pub footprint: Footprint,
+}
+
+impl Default for FilterOptions {
+    /// Trilinear with the default settings (`max_aniso` 16, not 0).
+    fn default() -> Self {
+        FilterOptions::new(Filter::default())
+    }
 }
 
 impl FilterOptions {

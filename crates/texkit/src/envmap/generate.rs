@@ -1,0 +1,218 @@
+//! Environment maps made from a scene (seed section 2.3, Figure 10), seen
+//! from a centre point with the objects being mapped left out:
+//!
+//! - cube: six 90-degree perspective renders with the scanline renderer,
+//!   one a face, each turned to the face's orientation;
+//! - sphere, cylinder, latlong: one viewing ray a texel from the centre
+//!   (no reflected rays), the nearest hit found through a BVH (`obvhs`,
+//!   PLOC build) and shaded as the renderer shades fragments, with the
+//!   texel's ray differentials as its texture footprint.
+//!
+//! Materials that read an environment not yet available (a map being made,
+//! or one made after it) render without that environment, so maps never
+//! recurse. Rays that hit nothing see the scene's background.
+
+use std::time::Duration;
+
+use glam::{Vec2, Vec3, Vec3A};
+use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+use rayon::prelude::*;
+
+use super::{cube, texel_directions, CubeMap, EnvCoord, EnvKind, EnvironmentMap};
+use crate::color::Rgba;
+use crate::error::{Error, Result};
+use crate::image::Image;
+use crate::render::{self, Hit};
+use crate::scene::{opaque, Camera, Scene};
+
+/// What to make.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Generate {
+    /// The parametrization.
+    pub kind: EnvKind,
+    /// The point the map is seen from (the mapped object's centre).
+    pub center: Vec3,
+    /// The map's size ([`EnvKind::image_size`]).
+    pub size: u32,
+}
+
+/// The map of `scene` seen from `g.center`, without the objects in
+/// `exclude` (indices into `scene.objects`).
+pub fn generate(scene: &Scene, g: Generate, exclude: &[usize]) -> Result<EnvironmentMap> {
+    if !g.center.is_finite() {
+        return Err(Error::invalid(
+            "environment center",
+            "it must be a finite point",
+        ));
+    }
+    super::check_size(g.kind, g.size)?;
+    let mut s = scene.clone();
+    s.objects = scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !exclude.contains(i))
+        .map(|(_, o)| o.clone())
+        .collect();
+    render::check(&s)?;
+    match g.kind {
+        EnvKind::Cube => cube_map(&s, g),
+        kind => {
+            let dirs = texel_directions(kind, g.size)?;
+            let texels = cast(&s, g.center, &dirs)?;
+            let img = Image::from_vec(dirs.width(), dirs.height(), texels)?;
+            EnvironmentMap::from_image(img, kind)
+        }
+    }
+}
+
+/// The objects of `scene` that read environment `e` (the objects its map
+/// is made for, left out of it).
+#[must_use]
+pub fn readers(scene: &Scene, e: usize) -> Vec<usize> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| scene.materials[o.material].environments().any(|x| x == e))
+        .map(|(i, _)| i)
+        .collect()
+}
+
+fn cube_map(scene: &Scene, g: Generate) -> Result<EnvironmentMap> {
+    let n = g.size;
+    let mut faces = Vec::with_capacity(6);
+    for f in 0..6 {
+        let at = |u: f32, v: f32| cube::direction(f, Vec2::new(u, v));
+        let forward = at(0.5, 0.5);
+        let (right, up) = (at(1.0, 0.5) - forward, at(0.5, 0.0) - forward);
+        let mut s = scene.clone();
+        s.camera = Camera {
+            position: g.center,
+            look_at: g.center + forward,
+            up,
+            fov_y: 90.0,
+        };
+        s.output.width = n;
+        s.output.height = n;
+        let img = render::render(&s, render::Aov::Color, &|_, _| {})?;
+        // The camera's right is forward x up; OpenGL's faces are mirrored
+        // relative to it, as seen from inside.
+        let mirrored = forward.cross(up).dot(right) < 0.0;
+        faces.push(if mirrored {
+            Image::from_fn(n, n, |i, j| img.get(n - 1 - i, j))?
+        } else {
+            img
+        });
+    }
+    let faces: [Image<Rgba>; 6] = faces.try_into().expect("six faces");
+    Ok(EnvironmentMap::from_cube(CubeMap::from_faces(faces)?))
+}
+
+/// One shaded viewing ray from `center` along each direction of `dirs`.
+fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
+    let mut tris = Vec::new();
+    let mut ids = Vec::new();
+    for (oi, o) in scene.objects.iter().enumerate() {
+        for (ti, t) in o.mesh.triangles.iter().enumerate() {
+            let p = t.map(|i| Vec3A::from(o.mesh.vertices[i as usize].position));
+            tris.push(Triangle {
+                v0: p[0],
+                v1: p[1],
+                v2: p[2],
+            });
+            ids.push((oi, ti));
+        }
+    }
+    let (w, h) = (dirs.width(), dirs.height());
+    let background = |d: Vec3, dx: Vec3, dy: Vec3| match scene.output.environment {
+        Some(e) => {
+            let c = scene.environments[e].sample(EnvCoord { dir: d, dx, dy });
+            Rgba::new(c.r, c.g, c.b, 1.0)
+        }
+        None => opaque(scene.output.background),
+    };
+    let bvh = (!tris.is_empty()).then(|| {
+        build_bvh2_from_tris(
+            &tris,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        )
+    });
+    let rows: Vec<Vec<Rgba>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let mut hits = Vec::new();
+            let mut row = vec![Rgba::TRANSPARENT; w as usize];
+            let mut missed = Vec::new();
+            for x in 0..w {
+                let d = dirs.get(x, y);
+                let at = |a: u32, b: u32| dirs.get(a.min(w - 1), b.min(h - 1));
+                let dx = (at(x + 1, y) - dirs.get(x.saturating_sub(1), y)) * 0.5;
+                let dy = (at(x, y + 1) - dirs.get(x, y.saturating_sub(1))) * 0.5;
+                let ray = EnvCoord { dir: d, dx, dy };
+                let mut hit = RayHit::none();
+                let found = bvh.as_ref().is_some_and(|b| {
+                    b.ray_traverse(Ray::new_inf(center.into(), d.into()), &mut hit, |r, id| {
+                        intersect(&tris[b.primitive_indices[id] as usize], r)
+                    })
+                });
+                if found {
+                    let (object, triangle) = ids[bvh.as_ref().expect("found").primitive_indices
+                        [hit.primitive_id as usize]
+                        as usize];
+                    hits.push((
+                        x,
+                        Hit {
+                            object,
+                            triangle,
+                            origin: center,
+                            ray,
+                            t: hit.t,
+                        },
+                    ));
+                } else {
+                    missed.push((x, background(d, dx, dy)));
+                }
+            }
+            let (xs, hits): (Vec<u32>, Vec<Hit>) = hits.into_iter().unzip();
+            for (x, c) in xs.into_iter().zip(render::shade_hits(scene, center, &hits)) {
+                row[x as usize] = c;
+            }
+            for (x, c) in missed {
+                row[x as usize] = c;
+            }
+            row
+        })
+        .collect();
+    Ok(rows.into_iter().flatten().collect())
+}
+
+/// Slack on the barycentric coordinates: rays through a shared edge hit
+/// one of its triangles (Moller-Trumbore alone can miss both).
+const EDGE_SLACK: f32 = 1e-5;
+
+/// Distance along `ray` to `t` (Moller & Trumbore 1997), infinity for a miss.
+fn intersect(t: &Triangle, ray: &Ray) -> f32 {
+    let (e1, e2) = (t.v1 - t.v0, t.v2 - t.v0);
+    let p = ray.direction.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-20 {
+        return f32::INFINITY;
+    }
+    let inv = 1.0 / det;
+    let s = ray.origin - t.v0;
+    let u = s.dot(p) * inv;
+    let q = s.cross(e1);
+    let v = ray.direction.dot(q) * inv;
+    let d = e2.dot(q) * inv;
+    let inside = u >= -EDGE_SLACK && v >= -EDGE_SLACK && u + v <= 1.0 + EDGE_SLACK;
+    if inside && d > ray.tmin && d < ray.tmax {
+        d
+    } else {
+        f32::INFINITY
+    }
+}
