@@ -242,7 +242,6 @@ fn sh9_irradiance_within_the_papers_bounds() {
     })
     .unwrap();
     let e = sh9_error(&gradient, &normals);
-    eprintln!("sky gradient: {e:?}");
     assert!(e.mean < 0.01 && e.max < 0.05, "sky gradient: {e:?}");
     // A single bright disc (a sun of 15 degrees radius) on dim surroundings.
     let sun = Vec3::new(0.3, 0.8, -0.5).normalize();
@@ -256,7 +255,6 @@ fn sh9_irradiance_within_the_papers_bounds() {
     })
     .unwrap();
     let e = sh9_error(&disc, &normals);
-    eprintln!("disc: {e:?}");
     assert!(e.mean < 0.03 && e.max < 0.09, "bright disc: {e:?}");
 }
 
@@ -312,34 +310,44 @@ fn scene(text: &str) -> texkit::Scene {
 
 fn no_progress(_: usize, _: usize) {}
 
-#[test]
-fn mirror_sphere_matches_the_analytic_reflection() {
-    let mut s = scene(
+/// A sphere seen from (0, 0, 4) whose material (`material`: its keys) reads
+/// environment "e", then set to `env`.
+fn sphere_in(env: EnvironmentMap, material: &str, size: u32) -> texkit::Scene {
+    let mut s = scene(&format!(
         r#"
         [output]
-        width = 96
-        height = 96
-        environment = "sky"
+        width = {size}
+        height = {size}
+        environment = "e"
         [camera]
         position = [0, 0, 4]
         look_at = [0, 0, 0]
         fov_y = 32
         [[environments]]
-        name = "sky"
-        generate = { kind = "latlong", center = [0, 0, 0], size = 4 }
+        name = "e"
+        generate = {{ kind = "latlong", center = [0, 0, 0], size = 4 }}
         [[materials]]
-        name = "mirror"
-        base_color = [0, 0, 0]
-        reflect = { envmap = "sky" }
+        name = "m"
+        {material}
         [[objects]]
         type = "sphere"
-        material = "mirror"
+        material = "m"
         segments = 192
         rings = 96
-        "#,
+        "#
+    ));
+    s.environments[0] = env;
+    s
+}
+
+#[test]
+fn mirror_sphere_matches_the_analytic_reflection() {
+    let env = EnvironmentMap::from_fn(EnvKind::LatLong, 256, sky).unwrap();
+    let s = sphere_in(
+        env,
+        "base_color = [0, 0, 0]\nreflect = { envmap = \"e\" }",
+        96,
     );
-    // Replace the placeholder with a known environment.
-    s.environments[0] = EnvironmentMap::from_fn(EnvKind::LatLong, 256, sky).unwrap();
     let img = texkit::render(&s, texkit::Aov::Color, &no_progress).unwrap();
     let view = s.camera.view(96, 96).unwrap();
     let (mut sum, mut count, mut background) = (0.0, 0, 0.0f32);
@@ -380,30 +388,13 @@ fn mirror_sphere_matches_the_analytic_reflection() {
 
 #[test]
 fn diffuse_environment_light_is_the_irradiance() {
-    let mut s = scene(
-        r#"
-        [output]
-        width = 32
-        height = 32
-        [camera]
-        position = [0, 0, 4]
-        look_at = [0, 0, 0]
-        fov_y = 30
-        [[environments]]
-        name = "white"
-        generate = { kind = "latlong", center = [0, 0, 0], size = 4 }
-        [[materials]]
-        name = "chalk"
-        base_color = [0.5, 0.5, 0.5]
-        diffuse_env = "white"
-        [[objects]]
-        type = "sphere"
-        material = "chalk"
-        "#,
-    );
-    s.output.background = Vec3::ZERO;
-    s.environments[0] =
+    let white =
         EnvironmentMap::from_fn(EnvKind::LatLong, 32, |_| Rgba::new(2.0, 2.0, 2.0, 1.0)).unwrap();
+    let s = sphere_in(
+        white,
+        "base_color = [0.5, 0.5, 0.5]\ndiffuse_env = \"e\"",
+        32,
+    );
     let img = texkit::render(&s, texkit::Aov::Color, &no_progress).unwrap();
     // Uniform radiance 2: E = 2 pi, a 0.5 albedo reflects 0.5 x 2 pi / pi = 1.
     let c = img.get(16, 16);
@@ -569,4 +560,67 @@ fn scene_file_environment_errors_name_the_problem() {
     assert!(e.contains("missing.exr"), "{e}");
     let e = err(&format!("{base}[[environments]]\nname = \"e\"\ngenerate = {{ kind = \"cube\", center = [0, 0, 0] }}\n[[materials]]\nname = \"m\"\nbase_color = [1, 1, 1]\nreflect = {{ envmap = \"e\", strength = 2 }}\n"));
     assert!(e.contains("strength 2"), "{e}");
+}
+
+#[test]
+fn mirror_reflections_are_filtered_by_the_reflected_rays_footprint() {
+    // A fine checker environment on a mirror sphere: bilinear (level 0)
+    // aliases where the reflection turns fast; trilinear with the reflected
+    // ray's derivatives is close to the supersampled result.
+    let checker = EnvironmentMap::from_fn(EnvKind::LatLong, 512, |d| {
+        let (u, v) = (d.x.atan2(-d.z), d.y.acos());
+        let k = ((u * 40.0).floor() + (v * 40.0).floor()) as i64;
+        let c = if k.rem_euclid(2) == 0 { 1.0 } else { 0.0 };
+        Rgba::new(c, c, c, 1.0)
+    })
+    .unwrap();
+    let mut s = sphere_in(
+        checker.clone(),
+        "base_color = [0, 0, 0]\nreflect = { envmap = \"e\" }",
+        64,
+    );
+    s.output.environment = None;
+    let render = |s: &texkit::Scene| texkit::render(s, texkit::Aov::Color, &no_progress).unwrap();
+    s.environments[0] = checker.clone().with_filter(Filter::Bilinear).unwrap();
+    let bilinear = render(&s);
+    let mut reference = s.clone();
+    reference.output.spp = 16;
+    let reference = render(&reference);
+    s.environments[0] = checker.with_filter(Filter::Trilinear).unwrap();
+    let trilinear = render(&s);
+    let rmse = |a: &Image<Rgba>| {
+        let sum: f32 = a
+            .texels()
+            .iter()
+            .zip(reference.texels())
+            .map(|(x, y)| (x.to_vec4() - y.to_vec4()).truncate().length_squared() / 3.0)
+            .sum();
+        (sum / a.texels().len() as f32).sqrt()
+    };
+    let (b, t) = (rmse(&bilinear), rmse(&trilinear));
+    assert!(t < 0.6 * b, "trilinear {t} vs bilinear {b}");
+}
+
+#[test]
+fn latlong_poles_are_filtered_by_their_true_footprint() {
+    // A pixel of about one equatorial texel at the pole: the exact uv
+    // footprint spans the whole ring, which must not blur the pole.
+    let env = EnvironmentMap::from_fn(EnvKind::LatLong, 128, |d| {
+        Rgba::new(0.5 + 0.5 * d.y, 0.0, 0.0, 1.0)
+    })
+    .unwrap();
+    let texel = std::f32::consts::PI / 128.0;
+    for filter in [Filter::Trilinear, Filter::Aniso, Filter::Ewa] {
+        let e = env.clone().with_filter(filter).unwrap();
+        for dir in [Vec3::new(0.001, 1.0, 0.0), Vec3::new(0.0, -1.0, 0.002)] {
+            let c = EnvCoord {
+                dir,
+                dx: Vec3::X * texel,
+                dy: Vec3::Z * texel,
+            };
+            let got = e.sample(c).r;
+            let want = 0.5 + 0.5 * dir.normalize().y;
+            assert!((got - want).abs() < 0.01, "{filter} {dir}: {got} vs {want}");
+        }
+    }
 }

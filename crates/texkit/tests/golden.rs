@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use texkit::glam::Vec4;
 use texkit::{render, Aov, ColorSpace, Filter, Image, Interp, Rgba, Scene};
 
 const SIZE: u32 = 64;
@@ -37,7 +38,8 @@ fn check(name: &str, img: &Image<Rgba>) {
     );
     let mut sum = 0.0f64;
     for (a, b) in img.texels().iter().zip(want.texels()) {
-        let d = a.to_vec4() - b.to_vec4();
+        // The golden holds 8-bit values: compare what it can store.
+        let d = a.to_vec4().clamp(Vec4::ZERO, Vec4::ONE) - b.to_vec4();
         sum += f64::from(d.truncate().length_squared());
     }
     let rmse = (sum / (3.0 * img.texels().len() as f64)).sqrt();
@@ -92,6 +94,10 @@ fn gallery_scenes_match_their_golden_images() {
         (
             "fig07_pyramid",
             scene(include_str!("../../../scenes/fig07_pyramid.toml")),
+        ),
+        (
+            "fig09_reflection",
+            scene(include_str!("../../../scenes/fig09_reflection.toml")),
         ),
     ];
     for (name, s) in cases {

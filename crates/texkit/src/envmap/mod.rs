@@ -11,7 +11,10 @@
 //! their mip level from how fast the reflected direction turns.
 //!
 //! - sphere, cylinder and latlong maps are a [`Texture2D`] (every filter;
-//!   clamp on v, repeat on u for the two cylindrical ones);
+//!   clamp on v, repeat on u for the two cylindrical ones); a latlong
+//!   lookup's u derivatives are scaled by sin(theta) before filtering, the
+//!   footprint in texels of the ring's true width, so the poles are not
+//!   blurred by rows that are W texels around a tiny ring;
 //! - cube maps filter seamlessly across faces (nearest, bilinear, trilinear,
 //!   aniso).
 //!
@@ -22,6 +25,24 @@
 //! and each target texel's footprint. Diffuse lighting ([`irradiance`]) is
 //! the cosine-weighted convolution of the map, exact or by nine spherical
 //! harmonics; [`generate`] makes maps from a scene.
+//!
+//! ```
+//! use texkit::envmap::{EnvCoord, EnvKind, EnvironmentMap};
+//! use texkit::glam::Vec3;
+//! use texkit::Rgba;
+//!
+//! // A sky that brightens upwards, as a 256 x 128 panorama, then a cube.
+//! let sky = EnvironmentMap::from_fn(EnvKind::LatLong, 128, |d| {
+//!     Rgba::new(0.5 + 0.5 * d.y, 0.5 + 0.5 * d.y, 1.0, 1.0)
+//! })?;
+//! let cube = sky.convert(EnvKind::Cube, 64)?;
+//! let up = cube.sample(EnvCoord::point(Vec3::Y));
+//! assert!(up.r > 0.99, "{up:?}");
+//! // Diffuse light: irradiance at a normal from nine SH coefficients.
+//! let e = cube.sh9().irradiance(Vec3::Y);
+//! assert!(e.x > 2.0 && e.x < std::f32::consts::PI);
+//! # Ok::<(), texkit::Error>(())
+//! ```
 
 pub mod cube;
 pub(crate) mod cylinder;
@@ -339,11 +360,13 @@ impl EnvironmentMap {
                 let tcs: Vec<TexCoord> = coords
                     .par_iter()
                     .zip(valid.par_iter_mut())
-                    .map(|(c, ok)| {
-                        self.tex_coord(c).map(|(_, t)| t).unwrap_or_else(|| {
+                    .map(|(c, ok)| match self.tex_coord(c) {
+                        Some((_, t)) if self.kind == EnvKind::LatLong => pole_footprint(t),
+                        Some((_, t)) => t,
+                        None => {
                             *ok = false;
                             TexCoord::point(0.5, 0.5)
-                        })
+                        }
                     })
                     .collect();
                 t.sample_many(&tcs, out)?;
@@ -440,6 +463,19 @@ impl EnvironmentMap {
             Data::Flat(t) => flat_quadrature(self.kind, &t.mipmap().level(0)),
         }
     }
+}
+
+/// A panorama lookup's footprint in texels of the row's true width: the u
+/// derivatives times sin(theta). A row near a pole holds the same W texels
+/// over a ring sin(theta) as long as the equator's, so the exact footprint
+/// spans many near-identical texels in u; filters reading it as it is would
+/// take a level (or, for aniso, a minor axis) as wide as the whole ring and
+/// blur the pole across tens of degrees.
+fn pole_footprint(mut t: TexCoord) -> TexCoord {
+    let s = (t.uv.y.clamp(0.0, 1.0) * std::f32::consts::PI).sin();
+    t.dx.x *= s;
+    t.dy.x *= s;
+    t
 }
 
 /// The filter a map made from another keeps: the same, or trilinear for
