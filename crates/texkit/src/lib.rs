@@ -32,8 +32,10 @@ pub mod metrics;
 mod names;
 pub mod procedural;
 pub mod raster;
+mod raytrace;
 pub mod render;
 pub mod scene;
+pub mod surface;
 pub mod texture;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear, Rgba};

@@ -25,7 +25,9 @@ use crate::raster::clip::{clip_triangle, ClipVertex};
 use crate::raster::interp::{affine_planes, perspective_planes, with_derivatives, Planes};
 use crate::raster::scanline::{ScanTriangle, MAX_COORD};
 use crate::raster::Interp;
+use crate::raytrace::SceneBvh;
 use crate::scene::{opaque, BaseColor, Light, Lighting, Material, Scene, View};
+use crate::surface::{self, DetailKind};
 use crate::texture::{level_of_detail, Ellipse, TexCoord};
 
 /// Output pixels on a side of a tile.
@@ -114,17 +116,15 @@ fn render_with(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Image<Rgba>> {
     check(scene)?;
+    let displaced = displace(scene)?;
+    let scene = displaced.as_ref();
     let out = &scene.output;
     let n = out.spp;
     let view = scene.camera.view(out.width * n, out.height * n)?;
     let triangles = setup(scene, &view)?;
     let (tx, ty) = (out.width.div_ceil(TILE), out.height.div_ceil(TILE));
     let bins = bin(&triangles, tx, ty, TILE * n);
-    let to_object: Vec<Mat4> = scene
-        .objects
-        .iter()
-        .map(|o| o.transform.inverse())
-        .collect();
+    let shading = Shading::new(scene);
     let done = AtomicUsize::new(0);
     let total = bins.len();
     let tiles: Vec<Vec<Rgba>> = bins
@@ -132,16 +132,7 @@ fn render_with(
         .enumerate()
         .map(|(t, bin)| {
             let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
-            let tile = render_tile(
-                scene,
-                &view,
-                &to_object,
-                &triangles,
-                bin,
-                (x0, y0),
-                aov,
-                inner,
-            );
+            let tile = render_tile(&shading, &view, &triangles, bin, (x0, y0), aov, inner);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             tile
         })
@@ -232,6 +223,7 @@ pub(crate) fn check(scene: &Scene) -> Result<()> {
         }
     }
     for m in &scene.materials {
+        surface::check(&m.detail, scene.textures.len(), scene.horizon_maps.len())?;
         if let Some(r) = m.reflect {
             if !(0.0..=1.0).contains(&r.strength) {
                 return Err(Error::invalid(
@@ -396,6 +388,7 @@ fn bin(triangles: &[DrawTriangle], tx: u32, ty: u32, size: u32) -> Vec<Vec<u32>>
 const NONE: u32 = u32::MAX;
 
 /// One fragment to shade.
+#[derive(Clone, Copy)]
 struct Fragment {
     /// Index in the tile's sub-pixel grid.
     pixel: u32,
@@ -419,15 +412,15 @@ struct Fragment {
 
 #[allow(clippy::too_many_arguments)]
 fn render_tile(
-    scene: &Scene,
+    shading: &Shading,
     view: &View,
-    to_object: &[Mat4],
     triangles: &[DrawTriangle],
     bin: &[u32],
     (x0, y0): (u32, u32),
     aov: Aov,
     inner: u32,
 ) -> Vec<Rgba> {
+    let (scene, to_object) = (shading.scene, &shading.to_object[..]);
     let n = scene.output.spp;
     let (w, h) = (
         TILE.min(scene.output.width - x0),
@@ -470,6 +463,7 @@ fn render_tile(
                 || (aov == Aov::Color
                     && (m.lighting != Lighting::Unlit
                         || m.environments().next().is_some()
+                        || m.detail.kind != DetailKind::None
                         || matches!(m.base_color, BaseColor::Solid(_) | BaseColor::Procedural(_))))
         })
         .collect();
@@ -596,11 +590,11 @@ fn render_tile(
     };
     let eye = view.origin.as_vec3();
     let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
-    let mut colours = shade(scene, eye, to_object, &frags, aov);
+    let mut colours = shade(shading, eye, &frags, aov);
     // Cut-outs: where a fragment falls in a hole, the surface behind it.
     if has_holes(scene) {
         for (f, c) in frags.iter().zip(colours.iter_mut()) {
-            if !is_hole(scene, to_object, f) {
+            if !is_hole(scene, to_object, eye, f) {
                 continue;
             }
             let k = f.pixel as i64;
@@ -626,8 +620,8 @@ fn render_tile(
                 let Some((q, t)) = next else { break };
                 let mut g = fragment(k as usize, t, x, y, f.weight);
                 g.depth = (1.0 / q) as f32;
-                if !is_hole(scene, to_object, &g) {
-                    *c = shade(scene, eye, to_object, std::slice::from_ref(&g), aov)[0];
+                if !is_hole(scene, to_object, eye, &g) {
+                    *c = shade(shading, eye, std::slice::from_ref(&g), aov)[0];
                     break;
                 }
                 cut = q;
@@ -672,6 +666,47 @@ fn render_tile(
     tile
 }
 
+/// What shading needs beyond the fragments: the scene, object-to-world
+/// inverses (solid textures) and, with `shadows`, the scene's BVH.
+pub(crate) struct Shading<'a> {
+    pub scene: &'a Scene,
+    to_object: Vec<Mat4>,
+    occluders: Option<SceneBvh>,
+}
+
+impl<'a> Shading<'a> {
+    pub fn new(scene: &'a Scene) -> Self {
+        Shading {
+            scene,
+            to_object: scene
+                .objects
+                .iter()
+                .map(|o| o.transform.inverse())
+                .collect(),
+            occluders: scene.output.shadows.then(|| SceneBvh::of(scene)).flatten(),
+        }
+    }
+}
+
+/// `scene` with the meshes of `displace` materials displaced.
+fn displace(scene: &Scene) -> Result<std::borrow::Cow<'_, Scene>> {
+    let displaced = |o: &crate::scene::Object| {
+        let d = &scene.materials[o.material].detail;
+        (d.kind == DetailKind::Displace).then_some(d)
+    };
+    if !scene.objects.iter().any(|o| displaced(o).is_some()) {
+        return Ok(std::borrow::Cow::Borrowed(scene));
+    }
+    let mut s = scene.clone();
+    for o in &mut s.objects {
+        if let Some(d) = displaced(o) {
+            let h = d.height.expect("check() asks displace for a height");
+            o.mesh = surface::displace::displaced(&o.mesh, &scene.textures[h], d.height_scale)?;
+        }
+    }
+    Ok(std::borrow::Cow::Owned(s))
+}
+
 /// A ray's nearest hit on triangle `triangle` of object `object`, for
 /// shading outside the rasterizer (environment maps made by ray casting).
 pub(crate) struct Hit {
@@ -688,12 +723,8 @@ pub(crate) struct Hit {
 /// Shades ray hits as the renderer shades fragments, seen from `eye`; the
 /// texture footprints are the rays' differentials (Igehy 1999) carried onto
 /// each triangle's plane.
-pub(crate) fn shade_hits(scene: &Scene, eye: Vec3, hits: &[Hit]) -> Vec<Rgba> {
-    let to_object: Vec<Mat4> = scene
-        .objects
-        .iter()
-        .map(|o| o.transform.inverse())
-        .collect();
+pub(crate) fn shade_hits(shading: &Shading, eye: Vec3, hits: &[Hit]) -> Vec<Rgba> {
+    let scene = shading.scene;
     let frags: Vec<Fragment> = hits
         .iter()
         .enumerate()
@@ -756,29 +787,49 @@ pub(crate) fn shade_hits(scene: &Scene, eye: Vec3, hits: &[Hit]) -> Vec<Rgba> {
             }
         })
         .collect();
-    shade(scene, eye, &to_object, &frags, Aov::Color)
+    shade(shading, eye, &frags, Aov::Color)
 }
 
 /// Surfaces a sub-pixel looks through at most, holes after holes.
 const MAX_LAYERS: usize = 8;
 
-/// Whether any material cuts holes (a solid texture with `holes`).
+/// Whether any material cuts holes (a solid texture with `holes`, or
+/// relief mapping, whose silhouettes are discarded fragments).
 fn has_holes(scene: &Scene) -> bool {
-    scene
-        .materials
-        .iter()
-        .any(|m| matches!(m.base_color, BaseColor::Solid(Solid::Bombing(b)) if b.holes))
+    scene.materials.iter().any(|m| {
+        matches!(m.base_color, BaseColor::Solid(Solid::Bombing(b)) if b.holes)
+            || m.detail.kind == DetailKind::Relief
+    })
 }
 
 /// Whether fragment `f` falls in a hole of its material.
-fn is_hole(scene: &Scene, to_object: &[Mat4], f: &Fragment) -> bool {
-    match scene.materials[f.material as usize].base_color {
+fn is_hole(scene: &Scene, to_object: &[Mat4], eye: Vec3, f: &Fragment) -> bool {
+    let m = &scene.materials[f.material as usize];
+    if m.detail.kind == DetailKind::Relief {
+        return surface::apply(&m.detail, &scene.textures, &site(f, eye)).discard;
+    }
+    match m.base_color {
         BaseColor::Solid(s @ Solid::Bombing(b)) if b.holes => {
             s.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
                 .w
                 == 0.0
         }
         _ => false,
+    }
+}
+
+/// What the surface-detail stage reads of a fragment.
+fn site(f: &Fragment, eye: Vec3) -> surface::Site {
+    surface::Site {
+        uv: f.uv,
+        dx: f.dx,
+        dy: f.dy,
+        position: f.position,
+        dpdx: f.dpdx,
+        dpdy: f.dpdy,
+        normal: facing(f.normal, eye - f.position),
+        tangent: None,
+        eye,
     }
 }
 
@@ -803,7 +854,8 @@ fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
 }
 
 /// Shades fragments: texture lookups batched per texture, then lighting.
-fn shade(scene: &Scene, eye: Vec3, to_object: &[Mat4], frags: &[Fragment], aov: Aov) -> Vec<Rgba> {
+fn shade(shading: &Shading, eye: Vec3, frags: &[Fragment], aov: Aov) -> Vec<Rgba> {
+    let (scene, to_object) = (shading.scene, &shading.to_object[..]);
     let material = |f: &Fragment| &scene.materials[f.material as usize];
     match aov {
         Aov::Uv => {
@@ -840,6 +892,33 @@ fn shade(scene: &Scene, eye: Vec3, to_object: &[Mat4], frags: &[Fragment], aov: 
         }
         Aov::Color => {}
     }
+    // Surface detail first: it moves uv (parallax, relief) and the normal.
+    let detailed: Vec<Option<surface::Surface>> = frags
+        .iter()
+        .map(|f| {
+            let d = &material(f).detail;
+            (d.kind != DetailKind::None && d.kind != DetailKind::Displace)
+                .then(|| surface::apply(d, &scene.textures, &site(f, eye)))
+        })
+        .collect();
+    let moved: Vec<Fragment>;
+    let frags = if detailed.iter().any(Option::is_some) {
+        moved = frags
+            .iter()
+            .zip(&detailed)
+            .map(|(f, d)| match d {
+                Some(s) => Fragment {
+                    uv: s.uv,
+                    normal: s.normal,
+                    ..*f
+                },
+                None => *f,
+            })
+            .collect();
+        &moved[..]
+    } else {
+        frags
+    };
     // Base colours: constants directly, textures in one batch each.
     let mut base = vec![Vec4::ONE; frags.len()];
     for (t, tex) in scene.textures.iter().enumerate() {
@@ -865,7 +944,8 @@ fn shade(scene: &Scene, eye: Vec3, to_object: &[Mat4], frags: &[Fragment], aov: 
         .iter()
         .zip(base)
         .zip(mirrored)
-        .map(|((f, b), mirror)| {
+        .zip(&detailed)
+        .map(|(((f, b), mirror), detail)| {
             let m = material(f);
             let b = match m.base_color {
                 BaseColor::Constant(c) => c.extend(1.0),
@@ -889,7 +969,28 @@ fn shade(scene: &Scene, eye: Vec3, to_object: &[Mat4], frags: &[Fragment], aov: 
                     }
                 }
             } * m.tint.extend(1.0);
-            let mut c = light(m, b.truncate(), f, eye, &scene.lights);
+            let shadow = |dir: Vec3, distance: f32| {
+                let detail = match detail {
+                    Some(s) => {
+                        s.shadow
+                            .visibility(dir, &scene.textures, &scene.horizon_maps, &m.detail)
+                    }
+                    None => 1.0,
+                };
+                match &shading.occluders {
+                    Some(b) if detail > 0.0 => {
+                        let n = facing(f.normal, dir);
+                        let origin = f.position + n * b.epsilon;
+                        if b.occluded(origin, dir, distance - 2.0 * b.epsilon) {
+                            0.0
+                        } else {
+                            detail
+                        }
+                    }
+                    _ => detail,
+                }
+            };
+            let mut c = light(m, b.truncate(), f, eye, &scene.lights, &shadow);
             if let Some(e) = m.diffuse_env {
                 let n = facing(f.normal, eye - f.position);
                 let diffuse = b.truncate()
@@ -970,7 +1071,14 @@ fn reflections(scene: &Scene, eye: Vec3, frags: &[Fragment]) -> Vec<Vec3> {
 }
 
 /// The lighting models of [`Material`].
-fn light(m: &Material, base: Vec3, f: &Fragment, eye: Vec3, lights: &[Light]) -> Vec3 {
+fn light(
+    m: &Material,
+    base: Vec3,
+    f: &Fragment,
+    eye: Vec3,
+    lights: &[Light],
+    shadow: &dyn Fn(Vec3, f32) -> f32,
+) -> Vec3 {
     if m.lighting == Lighting::Unlit {
         return base;
     }
@@ -978,21 +1086,28 @@ fn light(m: &Material, base: Vec3, f: &Fragment, eye: Vec3, lights: &[Light]) ->
     let n = facing(f.normal, view);
     let mut c = Vec3::ZERO;
     for l in lights {
-        let (dir, radiance) = match *l {
+        let (dir, radiance, distance) = match *l {
             Light::Ambient { color } => {
                 c += base * color;
                 continue;
             }
-            Light::Directional { direction, color } => (-direction.normalize_or_zero(), color),
+            Light::Directional { direction, color } => {
+                (-direction.normalize_or_zero(), color, f32::INFINITY)
+            }
             Light::Point { position, color } => {
                 let d = position - f.position;
-                (d.normalize_or_zero(), color / d.length_squared().max(1e-12))
+                (
+                    d.normalize_or_zero(),
+                    color / d.length_squared().max(1e-12),
+                    d.length(),
+                )
             }
         };
         let ndl = n.dot(dir);
         if ndl <= 0.0 {
             continue;
         }
+        let radiance = radiance * shadow(dir, distance);
         c += base * radiance * ndl;
         if m.lighting == Lighting::Phong {
             let half = (dir + view).normalize_or_zero();

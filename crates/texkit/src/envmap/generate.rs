@@ -12,19 +12,14 @@
 //! or one made after it) render without that environment, so maps never
 //! recurse. Rays that hit nothing see the scene's background.
 
-use std::time::Duration;
-
-use glam::{Vec2, Vec3, Vec3A};
-use obvhs::bvh2::builder::build_bvh2_from_tris;
-use obvhs::ray::{Ray, RayHit};
-use obvhs::triangle::Triangle;
-use obvhs::BvhBuildParams;
+use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::{cube, texel_directions, CubeMap, EnvCoord, EnvKind, EnvironmentMap};
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::raytrace::SceneBvh;
 use crate::render::{self, Hit};
 use crate::scene::{opaque, Camera, Scene};
 
@@ -114,19 +109,6 @@ fn cube_map(scene: &Scene, g: Generate) -> Result<EnvironmentMap> {
 
 /// One shaded viewing ray from `center` along each direction of `dirs`.
 fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
-    let mut tris = Vec::new();
-    let mut ids = Vec::new();
-    for (oi, o) in scene.objects.iter().enumerate() {
-        for (ti, t) in o.mesh.triangles.iter().enumerate() {
-            let p = t.map(|i| Vec3A::from(o.mesh.vertices[i as usize].position));
-            tris.push(Triangle {
-                v0: p[0],
-                v1: p[1],
-                v2: p[2],
-            });
-            ids.push((oi, ti));
-        }
-    }
     let (w, h) = (dirs.width(), dirs.height());
     let background = |d: Vec3, dx: Vec3, dy: Vec3| match scene.output.environment {
         Some(e) => {
@@ -135,13 +117,8 @@ fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
         }
         None => opaque(scene.output.background),
     };
-    let bvh = (!tris.is_empty()).then(|| {
-        build_bvh2_from_tris(
-            &tris,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        )
-    });
+    let bvh = SceneBvh::of(scene);
+    let shading = render::Shading::new(scene);
     let rows: Vec<Vec<Rgba>> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -154,32 +131,25 @@ fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
                 let dx = (at(x + 1, y) - dirs.get(x.saturating_sub(1), y)) * 0.5;
                 let dy = (at(x, y + 1) - dirs.get(x, y.saturating_sub(1))) * 0.5;
                 let ray = EnvCoord { dir: d, dx, dy };
-                let mut hit = RayHit::none();
-                let found = bvh.as_ref().is_some_and(|b| {
-                    b.ray_traverse(Ray::new_inf(center.into(), d.into()), &mut hit, |r, id| {
-                        intersect(&tris[b.primitive_indices[id] as usize], r)
-                    })
-                });
-                if found {
-                    let (object, triangle) = ids[bvh.as_ref().expect("found").primitive_indices
-                        [hit.primitive_id as usize]
-                        as usize];
-                    hits.push((
+                match bvh.as_ref().and_then(|b| b.nearest(center, d)) {
+                    Some((object, triangle, t)) => hits.push((
                         x,
                         Hit {
                             object,
                             triangle,
                             origin: center,
                             ray,
-                            t: hit.t,
+                            t,
                         },
-                    ));
-                } else {
-                    missed.push((x, background(d, dx, dy)));
+                    )),
+                    None => missed.push((x, background(d, dx, dy))),
                 }
             }
             let (xs, hits): (Vec<u32>, Vec<Hit>) = hits.into_iter().unzip();
-            for (x, c) in xs.into_iter().zip(render::shade_hits(scene, center, &hits)) {
+            for (x, c) in xs
+                .into_iter()
+                .zip(render::shade_hits(&shading, center, &hits))
+            {
                 row[x as usize] = c;
             }
             for (x, c) in missed {
@@ -189,30 +159,4 @@ fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
         })
         .collect();
     Ok(rows.into_iter().flatten().collect())
-}
-
-/// Slack on the barycentric coordinates: rays through a shared edge hit
-/// one of its triangles (Moller-Trumbore alone can miss both).
-const EDGE_SLACK: f32 = 1e-5;
-
-/// Distance along `ray` to `t` (Moller & Trumbore 1997), infinity for a miss.
-fn intersect(t: &Triangle, ray: &Ray) -> f32 {
-    let (e1, e2) = (t.v1 - t.v0, t.v2 - t.v0);
-    let p = ray.direction.cross(e2);
-    let det = e1.dot(p);
-    if det.abs() < 1e-20 {
-        return f32::INFINITY;
-    }
-    let inv = 1.0 / det;
-    let s = ray.origin - t.v0;
-    let u = s.dot(p) * inv;
-    let q = s.cross(e1);
-    let v = ray.direction.dot(q) * inv;
-    let d = e2.dot(q) * inv;
-    let inside = u >= -EDGE_SLACK && v >= -EDGE_SLACK && u + v <= 1.0 + EDGE_SLACK;
-    if inside && d > ray.tmin && d < ray.tmax {
-        d
-    } else {
-        f32::INFINITY
-    }
 }

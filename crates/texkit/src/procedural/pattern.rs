@@ -6,6 +6,10 @@
 //! - `zone_plate(u, v, k)`: (1 + cos(pi k r^2)) / 2 with r the distance from
 //!   the centre (0.5, 0.5); the local frequency grows linearly with r, so
 //!   one image shows every frequency up to k / 2 cycles per unit.
+//! - `bricks_height(size)`: a height field of bricks in running bond, 4
+//!   rows of 2 (each 0.5 x 0.25 of the tile, odd rows shifted by half a
+//!   brick): mortar 0.03 wide at height 0, faces at 0.9 to 1 (a little
+//!   Perlin noise), bevels 0.04 wide rising smoothly; tileable.
 
 use crate::color::Rgba;
 use crate::error::Result;
@@ -76,6 +80,40 @@ pub fn test_card(size: u32) -> Result<Image<Rgba>> {
             0.1 + 0.8 * v,
             1.0,
         )
+    })
+}
+
+/// The height of the bricks pattern at (u, v) (tileable on the unit square).
+#[must_use]
+pub fn bricks(u: f32, v: f32, noise: &crate::procedural::noise::Noise) -> f32 {
+    const MORTAR: f32 = 0.015;
+    const BEVEL: f32 = 0.04;
+    let (u, v) = (u.rem_euclid(1.0), v.rem_euclid(1.0));
+    let row = (v * 4.0).floor();
+    let shift = if row as i64 % 2 == 1 { 0.25 } else { 0.0 };
+    let bu = (u + shift).rem_euclid(0.5);
+    let bv = v - row * 0.25;
+    // Distance to the nearest brick edge, in uv units.
+    let edge = bu.min(0.5 - bu).min(bv).min(0.25 - bv) - MORTAR;
+    if edge <= 0.0 {
+        return 0.0;
+    }
+    let t = (edge / BEVEL).min(1.0);
+    let rise = t * t * (3.0 - 2.0 * t);
+    let n = noise.noise3(f64::from(u) * 24.0, f64::from(v) * 24.0, f64::from(row)) as f32;
+    rise * (0.95 + 0.05 * n)
+}
+
+/// A `size` x `size` grey image of [`bricks`] at texel centres.
+pub fn bricks_height(size: u32) -> Result<Image<Rgba>> {
+    let noise = crate::procedural::noise::Noise::improved();
+    Image::from_fn(size, size, |x, y| {
+        let h = bricks(
+            (x as f32 + 0.5) / size as f32,
+            (y as f32 + 0.5) / size as f32,
+            &noise,
+        );
+        Rgba::new(h, h, h, 1.0)
     })
 }
 

@@ -10,6 +10,7 @@
 //! interp = "perspective"        # or "affine"
 //! cull_back_faces = false
 //! # environment = "sky"         # an environment seen where no surface is (instead of background)
+//! shadows = false               # shadow rays to directional and point lights (through a BVH)
 //!
 //! [camera]
 //! position = [0, 1, 3]
@@ -20,7 +21,7 @@
 //! [[textures]]
 //! name = "bricks"
 //! file = "bricks.png"           # relative to the scene file; or, instead:
-//! # pattern = "checker"         # built in: checker, zone_plate, test_card
+//! # pattern = "checker"         # built in: checker, zone_plate, test_card, bricks (a height field)
 //! # size = 256                  # pattern size in texels
 //! # squares = 8                 # checker squares on a side
 //! # colors = [[1, 1, 1], [0, 0, 0]]   # checker colours, linear RGB
@@ -48,6 +49,15 @@
 //!
 //! # reflect = { envmap = "sky", strength = 1 }  # mirror reflection, strength 0 to 1
 //! # diffuse_env = "sky"         # diffuse light from an environment (SH9 irradiance)
+//! # height = "bricks"           # a height texture (R; 1 = surface, 0 = deepest)
+//! # height_scale = 0.05         # depth of h = 0 below the surface, in uv units
+//! # normal_map = "normals"      # a tangent-space normal map (srgb = false), green up
+//! # normal_scale = 1
+//! # detail = "bump"             # none, bump, normal, horizon, parallax, pom, relief, displace
+//! #                             # (default bump with a height, normal with a normal_map)
+//! # steps = { linear = 16, binary = 6 }   # relief and pom searches
+//! # self_shadow = true          # relief
+//! # offset_limiting = false     # parallax (Welsh)
 //!
 //! [[environments]]
 //! name = "sky"
@@ -149,6 +159,7 @@ struct FileOutput {
     interp: Option<String>,
     cull_back_faces: Option<bool>,
     environment: Option<String>,
+    shadows: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -467,6 +478,21 @@ struct FileMaterial {
     shininess: Option<f32>,
     reflect: Option<FileReflect>,
     diffuse_env: Option<String>,
+    detail: Option<String>,
+    height: Option<String>,
+    height_scale: Option<f32>,
+    normal_map: Option<String>,
+    normal_scale: Option<f32>,
+    steps: Option<FileSteps>,
+    self_shadow: Option<bool>,
+    offset_limiting: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileSteps {
+    linear: Option<u32>,
+    binary: Option<u32>,
 }
 
 #[derive(Deserialize, Default)]
@@ -520,7 +546,7 @@ const OBJECT_TYPES: [&str; 10] = [
     "quad", "triangle", "plane", "cube", "sphere", "cylinder", "cone", "pyramid", "patch", "mesh",
 ];
 const LIGHT_TYPES: [&str; 3] = ["ambient", "directional", "point"];
-const PATTERNS: [&str; 3] = ["checker", "zone_plate", "test_card"];
+const PATTERNS: [&str; 4] = ["checker", "zone_plate", "test_card", "bricks"];
 
 fn v3(a: V3) -> Vec3 {
     Vec3::from_array(a)
@@ -632,6 +658,7 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
             .unwrap_or(Interp::Perspective),
         cull_back_faces: o.cull_back_faces.unwrap_or(false),
         environment: None,
+        shadows: o.shadows.unwrap_or(false),
     };
     finite("output.background", &output.background.to_array())?;
     let c = &f.camera;
@@ -742,6 +769,7 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
         if let Some(name) = &m.diffuse_env {
             mat.diffuse_env = Some(find(&environments, "environment", name, &user)?);
         }
+        mat.detail = detail(&mut scene, m, &rasters, &user)?;
         scene.add_material(mat);
     }
     for (i, ob) in f.objects.iter().enumerate() {
@@ -788,6 +816,57 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
         scene.add_environment(map);
     }
     Ok(scene)
+}
+
+/// A material's surface detail; builds its horizon map when it needs one.
+fn detail(
+    scene: &mut Scene,
+    m: &FileMaterial,
+    rasters: &[(&str, usize)],
+    user: &str,
+) -> Result<crate::surface::Detail> {
+    use crate::surface::{Detail, DetailKind, HorizonMap};
+    let mut d = Detail::default();
+    let texture = |name: &Option<String>| {
+        name.as_deref()
+            .map(|n| find(rasters, "raster texture", n, user))
+            .transpose()
+    };
+    d.height = texture(&m.height)?;
+    d.normal_map = texture(&m.normal_map)?;
+    d.kind = match &m.detail {
+        Some(k) => k.parse()?,
+        None if d.normal_map.is_some() => DetailKind::Normal,
+        None if d.height.is_some() => DetailKind::Bump,
+        None => DetailKind::None,
+    };
+    if let Some(k) = m.height_scale {
+        d.height_scale = k;
+    }
+    if let Some(k) = m.normal_scale {
+        d.normal_scale = k;
+    }
+    if let Some(s) = &m.steps {
+        d.linear_steps = s.linear.unwrap_or(d.linear_steps);
+        d.binary_steps = s.binary.unwrap_or(d.binary_steps);
+    }
+    d.self_shadow = m.self_shadow.unwrap_or(true);
+    d.offset_limiting = m.offset_limiting.unwrap_or(false);
+    let context = |e: Error| match e {
+        Error::InvalidArgument { what, message } => {
+            Error::invalid("scene", format!("{user}: {what}: {message}"))
+        }
+        other => other,
+    };
+    if d.kind == DetailKind::Horizon {
+        if let Some(h) = d.height {
+            let map = HorizonMap::build(&scene.textures[h], d.height_scale).map_err(context)?;
+            scene.horizon_maps.push(map);
+            d.horizon = Some(scene.horizon_maps.len() - 1);
+        }
+    }
+    crate::surface::check(&d, scene.textures.len(), scene.horizon_maps.len()).map_err(context)?;
+    Ok(d)
 }
 
 /// Environment `e`, loaded or made from `scene` as it stands (which holds
@@ -925,6 +1004,7 @@ fn texture(t: &FileTexture, dir: &Path) -> Result<Texture2D> {
                 }
                 "zone_plate" => crate::procedural::pattern::zone_plate_image(size)?,
                 "test_card" => crate::procedural::pattern::test_card(size)?,
+                "bricks" => crate::procedural::pattern::bricks_height(size)?,
                 other => return Err(Error::unknown("texture pattern", other, &PATTERNS)),
             };
             Texture2D::new(MipMap::from_image(img, mip_filter, wrap)?).with_wrap(wrap)

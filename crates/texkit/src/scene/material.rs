@@ -76,6 +76,8 @@ pub struct Material {
     pub reflect: Option<Reflect>,
     /// Diffuse lighting by an environment (index into the scene's).
     pub diffuse_env: Option<usize>,
+    /// Surface detail: bump, normal, horizon, parallax, relief mapping.
+    pub detail: crate::surface::Detail,
 }
 
 impl Material {
@@ -90,6 +92,7 @@ impl Material {
             tint: Vec3::ONE,
             reflect: None,
             diffuse_env: None,
+            detail: crate::surface::Detail::default(),
         }
     }
 

@@ -36,6 +36,8 @@ pub struct Output {
     /// An environment (index into [`Scene::environments`]) seen where no
     /// surface is hit, instead of `background`.
     pub environment: Option<usize>,
+    /// Cast a shadow ray to each directional and point light.
+    pub shadows: bool,
 }
 
 impl Default for Output {
@@ -48,6 +50,7 @@ impl Default for Output {
             interp: Interp::Perspective,
             cull_back_faces: false,
             environment: None,
+            shadows: false,
         }
     }
 }
@@ -81,6 +84,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Environment maps, referred to by index from materials and the output.
     pub environments: Vec<EnvironmentMap>,
+    /// Horizon maps, referred to by index from materials' detail.
+    pub horizon_maps: Vec<crate::surface::HorizonMap>,
 }
 
 impl Scene {
@@ -95,6 +100,7 @@ impl Scene {
             objects: Vec::new(),
             lights: Vec::new(),
             environments: Vec::new(),
+            horizon_maps: Vec::new(),
         }
     }
 
