@@ -4,6 +4,7 @@
 mod antialias;
 mod environment;
 mod mapping;
+mod surface;
 
 use texkit::glam::Vec2;
 use texkit::{Image, Rgba};
@@ -45,6 +46,14 @@ pub static FIGURES: &[Figure] = &[
     environment::FIG09_REFLECTION,
     environment::FIG09_DIFFUSE,
     environment::FIG10_GENERATION,
+    surface::FIG11_BUMP_PRINCIPLE,
+    surface::FIG12_BUMP,
+    surface::FIG13_HORIZON,
+    surface::FIG14_HORIZON_MAP,
+    surface::FIG15_PARALLAX,
+    surface::FIG16_RELIEF_SEARCH,
+    surface::FIG17_RELIEF_SHADOW,
+    surface::FIG17_COMPARISON,
     mapping::FIG18_AFFINE,
     mapping::FIG19_POLE,
     mapping::FIG19_PROCEDURAL_PLANE,
