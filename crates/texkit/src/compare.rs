@@ -1,12 +1,14 @@
-//! Filters measured against ground truth (seed section 4): a scene rendered
-//! once per filter, each image compared with a reference by the
-//! [`crate::metrics`] (RMSE and PSNR in linear light, SSIM), and timed.
+//! Renders measured against ground truth: a scene rendered once per
+//! variant (a texture filter, seed section 4, or a surface-detail
+//! technique, sections 2.4 to 2.7), each image compared with a reference by
+//! the [`crate::metrics`] (RMSE and PSNR in linear light, SSIM), and timed.
 //!
-//! The reference is either given (an image of the same size) or made by
-//! [`crate::render::render_reference`]: N x N sub-pixels, each
+//! For filters the reference is either given (an image of the same size)
+//! or made by [`crate::render::render_reference`]: N x N sub-pixels, each
 //! supersampled further where its footprint covers many texels, every
 //! sample a bilinear lookup on level 0, box-averaged, as ANCHORS.md's W1
-//! ground truth is made.
+//! ground truth is made. For surface detail it is [`detail_reference`]:
+//! the height fields as displaced geometry with shadow rays.
 
 use std::time::Instant;
 
@@ -16,13 +18,33 @@ use crate::image::Image;
 use crate::metrics;
 use crate::render::{render, Aov};
 use crate::scene::Scene;
+use crate::surface::{DetailKind, HorizonMap};
 use crate::texture::{Filter, FilterOptions};
 
-/// One filter's result.
+/// What one render of a comparison changes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Variant {
+    /// Every texture sampled with this filter.
+    Filter(FilterOptions),
+    /// Every material with a height field or normal map using this
+    /// surface-detail technique.
+    Detail(DetailKind),
+}
+
+impl std::fmt::Display for Variant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Variant::Filter(o) => o.fmt(f),
+            Variant::Detail(k) => k.fmt(f),
+        }
+    }
+}
+
+/// One variant's result.
 #[derive(Clone, Debug)]
 pub struct Comparison {
-    /// The filter every texture of the scene used.
-    pub filter: FilterOptions,
+    /// What the render changed.
+    pub variant: Variant,
     /// The render.
     pub image: Image<Rgba>,
     /// RMSE over RGB in linear light.
@@ -45,6 +67,61 @@ pub fn with_filter(scene: &Scene, filter: FilterOptions) -> Scene {
         *t = t.clone().with_filter(filter);
     }
     s
+}
+
+/// `scene` with every material that has a height field or normal map using
+/// `kind` (horizon maps are built where needed).
+pub fn with_detail(scene: &Scene, kind: DetailKind) -> Result<Scene> {
+    let mut s = scene.clone();
+    for i in 0..s.materials.len() {
+        let mut d = s.materials[i].detail;
+        if d.height.is_none() && d.normal_map.is_none() {
+            continue;
+        }
+        d.kind = kind;
+        if kind == DetailKind::Horizon && d.horizon.is_none() {
+            if let Some(h) = d.height {
+                s.horizon_maps
+                    .push(HorizonMap::build(&s.textures[h], d.height_scale)?);
+                d.horizon = Some(s.horizon_maps.len() - 1);
+            }
+        }
+        s.materials[i].detail = d;
+    }
+    Ok(s)
+}
+
+/// The ground truth of surface detail: `scene` with its height fields as
+/// displaced geometry, shadow rays on, `spp` x `spp` samples a pixel.
+pub fn detail_reference(
+    scene: &Scene,
+    spp: u32,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Image<Rgba>> {
+    let mut s = with_detail(scene, DetailKind::Displace)?;
+    s.output.shadows = true;
+    s.output.spp = spp;
+    render(&s, Aov::Color, progress)
+}
+
+/// Parses a surface-detail list such as `bump,parallax,relief`.
+pub fn parse_details(list: &str) -> Result<Vec<DetailKind>> {
+    let kinds: Vec<DetailKind> = list
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(str::parse)
+        .collect::<Result<_>>()?;
+    if kinds.is_empty() {
+        return Err(Error::invalid(
+            "details",
+            format!(
+                "the list is empty; name some of: {}",
+                DetailKind::ALL.map(DetailKind::name).join(", ")
+            ),
+        ));
+    }
+    Ok(kinds)
 }
 
 /// Parses a filter list such as `nearest,trilinear,aniso,max_aniso=8,ewa`:
@@ -79,14 +156,14 @@ pub fn parse_filters(list: &str) -> Result<Vec<FilterOptions>> {
     specs.iter().map(|s| s.parse()).collect()
 }
 
-/// Renders `scene` with each filter (`runs` timed renders each, the fastest
-/// kept) and measures it against `reference`.
+/// Renders `scene` with each variant (`runs` timed renders each, the
+/// fastest kept) and measures it against `reference`.
 pub fn compare(
     scene: &Scene,
-    filters: &[FilterOptions],
+    variants: &[Variant],
     reference: &Image<Rgba>,
     runs: u32,
-    progress: &(dyn Fn(FilterOptions) + Sync),
+    progress: &(dyn Fn(Variant) + Sync),
 ) -> Result<Vec<Comparison>> {
     let out = &scene.output;
     if (reference.width(), reference.height()) != (out.width, out.height) {
@@ -104,11 +181,14 @@ pub fn compare(
     if !(1..=100).contains(&runs) {
         return Err(Error::invalid("runs", format!("{runs}; expected 1 to 100")));
     }
-    filters
+    variants
         .iter()
-        .map(|&filter| {
-            progress(filter);
-            let s = with_filter(scene, filter);
+        .map(|&variant| {
+            progress(variant);
+            let s = match variant {
+                Variant::Filter(f) => with_filter(scene, f),
+                Variant::Detail(k) => with_detail(scene, k)?,
+            };
             let mut best = f64::INFINITY;
             let mut image = None;
             for _ in 0..runs {
@@ -119,7 +199,7 @@ pub fn compare(
             }
             let image = image.expect("runs >= 1");
             Ok(Comparison {
-                filter,
+                variant,
                 rmse: metrics::rmse(&image, reference)?,
                 psnr: metrics::psnr(&image, reference)?,
                 ssim: metrics::ssim(&image, reference)?,

@@ -798,14 +798,29 @@ const MAX_LAYERS: usize = 8;
 fn has_holes(scene: &Scene) -> bool {
     scene.materials.iter().any(|m| {
         matches!(m.base_color, BaseColor::Solid(Solid::Bombing(b)) if b.holes)
-            || m.detail.kind == DetailKind::Relief
+            || relief_silhouettes(scene, m)
     })
+}
+
+/// Whether `m` is relief-mapped with a height that does not repeat on some
+/// axis, so rays can leave it (silhouettes).
+fn relief_silhouettes(scene: &Scene, m: &Material) -> bool {
+    m.detail.kind == DetailKind::Relief
+        && m.detail.height.is_some_and(|h| {
+            let w = scene.textures[h].wrap();
+            [w.u, w.v].iter().any(|m| {
+                matches!(
+                    m,
+                    crate::texture::WrapMode::Clamp | crate::texture::WrapMode::Border
+                )
+            })
+        })
 }
 
 /// Whether fragment `f` falls in a hole of its material.
 fn is_hole(scene: &Scene, to_object: &[Mat4], eye: Vec3, f: &Fragment) -> bool {
     let m = &scene.materials[f.material as usize];
-    if m.detail.kind == DetailKind::Relief {
+    if relief_silhouettes(scene, m) {
         return surface::apply(&m.detail, &scene.textures, &site(f, eye)).discard;
     }
     match m.base_color {

@@ -1,11 +1,13 @@
-//! `texkit compare`: render a scene once per filter and measure each render
-//! against a ground truth.
+//! `texkit compare`: render a scene once per filter (or surface-detail
+//! technique) and measure each render against a ground truth.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use texkit::compare::{compare, parse_filters, Comparison};
+use texkit::compare::{
+    compare, detail_reference, parse_details, parse_filters, Comparison, Variant,
+};
 use texkit::image::write_bytes_atomically;
 use texkit::metrics::heat_map;
 use texkit::render::MAX_SPP;
@@ -13,7 +15,9 @@ use texkit::{ColorSpace, Image, Rgba, Scene};
 
 use crate::progress::Tiles;
 
-/// Compare filters on a scene against a supersampled (or given) reference.
+/// Compare filters on a scene against a supersampled (or given) reference,
+/// or with --details, surface-detail techniques against the height fields
+/// as displaced geometry with shadow rays.
 ///
 /// Prints, per filter, the RMSE and PSNR in linear light, the SSIM of the
 /// sRGB luma, the milliseconds a frame (the fastest of --runs) and
@@ -27,6 +31,11 @@ pub struct Args {
     /// before it (nearest,trilinear,aniso,max_aniso=8,ewa).
     #[arg(long, default_value = "nearest,bilinear,trilinear,aniso,ewa,sat")]
     filters: String,
+    /// Compare surface-detail techniques instead (bump,normal,horizon,
+    /// parallax,pom,relief) on the materials with a height field; the
+    /// reference is the displaced geometry at --reference-spp (capped at 8).
+    #[arg(long)]
+    details: Option<String>,
     /// Reference: N x N sub-pixels, each supersampled up to 4 x 4 more
     /// where its footprint covers several texels (bilinear on level 0).
     #[arg(long, default_value_t = 16, conflicts_with = "reference")]
@@ -50,7 +59,16 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let scene = Scene::load(&a.scene)?;
-    let filters = parse_filters(&a.filters)?;
+    let variants: Vec<Variant> = match &a.details {
+        Some(list) => parse_details(list)?
+            .into_iter()
+            .map(Variant::Detail)
+            .collect(),
+        None => parse_filters(&a.filters)?
+            .into_iter()
+            .map(Variant::Filter)
+            .collect(),
+    };
     if !(a.heat_scale > 0.0 && a.heat_scale.is_finite()) {
         bail!(
             "--heat-scale must be a positive number, not {}",
@@ -60,6 +78,16 @@ pub fn run(a: Args) -> Result<()> {
     let reference = match &a.reference {
         Some(path) => Image::<Rgba>::load(path, ColorSpace::Srgb)
             .with_context(|| format!("reading the reference {}", path.display()))?,
+        None if a.details.is_some() => {
+            let spp = a.reference_spp.clamp(1, 8);
+            let tiles = Tiles::new("reference tiles");
+            let r = detail_reference(&scene, spp, &|d, t| tiles.update(d, t))?;
+            let secs = tiles.finish();
+            if !a.json {
+                eprintln!("reference: displaced geometry, {spp} x {spp} samples a pixel, shadow rays, {secs:.1} s");
+            }
+            r
+        }
         None => {
             if !(1..=MAX_SPP).contains(&a.reference_spp) {
                 bail!(
@@ -82,7 +110,7 @@ pub fn run(a: Args) -> Result<()> {
             r
         }
     };
-    let rows = compare(&scene, &filters, &reference, a.runs, &|f| {
+    let rows = compare(&scene, &variants, &reference, a.runs, &|f| {
         if !a.json {
             eprintln!("rendering with {f}");
         }
@@ -104,13 +132,13 @@ pub fn run(a: Args) -> Result<()> {
 fn table(rows: &[Comparison]) -> String {
     let mut s = format!(
         "{:<28} {:>8} {:>8} {:>7} {:>10} {:>9}\n",
-        "filter", "RMSE", "PSNR dB", "SSIM", "ms/frame", "Mpixel/s"
+        "render", "RMSE", "PSNR dB", "SSIM", "ms/frame", "Mpixel/s"
     );
     for r in rows {
         let _ = writeln!(
             s,
             "{:<28} {:>8.4} {:>8.2} {:>7.4} {:>10.1} {:>9.1}",
-            r.filter.to_string(),
+            r.variant.to_string(),
             r.rmse,
             r.psnr,
             r.ssim,
@@ -135,8 +163,12 @@ fn json(rows: &[Comparison]) -> String {
         .iter()
         .map(|r| {
             format!(
-                "{{\"filter\": \"{}\", \"rmse\": {}, \"psnr\": {}, \"ssim\": {}, \"ms\": {}, \"mpixels_per_s\": {}}}",
-                r.filter,
+                "{{\"{}\": \"{}\", \"rmse\": {}, \"psnr\": {}, \"ssim\": {}, \"ms\": {}, \"mpixels_per_s\": {}}}",
+                match r.variant {
+                    Variant::Filter(_) => "filter",
+                    Variant::Detail(_) => "detail",
+                },
+                r.variant,
                 number(r.rmse),
                 number(r.psnr),
                 number(r.ssim),
@@ -150,7 +182,7 @@ fn json(rows: &[Comparison]) -> String {
 
 /// A file name for a filter: `ewa,max_aniso=8` -> `ewa_max_aniso-8`.
 fn file_stem(r: &Comparison) -> String {
-    r.filter.to_string().replace(',', "_").replace('=', "-")
+    r.variant.to_string().replace(',', "_").replace('=', "-")
 }
 
 fn write_outputs(
@@ -173,7 +205,7 @@ fn write_outputs(
             cells,
             "<tr><td><b>{f}</b><br>RMSE {rmse:.4}<br>PSNR {psnr:.2} dB<br>SSIM {ssim:.4}<br>{ms:.1} ms, {mp:.1} Mpixel/s</td>\
              <td><img src=\"{stem}.png\"></td><td><img src=\"{stem}_error.png\"></td></tr>",
-            f = r.filter,
+            f = r.variant,
             rmse = r.rmse,
             psnr = r.psnr,
             ssim = r.ssim,
@@ -184,7 +216,7 @@ fn write_outputs(
     let html = format!(
         "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>texkit compare</title>\n\
          <style>body{{font-family:sans-serif;background:#111;color:#eee}}img{{max-width:45vw;image-rendering:pixelated}}td{{vertical-align:top;padding:6px}}</style></head>\n\
-         <body><h1>Filters against the reference</h1>\n\
+         <body><h1>Renders against the reference</h1>\n\
          <p>Errors in linear light; the heat maps run from black (0) to white ({heat}).</p>\n\
          <table><tr><td><b>reference</b></td><td><img src=\"reference.png\"></td><td></td></tr>\n{cells}</table>\n\
          <pre>{}</pre></body></html>\n",
