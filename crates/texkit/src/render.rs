@@ -281,8 +281,10 @@ pub fn probe(scene: &Scene, pixels: &[(u32, u32)]) -> Result<Vec<Option<TexCoord
         .collect())
 }
 
-/// Clip-space vertex of a mesh vertex: attributes u, v, position, normal.
-fn clip_vertex(view: &View, v: &crate::geometry::Vertex) -> ClipVertex {
+/// Clip-space vertex of a mesh vertex: attributes u, v, position, normal
+/// and tangent (zero without one).
+fn clip_vertex(view: &View, v: &crate::geometry::Vertex, tangent: Option<&Vec4>) -> ClipVertex {
+    let t = tangent.copied().unwrap_or(Vec4::ZERO);
     ClipVertex {
         clip: view.clip(v.position),
         attrs: [
@@ -294,6 +296,10 @@ fn clip_vertex(view: &View, v: &crate::geometry::Vertex) -> ClipVertex {
             v.normal.x.into(),
             v.normal.y.into(),
             v.normal.z.into(),
+            t.x.into(),
+            t.y.into(),
+            t.z.into(),
+            t.w.into(),
         ],
     }
 }
@@ -311,7 +317,13 @@ fn setup(scene: &Scene, view: &View) -> Result<Vec<DrawTriangle>> {
         .map(|(oi, o)| {
             let mut out = Vec::new();
             for tri in &o.mesh.triangles {
-                let v = tri.map(|i| clip_vertex(view, &o.mesh.vertices[i as usize]));
+                let v = tri.map(|i| {
+                    clip_vertex(
+                        view,
+                        &o.mesh.vertices[i as usize],
+                        o.mesh.tangents.get(i as usize),
+                    )
+                });
                 let Some(persp) = perspective_planes(&v, w, h) else {
                     continue;
                 };
@@ -405,6 +417,8 @@ struct Fragment {
     /// Derivatives of the unit normal along x and y (mirror reflections).
     dndx: Vec3,
     dndy: Vec3,
+    /// The mesh's interpolated tangent (xyz, handedness), zero without one.
+    tangent: Vec4,
     depth: f32,
     material: u32,
     object: u32,
@@ -472,6 +486,11 @@ fn render_tile(
         .iter()
         .map(|m| m.reflect.is_some())
         .collect();
+    let normal_mapped: Vec<bool> = scene
+        .materials
+        .iter()
+        .map(|m| m.detail.normal_map.is_some())
+        .collect();
     let fragment = |k: usize, tri: &DrawTriangle, x: f64, y: f64, weight: f32| {
         let p = &tri.planes;
         let r = 1.0 / p.q.at(x, y);
@@ -519,6 +538,14 @@ fn render_tile(
                 Vec3::ZERO,
             )
         };
+        let has_tangents = !scene.objects[tri.object as usize].mesh.tangents.is_empty();
+        let tangent = if normal_mapped[mi] && has_tangents {
+            let t = |a: usize| (p.f[a].at(x, y) * r) as f32;
+            let w = if t(11) < 0.0 { -1.0 } else { 1.0 };
+            Vec4::new(t(8), t(9), t(10), w)
+        } else {
+            Vec4::ZERO
+        };
         Fragment {
             pixel: k as u32,
             weight,
@@ -531,6 +558,7 @@ fn render_tile(
             normal,
             dndx,
             dndy,
+            tangent,
             depth: (1.0 / depth[k]) as f32,
             material: tri.material,
             object: tri.object,
@@ -781,6 +809,15 @@ pub(crate) fn shade_hits(shading: &Shading, eye: Vec3, hits: &[Hit]) -> Vec<Rgba
                 normal: unit,
                 dndx: dn(dpdx),
                 dndy: dn(dpdy),
+                tangent: match o.mesh.tangents.first() {
+                    Some(_) => {
+                        let [ta, tb, tc] =
+                            o.mesh.triangles[h.triangle].map(|i| o.mesh.tangents[i as usize]);
+                        let t = ta + (tb - ta) * b1 + (tc - ta) * b2;
+                        Vec4::new(t.x, t.y, t.z, if ta.w < 0.0 { -1.0 } else { 1.0 })
+                    }
+                    None => Vec4::ZERO,
+                },
                 depth: (p - eye).length(),
                 material: o.material as u32,
                 object: h.object as u32,
@@ -843,7 +880,7 @@ fn site(f: &Fragment, eye: Vec3) -> surface::Site {
         dpdx: f.dpdx,
         dpdy: f.dpdy,
         normal: facing(f.normal, eye - f.position),
-        tangent: None,
+        tangent: (f.tangent.truncate().length_squared() > 0.0).then_some(f.tangent),
         eye,
     }
 }

@@ -88,3 +88,82 @@ fn broken_models_are_errors() {
     assert!(load_gltf(&cut).is_err());
     assert!(load_gltf(dir.join("missing.gltf")).is_err());
 }
+
+/// A one-quad glTF (positions, normals, uvs, optionally tangents) whose
+/// material has a normal texture tilted towards +u, written to `dir`.
+fn normal_mapped_quad(dir: &Path, tangents: bool) -> PathBuf {
+    use texkit::{ColorSpace, Image, Rgba};
+    // The normal (0.6, 0, 0.8) in tangent space.
+    let n = Image::new(2, 2, Rgba::new(0.8, 0.5, 0.9, 1.0)).unwrap();
+    n.save_png(dir.join("n.png"), ColorSpace::Linear).unwrap();
+    let mut bin = Vec::new();
+    let f = |bin: &mut Vec<u8>, v: &[f32]| {
+        v.iter()
+            .for_each(|x| bin.extend_from_slice(&x.to_le_bytes()))
+    };
+    // A quad in the xy plane facing +z; u along +x, v down the image (-y).
+    f(
+        &mut bin,
+        &[-1., -1., 0., 1., -1., 0., 1., 1., 0., -1., 1., 0.],
+    );
+    f(&mut bin, &[0., 0., 1., 0., 0., 1., 0., 0., 1., 0., 0., 1.]);
+    f(&mut bin, &[0., 1., 1., 1., 1., 0., 0., 0.]);
+    f(
+        &mut bin,
+        &[
+            1., 0., 0., 1., 1., 0., 0., 1., 1., 0., 0., 1., 1., 0., 0., 1.,
+        ],
+    );
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    std::fs::write(dir.join("q.bin"), &bin).unwrap();
+    let tangent = if tangents { r#", "TANGENT": 3"# } else { "" };
+    let gltf = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+ "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2{tangent}}}, "indices": 4, "material": 0}}]}}],
+ "materials": [{{"normalTexture": {{"index": 0, "scale": 1.0}}}}],
+ "textures": [{{"source": 0}}], "images": [{{"uri": "n.png"}}],
+ "buffers": [{{"uri": "q.bin", "byteLength": {len}}}],
+ "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 48}},
+   {{"buffer": 0, "byteOffset": 96, "byteLength": 32}}, {{"buffer": 0, "byteOffset": 128, "byteLength": 64}},
+   {{"buffer": 0, "byteOffset": 192, "byteLength": 12}}],
+ "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]}},
+   {{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"}}, {{"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"}},
+   {{"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC4"}}, {{"bufferView": 4, "componentType": 5123, "count": 6, "type": "SCALAR"}}]}}"#,
+        len = bin.len()
+    );
+    let path = dir.join(if tangents { "t.gltf" } else { "no_t.gltf" });
+    std::fs::write(&path, gltf).unwrap();
+    path
+}
+
+#[test]
+fn gltf_normal_textures_use_the_files_tangents_or_mikktspace() {
+    let dir = std::env::temp_dir().join(format!("texkit-gltf-normals-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for tangents in [true, false] {
+        let path = normal_mapped_quad(&dir, tangents);
+        let m = load_gltf(&path).unwrap();
+        let (mesh, _) = &m.meshes[0];
+        assert_eq!(mesh.tangents.len(), 4, "tangents {tangents}");
+        for t in &mesh.tangents {
+            assert!(
+                (t.truncate() - texkit::glam::Vec3::X).length() < 1e-5 && t.w == 1.0,
+                "{t}"
+            );
+        }
+        assert!(m.materials[0].normal.is_some());
+        // Lit from +x, the normal tilted towards +u (= +x) brightens the quad:
+        // 0.6 with the map, 0 without.
+        let scene = format!(
+            "[output]\nwidth = 8\nheight = 8\n[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n\
+             [[objects]]\ntype = \"mesh\"\nfile = \"{}\"\n[[lights]]\ntype = \"directional\"\ndirection = [-1, 0, 0]\ncolor = [1, 1, 1]\n",
+            path.file_name().unwrap().to_str().unwrap()
+        );
+        let s = Scene::from_toml(&scene, &dir).unwrap();
+        let img = render(&s, Aov::Color, &|_, _| {}).unwrap();
+        let c = img.get(4, 4);
+        assert!((c.r - 0.6).abs() < 0.01, "tangents {tangents}: {c:?}");
+    }
+}

@@ -6,6 +6,7 @@ pub mod envmap;
 pub mod gallery;
 pub mod mipmap;
 pub mod noise;
+pub mod normalmap;
 pub mod render;
 pub mod sample;
 pub mod warp;

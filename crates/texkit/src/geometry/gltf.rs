@@ -15,6 +15,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use super::mesh::{Mesh, Vertex};
 use super::obj::compute_normals;
+use super::tangents::generate_tangents;
 use crate::error::{Error, Result};
 use crate::image::{decode_bytes, ColorSpace, Decoded, Limits};
 use crate::texture::{Filter, MipFilter, MipMap, Texture2D, Wrap2, WrapMode};
@@ -26,6 +27,8 @@ pub struct GltfMaterial {
     pub factor: Vec4,
     /// Index into [`GltfModel::textures`] of `baseColorTexture`.
     pub texture: Option<usize>,
+    /// `normalTexture`: index into [`GltfModel::normal_maps`] and its scale.
+    pub normal: Option<(usize, f32)>,
 }
 
 /// What texkit takes from a glTF file.
@@ -37,6 +40,8 @@ pub struct GltfModel {
     pub materials: Vec<GltfMaterial>,
     /// Base-colour textures (sRGB), with the sampler's wrap and filter.
     pub textures: Vec<Texture2D>,
+    /// Normal textures (linear data).
+    pub normal_maps: Vec<Texture2D>,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> Error {
@@ -95,18 +100,28 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
         .collect::<Result<_>>()?;
     let textures = doc
         .textures()
-        .map(|t| texture(path, &buffers, &t))
+        .map(|t| texture(path, &buffers, &t, ColorSpace::Srgb))
         .collect::<Result<Vec<_>>>()?;
+    // Normal textures hold data: read again without the sRGB decode.
+    let mut normal_maps = Vec::new();
     let materials = doc
         .materials()
         .map(|m| {
             let pbr = m.pbr_metallic_roughness();
-            GltfMaterial {
+            let normal = match m.normal_texture() {
+                Some(n) => {
+                    normal_maps.push(texture(path, &buffers, &n.texture(), ColorSpace::Linear)?);
+                    Some((normal_maps.len() - 1, n.scale()))
+                }
+                None => None,
+            };
+            Ok(GltfMaterial {
                 factor: Vec4::from_array(pbr.base_color_factor()),
                 texture: pbr.base_color_texture().map(|t| t.texture().index()),
-            }
+                normal,
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>>>()?;
     let mut meshes = Vec::new();
     let scene = doc
         .default_scene()
@@ -132,7 +147,15 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
                         ),
                     ));
                 }
-                let part = primitive(path, &buffers, &prim)?;
+                let mut part = primitive(path, &buffers, &prim)?;
+                let normal_mapped = prim
+                    .material()
+                    .index()
+                    .and_then(|i| materials.get(i))
+                    .is_some_and(|m: &GltfMaterial| m.normal.is_some());
+                if normal_mapped && part.tangents.is_empty() {
+                    generate_tangents(&mut part);
+                }
                 meshes.push((part.transformed(m), prim.material().index()));
             }
         }
@@ -142,6 +165,7 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
         meshes,
         materials,
         textures,
+        normal_maps,
     })
 }
 
@@ -178,9 +202,16 @@ fn primitive(path: &Path, buffers: &[Vec<u8>], prim: &gltf::Primitive) -> Result
             .chunks_exact(3)
             .map(|t| [t[0], t[1], t[2]])
             .collect(),
+        tangents: Vec::new(),
     };
     if normals.is_none() {
         compute_normals(&mut mesh);
+    }
+    if let Some(t) = reader.read_tangents() {
+        mesh.tangents = t.map(Vec4::from_array).collect();
+        if mesh.tangents.len() != n {
+            return Err(bad(path, "a primitive's TANGENT has a different length"));
+        }
     }
     mesh.validate().map_err(|e| bad(path, e.to_string()))?;
     Ok(mesh)
@@ -194,7 +225,12 @@ fn wrap(mode: gltf::texture::WrappingMode) -> WrapMode {
     }
 }
 
-fn texture(path: &Path, buffers: &[Vec<u8>], t: &gltf::Texture) -> Result<Texture2D> {
+fn texture(
+    path: &Path,
+    buffers: &[Vec<u8>],
+    t: &gltf::Texture,
+    space: ColorSpace,
+) -> Result<Texture2D> {
     let (bytes, name): (Vec<u8>, PathBuf) = match t.source().source() {
         gltf::image::Source::Uri { uri, .. } => (
             read_uri(path, uri)?,
@@ -216,8 +252,8 @@ fn texture(path: &Path, buffers: &[Vec<u8>], t: &gltf::Texture) -> Result<Textur
         u: wrap(sampler.wrap_s()),
         v: wrap(sampler.wrap_t()),
     };
-    let mip = match decode_bytes(&bytes, &name, ColorSpace::Srgb, &Limits::DEFAULT)? {
-        Decoded::Rgba8(img) => MipMap::from_rgba8(&img, ColorSpace::Srgb, MipFilter::Box, w),
+    let mip = match decode_bytes(&bytes, &name, space, &Limits::DEFAULT)? {
+        Decoded::Rgba8(img) => MipMap::from_rgba8(&img, space, MipFilter::Box, w),
         Decoded::Float(img) => MipMap::from_image(img, MipFilter::Box, w)?,
     };
     use gltf::texture::{MagFilter, MinFilter};

@@ -2,7 +2,7 @@
 //! of the seed's section 1), and triangles indexing them. Front faces wind
 //! counter-clockwise seen from outside.
 
-use glam::{EulerRot, Mat3, Mat4, Quat, Vec2, Vec3};
+use glam::{EulerRot, Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 
 use crate::error::{Error, Result};
 
@@ -36,6 +36,9 @@ pub struct Mesh {
     pub vertices: Vec<Vertex>,
     /// Triangles as indices into `vertices`, counter-clockwise from the front.
     pub triangles: Vec<[u32; 3]>,
+    /// Per-vertex tangents (xyz, handedness w) for normal maps, or empty:
+    /// from glTF, or [`crate::geometry::tangents::generate_tangents`].
+    pub tangents: Vec<Vec4>,
 }
 
 impl Mesh {
@@ -63,12 +66,34 @@ impl Mesh {
                 format!("vertex {i} has a NaN or infinite position, normal or uv"),
             ));
         }
+        if !self.tangents.is_empty() && self.tangents.len() != n {
+            return Err(Error::invalid(
+                "mesh",
+                format!(
+                    "{} tangents for {n} vertices; give one a vertex or none",
+                    self.tangents.len()
+                ),
+            ));
+        }
+        if let Some(i) = self.tangents.iter().position(|t| !t.is_finite()) {
+            return Err(Error::invalid(
+                "mesh",
+                format!("tangent {i} is NaN or infinite"),
+            ));
+        }
         Ok(())
     }
 
-    /// Appends another mesh.
+    /// Appends another mesh (tangents are kept only if both have them).
     pub fn append(&mut self, other: &Mesh) {
         let base = self.vertices.len() as u32;
+        let both = (self.tangents.len() == self.vertices.len() || self.vertices.is_empty())
+            && other.tangents.len() == other.vertices.len();
+        if both {
+            self.tangents.extend_from_slice(&other.tangents);
+        } else {
+            self.tangents.clear();
+        }
         self.vertices.extend_from_slice(&other.vertices);
         self.triangles
             .extend(other.triangles.iter().map(|t| t.map(|i| i + base)));
@@ -87,6 +112,15 @@ impl Mesh {
                     position: m.transform_point3(v.position),
                     normal: (normal * v.normal).normalize_or_zero(),
                     uv: v.uv,
+                })
+                .collect(),
+            // Tangents move with the surface; a mirror flips handedness.
+            tangents: self
+                .tangents
+                .iter()
+                .map(|t| {
+                    let v = Mat3::from_mat4(m) * t.truncate();
+                    v.normalize_or_zero().extend(if flip { -t.w } else { t.w })
                 })
                 .collect(),
             // A mirroring transform turns the winding over; turn it back.
@@ -145,6 +179,7 @@ mod tests {
         let mut m = Mesh {
             vertices: vec![v(0.0), v(1.0), v(2.0)],
             triangles: vec![[0, 1, 2]],
+            tangents: Vec::new(),
         };
         assert!(m.validate().is_ok());
         m.triangles.push([0, 1, 3]);

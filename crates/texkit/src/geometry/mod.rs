@@ -6,5 +6,6 @@ pub mod gltf;
 pub mod mesh;
 pub mod obj;
 pub mod primitives;
+pub mod tangents;
 
 pub use mesh::{Mesh, Transform, Vertex};

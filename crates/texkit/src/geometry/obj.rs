@@ -61,6 +61,7 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
                 .chunks_exact(3)
                 .map(|t| [t[0], t[1], t[2]])
                 .collect(),
+            tangents: Vec::new(),
         };
         let mut part = part;
         if !has_normals {

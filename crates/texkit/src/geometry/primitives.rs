@@ -55,6 +55,7 @@ pub fn triangle(p: [Vec3; 3], uv: [Vec2; 3]) -> Mesh {
     Mesh {
         vertices: (0..3).map(|i| Vertex::new(p[i], n, uv[i])).collect(),
         triangles: vec![[0, 1, 2]],
+        tangents: Vec::new(),
     }
 }
 
@@ -70,6 +71,7 @@ pub fn quad(p: [Vec3; 4], uv: [Vec2; 4]) -> Mesh {
     Mesh {
         vertices: (0..4).map(|i| Vertex::new(p[i], n, uv[i])).collect(),
         triangles: vec![[0, 1, 2], [0, 2, 3]],
+        tangents: Vec::new(),
     }
 }
 
@@ -145,6 +147,7 @@ fn grid(cols: u32, rows: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
     Mesh {
         vertices,
         triangles,
+        tangents: Vec::new(),
     }
 }
 
@@ -181,6 +184,7 @@ fn disc(segments: u32, y: f32, up: bool) -> Mesh {
     Mesh {
         vertices,
         triangles,
+        tangents: Vec::new(),
     }
 }
 

@@ -8,14 +8,14 @@ use glam::DVec4;
 
 /// Attributes carried through clipping (interpolated linearly in clip space,
 /// which is perspective-correct at the new vertices).
-pub const ATTRS: usize = 8;
+pub const ATTRS: usize = 12;
 
 /// A vertex in clip space with its attributes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClipVertex {
     /// (X, Y, 0, w): X / w, Y / w in [-1, 1] on the image.
     pub clip: DVec4,
-    /// Attributes (uv, world position, normal).
+    /// Attributes (uv, world position, normal, tangent).
     pub attrs: [f64; ATTRS],
 }
 

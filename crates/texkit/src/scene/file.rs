@@ -1166,6 +1166,8 @@ fn mesh_object(
             let model = crate::geometry::gltf::load_gltf(&path)?;
             let first_texture = scene.textures.len();
             scene.textures.extend(model.textures);
+            let first_normal = scene.textures.len();
+            scene.textures.extend(model.normal_maps);
             let mats: Vec<usize> = model
                 .materials
                 .iter()
@@ -1174,9 +1176,16 @@ fn mesh_object(
                         Some(t) => BaseColor::Texture(first_texture + t),
                         None => BaseColor::Constant(Vec3::ONE),
                     };
+                    let mut detail = crate::surface::Detail::default();
+                    if let Some((t, scale)) = gm.normal {
+                        detail.kind = crate::surface::DetailKind::Normal;
+                        detail.normal_map = Some(first_normal + t);
+                        detail.normal_scale = scale;
+                    }
                     scene.add_material(Material {
                         base_color,
                         tint: gm.factor.truncate(),
+                        detail,
                         ..Material::constant(Vec3::ONE).with_lighting(lighting)
                     })
                 })
