@@ -96,6 +96,18 @@ fn gallery_scenes_match_their_golden_images() {
             scene(include_str!("../../../scenes/fig07_pyramid.toml")),
         ),
         (
+            "fig12_bump_sphere",
+            scene(include_str!("../../../scenes/fig12_bump_sphere.toml")),
+        ),
+        (
+            "fig13_horizon",
+            scene(include_str!("../../../scenes/fig13_horizon_cylinders.toml")),
+        ),
+        (
+            "fig15_relief_wall",
+            scene(include_str!("../../../scenes/fig15_relief_wall.toml")),
+        ),
+        (
             "fig09_reflection",
             scene(include_str!("../../../scenes/fig09_reflection.toml")),
         ),
