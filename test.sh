@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Runs every test of texkit on a fresh machine: formatting, lints, unit,
-# property, integration (CLI) and documentation tests. Needs only a Rust
-# toolchain (cargo); crates come from the registry on the first run.
+# property, integration (CLI) and documentation tests, then the Python
+# package (built by maturin into a virtual environment under target/) and
+# its pytest suite. Needs a Rust toolchain (cargo) and Python 3.9+ with
+# venv; crates and Python packages come from their registries on the first
+# run.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -28,3 +31,15 @@ fi
 
 step "cargo test (unit, property, CLI and doc tests)"
 cargo test --workspace --locked
+
+step "Python package: maturin develop into target/py-venv, then pytest"
+PYTHON="${PYTHON:-python3}"
+if ! "$PYTHON" -c 'import sys, venv; sys.exit(sys.version_info < (3, 9))' 2>/dev/null; then
+  echo "test.sh: Python 3.9+ with venv is needed for the Python tests ($PYTHON)" >&2
+  exit 1
+fi
+VENV=target/py-venv
+[ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
+"$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7"
+VIRTUAL_ENV="$PWD/$VENV" "$VENV/bin/maturin" develop --quiet --release --locked -m crates/texkit-py/Cargo.toml
+TEXKIT_BIN="$PWD/target/debug/texkit" "$VENV/bin/python" -m pytest -q crates/texkit-py/tests

@@ -25,5 +25,5 @@ pub use footprint::Ellipse;
 pub use mipmap::{level_count, MipFilter, MipMap, PACKED_STORAGE_OVERHEAD};
 pub use ramp::Texture1D;
 pub use sat::SummedAreaTable;
-pub use texture2d::{texel_centre, Texture2D};
+pub use texture2d::{texel_centre, LevelBlend, Texture2D};
 pub use wrap::{remap, Wrap2, WrapMode};

@@ -19,6 +19,15 @@ use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::{decode_file, ColorSpace, Decoded, Image, Limits};
 
+/// How [`Texture2D::sample_at_levels`] treats a fractional level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LevelBlend {
+    /// Blend the two levels around D.
+    Linear,
+    /// Level floor(D) alone.
+    Floor,
+}
+
 /// Lookups per parallel work item in [`Texture2D::sample_many`]: large
 /// enough to amortise scheduling, small enough to balance two to 64 cores.
 const CHUNK: usize = 4096;
@@ -171,6 +180,72 @@ impl Texture2D {
             ));
         }
         self.run(coords, out);
+        Ok(())
+    }
+
+    /// Lookups at given levels of detail, as GLSL's `textureLod`: `lods[i]`
+    /// is the mip level D of `uvs[i]` (0 is level 0; NaN reads level 0).
+    /// [`LevelBlend::Linear`] blends the two levels around D (the seed's
+    /// trilinear formula); [`LevelBlend::Floor`] reads level floor(D)
+    /// bilinearly (nvdiffrast's `linear-mipmap-nearest`). Non-finite uv
+    /// gives the border colour.
+    pub fn sample_at_levels(
+        &self,
+        uvs: &[Vec2],
+        lods: &[f32],
+        blend: LevelBlend,
+        out: &mut [Rgba],
+    ) -> Result<()> {
+        if uvs.len() != out.len() || lods.len() != out.len() {
+            return Err(Error::invalid(
+                "output",
+                format!(
+                    "{} coordinates and {} levels need an output of the same length, not {}",
+                    uvs.len(),
+                    lods.len(),
+                    out.len()
+                ),
+            ));
+        }
+        let s = Sampling {
+            wrap: self.wrap,
+            border: self.border.to_vec4(),
+            lod: self.options.lod,
+            max_aniso: f32::from(self.options.max_aniso),
+            footprint: self.options.footprint,
+        };
+        fn go<T: Texel>(
+            levels: &[Image<T>],
+            uvs: &[Vec2],
+            lods: &[f32],
+            blend: LevelBlend,
+            s: &Sampling,
+            out: &mut [Rgba],
+        ) {
+            let last = levels.len() - 1;
+            out.par_chunks_mut(CHUNK)
+                .zip(uvs.par_chunks(CHUNK).zip(lods.par_chunks(CHUNK)))
+                .for_each(|(o, (u, d))| {
+                    for ((o, &uv), &d) in o.iter_mut().zip(u).zip(d) {
+                        *o = match blend {
+                            LevelBlend::Linear => lookup::trilinear_at(levels, uv, d, s),
+                            LevelBlend::Floor => {
+                                let k = if d > 0.0 {
+                                    (d.floor() as usize).min(last)
+                                } else {
+                                    0
+                                };
+                                lookup::bilinear(&levels[k], uv, s)
+                            }
+                        }
+                        .into();
+                    }
+                });
+        }
+        match &self.mip.levels {
+            Levels::Unorm16(l) => go(l, uvs, lods, blend, &s, out),
+            Levels::Float(l) => go(l, uvs, lods, blend, &s, out),
+        }
         Ok(())
     }
 

@@ -1,0 +1,252 @@
+"""texkit: a texturing engine on the CPU, on numpy arrays.
+
+Textures are filtered in linear light; arrays are H x W x C float32 unless
+said otherwise. The main entry points:
+
+- :class:`Texture`: a mip-mapped texture and its batch lookups
+  (nearest, bilinear, trilinear, aniso, ewa, sat, convolve);
+- :func:`texture`: nvdiffrast's ``dr.texture()`` on the CPU;
+- :func:`render` and :func:`compare`: the scanline renderer on a scene file
+  or dict, and the filter / surface-detail comparison;
+- :mod:`texkit.noise` (Perlin noise, solid textures), :mod:`texkit.envmap`
+  (environment maps) and :class:`SummedAreaTable`.
+
+Every error is a :class:`TexkitError` (see :mod:`texkit.errors`).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+from ._arrays import expand, optional_rows, rgba_image, rows
+from ._nv import texture
+from .errors import *  # noqa: F401,F403
+from .errors import NATIVE_KINDS, SceneError, ShapeError, TexkitError
+from . import envmap, noise  # noqa: E402
+
+_native._set_errors(NATIVE_KINDS)
+
+__version__ = "0.1.0"
+__all__ = [
+    "Texture",
+    "SummedAreaTable",
+    "texture",
+    "render",
+    "compare",
+    "noise",
+    "envmap",
+    "TexkitError",
+]
+
+FILTERS = ("nearest", "bilinear", "trilinear", "aniso", "ewa", "sat", "convolve")
+WRAPS = ("repeat", "clamp", "mirror", "border")
+
+
+class Texture:
+    """A mip-mapped 2D texture (box-filtered pyramid, linear light).
+
+    Build one with :meth:`load` or :meth:`from_array`; sample it with
+    :meth:`sample`. Texel (i, j) is column i, row j from the top, centred at
+    uv ((i + 0.5) / W, (j + 0.5) / H). Lookups release the GIL, so several
+    Python threads may sample at once.
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, native: "_native.Texture"):
+        self._native = native
+
+    @classmethod
+    def load(cls, path: Union[str, "os.PathLike[str]"], srgb: bool = True) -> "Texture":
+        """Reads an image file (PNG, JPEG, TGA, HDR, EXR).
+
+        Args:
+            path: The file.
+            srgb: Decode 8-bit colour channels from sRGB (False for data
+                such as heights and normals). HDR and EXR are linear.
+
+        Returns:
+            The texture.
+        """
+        return cls(_native.Texture.load(os.fspath(path), bool(srgb)))
+
+    @classmethod
+    def from_array(cls, a: np.ndarray, srgb: Optional[bool] = None) -> "Texture":
+        """A texture from an (H, W) or (H, W, C) array, C of 1 to 4.
+
+        Args:
+            a: uint8 (0-255) or float32/float64 (linear light) texels; one
+                channel is grey, two grey and alpha, three RGB (alpha 1).
+            srgb: Whether uint8 colour channels are sRGB-encoded (default
+                True for uint8; floats are always linear).
+
+        Returns:
+            The texture.
+        """
+        arr = np.asarray(a)
+        if arr.dtype == np.uint8:
+            if arr.ndim == 2:
+                arr = arr[:, :, None]
+            if arr.ndim != 3 or not 1 <= arr.shape[2] <= 4 or 0 in arr.shape[:2]:
+                raise ShapeError(f"a texture must have shape (H, W) or (H, W, C), C of 1 to 4; got {np.shape(a)}")
+            return cls(_native.Texture.from_rgba8(expand(arr), True if srgb is None else bool(srgb)))
+        if srgb:
+            raise ShapeError("srgb=True is for uint8 arrays; float arrays are linear light")
+        if not np.issubdtype(arr.dtype, np.floating):
+            raise ShapeError(f"a texture must be uint8 or float; got dtype {arr.dtype}")
+        return cls(_native.Texture.from_float(rgba_image(arr, "a texture")))
+
+    @property
+    def width(self) -> int:
+        """Texels on a row of level 0."""
+        return self._native.width
+
+    @property
+    def height(self) -> int:
+        """Rows of level 0."""
+        return self._native.height
+
+    def levels(self) -> list:
+        """Every level of the pyramid, level 0 first, as (h, w, 4) float32
+        arrays in linear light."""
+        return [self._native.level(k) for k in range(self._native.level_count())]
+
+    def sample(
+        self,
+        uv,
+        duv_dx=None,
+        duv_dy=None,
+        filter: str = "trilinear",
+        wrap: str = "repeat",
+        lod: str = "axis",
+        max_aniso: int = 16,
+        border: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+    ) -> np.ndarray:
+        """Filtered lookups, in one parallel batch with the GIL released.
+
+        Args:
+            uv: Texture coordinates, shape (..., 2).
+            duv_dx: (du/dx, dv/dx) per lookup, shape (..., 2): the pixel
+                footprint's first axis, in uv units. None is a point lookup.
+            duv_dy: (du/dy, dv/dy), the second axis.
+            filter: nearest, bilinear, trilinear, aniso, ewa, sat or convolve.
+            wrap: repeat, clamp, mirror or border.
+            lod: axis (OpenGL's rule) or diagonal (the seed's Figure 24).
+            max_aniso: Largest axis ratio aniso and ewa follow (1 to 64).
+            border: The border colour (linear RGBA) for wrap="border" and
+                non-finite uv.
+
+        Returns:
+            Linear RGBA, shape (..., 4), float32.
+        """
+        uv2, lead = rows(uv, 2, np.float32, "uv")
+        dx = optional_rows(duv_dx, 2, np.float32, "duv_dx", lead)
+        dy = optional_rows(duv_dy, 2, np.float32, "duv_dy", lead)
+        options = f"{filter},lod={lod},max_aniso={int(max_aniso)}"
+        out = self._native.sample(uv2, dx, dy, options, wrap, [float(c) for c in border])
+        return out.reshape(tuple(lead) + (4,))
+
+    def __repr__(self) -> str:
+        return f"Texture({self.width} x {self.height}, {self._native.level_count()} levels)"
+
+
+class SummedAreaTable:
+    """Crow's summed-area table of an image: the mean over any box in
+    constant time, exact for every wrap mode (f64 after subtracting the
+    mean)."""
+
+    __slots__ = ("_native",)
+
+    def __init__(self, image: np.ndarray):
+        """Args:
+            image: (H, W) or (H, W, C) texels, linear.
+        """
+        self._native = _native.SummedAreaTable(rgba_image(image))
+
+    def box_mean(self, boxes, wrap: str = "clamp") -> np.ndarray:
+        """Means over boxes.
+
+        Args:
+            boxes: (..., 4) as x0, y0, x1, y1 in texels (texel i covers
+                [i, i + 1]).
+            wrap: repeat, clamp, mirror or border (outside is zero).
+
+        Returns:
+            (..., 4) float32 RGBA means.
+        """
+        b, lead = rows(boxes, 4, np.float64, "boxes")
+        return self._native.box_mean(b, wrap).reshape(tuple(lead) + (4,))
+
+
+def _scene_text(scene) -> tuple:
+    if isinstance(scene, dict):
+        from ._toml import dumps
+
+        return dumps(scene), os.getcwd()
+    if isinstance(scene, (str, os.PathLike)):
+        path = os.fspath(scene)
+        try:
+            with open(path, encoding="utf-8") as f:
+                return f.read(), os.path.dirname(os.path.abspath(path))
+        except FileNotFoundError as e:
+            from .errors import TexkitFileNotFoundError
+
+            raise TexkitFileNotFoundError(f"{path}: no such scene file") from e
+    raise SceneError(f"a scene is a path or a dict with the scene-file schema; got {type(scene).__name__}")
+
+
+def render(
+    scene,
+    aov: str = "color",
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    spp: Optional[int] = None,
+) -> np.ndarray:
+    """Renders a scene with the scanline renderer.
+
+    Args:
+        scene: A scene file's path, or a dict with the scene-file schema
+            (``{"camera": {...}, "objects": [{...}], ...}``; relative paths
+            in it are relative to the working directory).
+        aov: color, uv, depth or normal.
+        width: Overrides ``output.width``.
+        height: Overrides ``output.height``.
+        spp: Overrides ``output.spp`` (N x N samples a pixel).
+
+    Returns:
+        (H, W, 4) float32, linear light.
+    """
+    text, base = _scene_text(scene)
+    return _native.render_toml(text, base, aov, width, height, spp)
+
+
+def compare(
+    scene,
+    filters: Optional[Union[str, Sequence[str]]] = None,
+    details: Optional[Union[str, Sequence[str]]] = None,
+    reference_spp: int = 16,
+    runs: int = 1,
+) -> list:
+    """The ``texkit compare`` table: each filter (or, with ``details``, each
+    surface-detail technique) rendered and measured against a ground truth.
+
+    Args:
+        scene: A scene path or dict, as for :func:`render`.
+        filters: Filters (a list or comma-separated string); default
+            nearest, bilinear, trilinear, aniso, ewa, sat.
+        details: Surface-detail techniques instead (bump, normal, horizon,
+            parallax, pom, relief), against displaced geometry.
+        reference_spp: The reference's N x N sub-pixels.
+        runs: Timed renders each; the fastest counts.
+
+    Returns:
+        A list of dicts with ``filter`` (or ``detail``), ``rmse``, ``psnr``,
+        ``ssim``, ``ms``, ``mpixels_per_s`` and ``image``.
+    """
+    join = lambda x: x if x is None or isinstance(x, str) else ",".join(x)  # noqa: E731
+    text, base = _scene_text(scene)
+    return _native.compare_toml(text, base, join(filters), join(details), int(reference_spp), int(runs))

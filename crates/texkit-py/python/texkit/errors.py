@@ -1,0 +1,77 @@
+"""The exceptions texkit raises. Every error of the Rust library arrives as
+one of these; wrong shapes and dtypes are ``ValueError`` subclasses that say
+the shape expected and the shape given."""
+
+from __future__ import annotations
+
+__all__ = [
+    "TexkitError",
+    "TexkitFileNotFoundError",
+    "TexkitOSError",
+    "ImageError",
+    "SizeError",
+    "UnknownValueError",
+    "InvalidArgumentError",
+    "SceneError",
+    "FilterError",
+    "EnvMapError",
+    "ShapeError",
+]
+
+
+class TexkitError(Exception):
+    """Base class of every texkit error."""
+
+
+class TexkitFileNotFoundError(TexkitError, FileNotFoundError):
+    """A file texkit was asked to read does not exist."""
+
+
+class TexkitOSError(TexkitError, OSError):
+    """A file could not be read, written or renamed."""
+
+
+class ImageError(TexkitError):
+    """An image could not be decoded or encoded (corrupt, truncated, unsupported)."""
+
+
+class SizeError(TexkitError, ValueError):
+    """A size beyond the limits that protect memory."""
+
+
+class UnknownValueError(TexkitError, ValueError):
+    """A name that is not one of the valid choices (the message lists them)."""
+
+
+class InvalidArgumentError(TexkitError, ValueError):
+    """An argument out of range or inconsistent with the others."""
+
+
+class SceneError(InvalidArgumentError):
+    """A scene (file or dict) that cannot be built."""
+
+
+class FilterError(InvalidArgumentError):
+    """A filter or lookup that cannot be made."""
+
+
+class EnvMapError(InvalidArgumentError):
+    """An environment map of the wrong shape or settings."""
+
+
+class ShapeError(TexkitError, ValueError):
+    """An array of the wrong shape or dtype."""
+
+
+#: What the native module raises for each kind of Rust error.
+NATIVE_KINDS = {
+    "not_found": TexkitFileNotFoundError,
+    "io": TexkitOSError,
+    "image": ImageError,
+    "size": SizeError,
+    "unknown_value": UnknownValueError,
+    "scene": SceneError,
+    "filter": FilterError,
+    "envmap": EnvMapError,
+    "invalid": InvalidArgumentError,
+}

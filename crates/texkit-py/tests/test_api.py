@@ -1,0 +1,77 @@
+"""render, compare, noise, solid textures and environment maps."""
+
+import numpy as np
+import pytest
+
+import texkit
+from texkit import envmap, errors, noise
+
+SCENE = {
+    "output": {"width": 32, "height": 24, "background": [0, 0, 1]},
+    "camera": {"position": [0, 0, 3], "look_at": [0, 0, 0]},
+    "textures": [{"name": "c", "pattern": "checker", "size": 64}],
+    "materials": [{"name": "m", "base_color": "c"}],
+    "objects": [{"type": "quad", "material": "m", "positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]}],
+}
+
+
+def test_render_a_dict_and_a_file(tmp_path):
+    img = texkit.render(SCENE)
+    assert img.shape == (24, 32, 4) and img.dtype == np.float32
+    np.testing.assert_allclose(img[0, 0], [0, 0, 1, 1])  # background
+    uv = texkit.render(SCENE, aov="uv", width=16, height=16)
+    assert uv.shape == (16, 16, 4) and 0 < uv[8, 8, 0] < 1
+    path = tmp_path / "s.toml"
+    from texkit._toml import dumps
+
+    path.write_text(dumps(SCENE))
+    np.testing.assert_array_equal(texkit.render(path), img)
+    with pytest.raises(errors.SceneError, match="camera"):
+        texkit.render({"output": {"width": 8}})
+    with pytest.raises(errors.TexkitFileNotFoundError):
+        texkit.render(tmp_path / "missing.toml")
+    with pytest.raises(errors.UnknownValueError, match="color, uv, depth, normal"):
+        texkit.render(SCENE, aov="albedo")
+
+
+def test_compare_rows():
+    rows = texkit.compare(SCENE, filters=["nearest", "ewa"], reference_spp=2)
+    assert [r["filter"] for r in rows] == ["nearest", "ewa"]
+    assert all(r["rmse"] >= 0 and r["image"].shape == (24, 32, 4) for r in rows)
+
+
+def test_noise_reference_values_and_solids():
+    np.testing.assert_array_equal(
+        noise.perlin([[3.14, 42, 7], [-4.2, 10, 6]]), [0.13691995878400012, 0.14208000000000043]
+    )
+    p = np.random.default_rng(0).random((10, 3)) * 4
+    assert noise.fbm(p).shape == (10,) and (noise.turbulence(p) >= 0).all()
+    assert noise.perlin(p.reshape(2, 5, 3)).shape == (2, 5)
+    w = noise.wood(p.astype(np.float32), ring_width=0.2)
+    assert w.shape == (10, 4) and (w[:, 3] == 1).all()
+    b = noise.bombing(p, holes=True, density=1.0)
+    assert set(np.unique(b[:, 3])) <= {0.0, 1.0}
+    assert noise.marble(p).shape == (10, 4)
+    with pytest.raises(errors.InvalidArgumentError):
+        noise.wood(p, ring_width="thick")
+    with pytest.raises(ValueError, match="perlin1985, improved"):
+        noise.perlin(p, kind="simplex")
+
+
+def test_envmaps():
+    # A constant panorama: every layout and the diffuse map stay constant.
+    lat = np.full((16, 32, 3), 0.25, np.float32)
+    for to in envmap.KINDS:
+        out = envmap.convert(lat, "latlong", to, 8)
+        assert out.ndim == 3 and out.shape[2] == 4
+    cube = envmap.convert(lat, "latlong", "cube", 8)
+    assert cube.shape == (24, 32, 4)
+    irr = envmap.irradiance(lat, "latlong", method="exact", size=8)
+    np.testing.assert_allclose(irr[..., :3], 0.25, atol=2e-3)
+    sh = envmap.sh9(lat, "latlong")
+    assert sh.shape == (9, 3) and abs(sh[0, 0] - 0.25 * np.sqrt(4 * np.pi)) < 1e-2
+    c = envmap.sample(cube, "cube", [[0, 1, 0], [0, 0, 0]])
+    np.testing.assert_allclose(c[0, :3], 0.25, atol=1e-5)
+    np.testing.assert_array_equal(c[1], [0, 0, 0, 0])
+    with pytest.raises(errors.EnvMapError, match="2 : 1"):
+        envmap.convert(np.zeros((10, 10, 3), np.float32), "latlong", "cube", 4)
