@@ -578,12 +578,37 @@ fn env_sample<'py>(
     rgba_array(py, coords.len(), move |out| env.sample_many(&coords, out))
 }
 
+/// Writes an (H, W, 4) linear image: `.png` (8-bit sRGB) or `.exr` (f32),
+/// to a temporary name renamed into place.
+#[pyfunction]
+fn save_image(py: Python<'_>, path: &str, image: PyReadonlyArray3<'_, f32>) -> PyResult<()> {
+    let img = array_image(&image)?;
+    let path = path.to_owned();
+    py.detach(move || img.save(&path, ColorSpace::Srgb))
+        .map_err(err)
+}
+
+/// Reads an image file as (H, W, 4) linear float32.
+#[pyfunction]
+fn load_image<'py>(py: Python<'py>, path: &str, srgb: bool) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let space = if srgb {
+        ColorSpace::Srgb
+    } else {
+        ColorSpace::Linear
+    };
+    let path = path.to_owned();
+    let img = py.detach(move || Image::load(&path, space)).map_err(err)?;
+    image_array(py, &img)
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Texture>()?;
     m.add_class::<SummedAreaTable>()?;
     m.add_function(wrap_pyfunction!(_set_errors, m)?)?;
     m.add_function(wrap_pyfunction!(render_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(save_image, m)?)?;
+    m.add_function(wrap_pyfunction!(load_image, m)?)?;
     m.add_function(wrap_pyfunction!(compare_toml, m)?)?;
     m.add_function(wrap_pyfunction!(noise, m)?)?;
     m.add_function(wrap_pyfunction!(solid, m)?)?;

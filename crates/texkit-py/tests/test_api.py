@@ -75,3 +75,27 @@ def test_envmaps():
     np.testing.assert_array_equal(c[1], [0, 0, 0, 0])
     with pytest.raises(errors.EnvMapError, match="2 : 1"):
         envmap.convert(np.zeros((10, 10, 3), np.float32), "latlong", "cube", 4)
+
+
+def test_images_round_trip_and_the_example_runs(tmp_path):
+    import runpy
+    import sys
+    from pathlib import Path
+
+    a = np.random.default_rng(4).random((6, 5, 4)).astype(np.float32)
+    texkit.save_image(tmp_path / "a.exr", a)
+    np.testing.assert_array_equal(texkit.load_image(tmp_path / "a.exr"), a)
+    texkit.save_image(tmp_path / "a.png", a)
+    back = texkit.load_image(tmp_path / "a.png")
+    assert back.shape == (6, 5, 4) and np.abs(back - a).max() < 0.01
+    with pytest.raises(errors.UnknownValueError, match=".png"):
+        texkit.save_image(tmp_path / "a.bmp", a)
+    example = Path(__file__).resolve().parents[3] / "examples" / "python" / "filters_plane.py"
+    out = tmp_path / "filters.png"
+    argv = sys.argv
+    sys.argv = [str(example), "-o", str(out)]
+    try:
+        runpy.run_path(str(example), run_name="__main__")
+    finally:
+        sys.argv = argv
+    assert out.stat().st_size > 1000

@@ -32,6 +32,8 @@ _native._set_errors(NATIVE_KINDS)
 
 __version__ = "0.1.0"
 __all__ = [
+    "load_image",
+    "save_image",
     "Texture",
     "SummedAreaTable",
     "texture",
@@ -180,6 +182,31 @@ class SummedAreaTable:
         """
         b, lead = rows(boxes, 4, np.float64, "boxes")
         return self._native.box_mean(b, wrap).reshape(tuple(lead) + (4,))
+
+
+def load_image(path: Union[str, "os.PathLike[str]"], srgb: bool = True) -> np.ndarray:
+    """Reads an image file (PNG, JPEG, TGA, HDR, EXR).
+
+    Args:
+        path: The file.
+        srgb: Decode 8-bit colour channels from sRGB (False for data).
+
+    Returns:
+        (H, W, 4) float32 in linear light.
+    """
+    return _native.load_image(os.fspath(path), bool(srgb))
+
+
+def save_image(path: Union[str, "os.PathLike[str]"], image: np.ndarray) -> None:
+    """Writes an image: ``.png`` (8-bit, sRGB-encoded) or ``.exr`` (float,
+    linear). The file is written under a temporary name and renamed, so a
+    failure leaves what was there.
+
+    Args:
+        path: The file.
+        image: (H, W) or (H, W, C) linear texels, C of 1 to 4.
+    """
+    _native.save_image(os.fspath(path), rgba_image(image))
 
 
 def _scene_text(scene) -> tuple:
