@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Runs every test of texkit on a fresh machine: formatting, lints, unit,
-# property, integration (CLI) and documentation tests, then the Python
-# package (built by maturin into a virtual environment under target/) and
-# its pytest suite. Needs a Rust toolchain (cargo) and Python 3.9+ with
+# property, integration (CLI, HTTP) and documentation tests, then the
+# Python package (built by maturin into a virtual environment under
+# target/) and its pytest suite, then the playground in headless chromium
+# driven by Selenium. Needs a Rust toolchain (cargo) and Python 3.9+ with
 # venv; crates and Python packages come from their registries on the first
-# run.
+# run, and chromium and chromium-driver from apt-get when missing (as root).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -43,3 +44,17 @@ VENV=target/py-venv
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7"
 VIRTUAL_ENV="$PWD/$VENV" "$VENV/bin/maturin" develop --quiet --release --locked -m crates/texkit-py/Cargo.toml
 TEXKIT_BIN="$PWD/target/debug/texkit" "$VENV/bin/python" -m pytest -q crates/texkit-py/tests
+
+step "Playground in headless chromium (Selenium)"
+if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null
+  else
+    echo "test.sh: the browser test needs chromium and chromium-driver; as root: apt-get install chromium chromium-driver" >&2
+    exit 1
+  fi
+fi
+"$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "selenium>=4.20,<5"
+TEXKIT_BIN="$PWD/target/debug/texkit" TEXKIT_TEST_OUT="$PWD/target/test-output" \
+  "$VENV/bin/python" -m pytest -q crates/texkit-cli/tests/browser

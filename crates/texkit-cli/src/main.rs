@@ -4,6 +4,7 @@ mod args;
 mod cmd;
 mod gallery;
 mod progress;
+mod serve;
 
 use clap::{Parser, Subcommand};
 
@@ -29,6 +30,7 @@ enum Command {
     Normalmap(cmd::normalmap::Args),
     Render(cmd::render::Args),
     Sample(cmd::sample::Args),
+    Serve(cmd::serve::Args),
     Warp(cmd::warp::Args),
 }
 
@@ -53,6 +55,7 @@ fn main() -> std::process::ExitCode {
         Command::Normalmap(a) => cmd::normalmap::run(a),
         Command::Render(a) => cmd::render::run(a),
         Command::Sample(a) => cmd::sample::run(a),
+        Command::Serve(a) => cmd::serve::run(a),
         Command::Warp(a) => cmd::warp::run(a),
     };
     match result {

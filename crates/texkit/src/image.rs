@@ -343,6 +343,13 @@ impl Image<Rgba> {
     /// Writes an 8-bit RGBA PNG.
     pub fn save_png(&self, path: impl AsRef<Path>, space: ColorSpace) -> Result<()> {
         let path = path.as_ref();
+        let png = self.encode_png(space)?;
+        write_atomically(path, |w| w.write_all(&png).map_err(|e| Error::io(path, e)))
+    }
+
+    /// The image as 8-bit RGBA PNG bytes (sRGB-encoded when `space` is
+    /// [`ColorSpace::Srgb`], alpha linear).
+    pub fn encode_png(&self, space: ColorSpace) -> Result<Vec<u8>> {
         let encode: fn(f32) -> u8 = match space {
             ColorSpace::Srgb => linear_to_srgb8,
             ColorSpace::Linear => unorm8,
@@ -351,20 +358,20 @@ impl Image<Rgba> {
         for c in &self.data {
             bytes.extend_from_slice(&[encode(c.r), encode(c.g), encode(c.b), unorm8(c.a)]);
         }
-        write_atomically(path, |w| {
-            let enc = image::codecs::png::PngEncoder::new(w);
-            image::ImageEncoder::write_image(
-                enc,
-                &bytes,
-                self.width,
-                self.height,
-                image::ExtendedColorType::Rgba8,
-            )
-            .map_err(|e| Error::Encode {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
-        })
+        let mut out = Vec::new();
+        let enc = image::codecs::png::PngEncoder::new(&mut out);
+        image::ImageEncoder::write_image(
+            enc,
+            &bytes,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgba8,
+        )
+        .map_err(|e| Error::Encode {
+            path: "PNG in memory".into(),
+            message: e.to_string(),
+        })?;
+        Ok(out)
     }
 
     /// Writes a 32-bit float RGBA OpenEXR file (linear light).

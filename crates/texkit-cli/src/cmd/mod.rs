@@ -9,4 +9,5 @@ pub mod noise;
 pub mod normalmap;
 pub mod render;
 pub mod sample;
+pub mod serve;
 pub mod warp;

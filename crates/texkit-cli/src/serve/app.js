@@ -1,0 +1,158 @@
+// texkit playground: asks the server for renders by query string and
+// shows them; keeps the camera, previews at a quarter size while dragging.
+"use strict";
+const $ = (id) => document.getElementById(id);
+const client = Math.random().toString(36).slice(2, 12);
+let seq = 0;
+const cam = { yaw: 0, pitch: 0, zoom: 1, pan_x: 0, pan_y: 0 };
+let split = 50;
+let idle = null;
+
+function params(side, preview) {
+  const p = new URLSearchParams();
+  p.set("scene", $("scene").value);
+  const w = Math.max(16, Math.min(1024, parseInt($("width").value, 10) || 480));
+  p.set("width", String(preview ? Math.max(16, Math.round(w / 4)) : w));
+  p.set("spp", preview ? "1" : String(Math.max(1, Math.min(4, parseInt($("spp").value, 10) || 1))));
+  for (const id of ["interp", "filter", "lod", "detail"]) {
+    let v = $(id).value;
+    if (side === "b" && (id === "filter" || id === "detail") && $(id + "_b").value) v = $(id + "_b").value;
+    if (v) p.set(id, v);
+  }
+  for (const id of ["max_aniso", "height_scale", "linear", "binary"]) {
+    if ($(id).value !== "") p.set(id, $(id).value);
+  }
+  if ($("light_on").checked) {
+    p.set("light_azimuth", $("light_azimuth").value);
+    p.set("light_elevation", $("light_elevation").value);
+  }
+  for (const k of Object.keys(cam)) p.set(k, cam[k].toFixed(4));
+  p.set("client", client + side);
+  return p;
+}
+
+async function fetchInto(img, side, preview) {
+  const p = params(side, preview);
+  p.set("seq", String(++seq));
+  img.dataset.state = "loading";
+  const r = await fetch("/api/render?" + p.toString());
+  if (r.status === 409) return null; // replaced by a newer request
+  if (!r.ok) {
+    $("status").textContent = "Error " + r.status + ": " + (await r.text());
+    img.dataset.state = "error";
+    return null;
+  }
+  const blob = await r.blob();
+  const url = URL.createObjectURL(blob);
+  await new Promise((done) => { img.onload = done; img.src = url; });
+  img.dataset.state = preview ? "preview" : "ready";
+  img.dataset.seq = p.get("seq");
+  return r.headers.get("X-Render-Ms");
+}
+
+async function update(preview) {
+  const a = $("image-a"), b = $("image-b");
+  const splitOn = $("split").checked;
+  b.hidden = !splitOn;
+  $("divider").hidden = !splitOn;
+  const jobs = [fetchInto(a, "a", preview)];
+  if (splitOn) jobs.push(fetchInto(b, "b", preview));
+  const [ms, msb] = await Promise.all(jobs);
+  if (ms !== null && ms !== undefined) {
+    $("status").textContent = (preview ? "Preview" : "Rendered") + " in " + ms + " ms" + (msb ? " (right: " + msb + " ms)" : "");
+  }
+  clip();
+}
+
+function later() {
+  clearTimeout(idle);
+  idle = setTimeout(() => update(false), 200);
+}
+
+function moved() {
+  update(true);
+  later();
+}
+
+function clip() {
+  $("image-b").style.clipPath = "inset(0 0 0 " + split + "%)";
+  $("divider").style.left = split + "%";
+  $("divider").setAttribute("aria-valuenow", String(Math.round(split)));
+}
+
+function setup() {
+  const view = $("view");
+  let drag = null;
+  view.addEventListener("pointerdown", (e) => {
+    if (e.target === $("divider")) return;
+    drag = { x: e.clientX, y: e.clientY, pan: e.shiftKey };
+    view.setPointerCapture(e.pointerId);
+  });
+  view.addEventListener("pointermove", (e) => {
+    if (!drag) return;
+    const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+    drag.x = e.clientX; drag.y = e.clientY;
+    if (drag.pan) { cam.pan_x -= dx * 0.002; cam.pan_y += dy * 0.002; }
+    else { cam.yaw -= dx * 0.4; cam.pitch = Math.max(-85, Math.min(85, cam.pitch + dy * 0.3)); }
+    moved();
+  });
+  view.addEventListener("pointerup", () => { drag = null; });
+  view.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    cam.zoom = Math.max(0.05, Math.min(20, cam.zoom * Math.exp(e.deltaY * 0.001)));
+    moved();
+  }, { passive: false });
+  view.addEventListener("keydown", (e) => {
+    const keys = {
+      ArrowLeft: () => (cam.yaw += 5), ArrowRight: () => (cam.yaw -= 5),
+      ArrowUp: () => (cam.pitch = Math.min(85, cam.pitch + 5)), ArrowDown: () => (cam.pitch = Math.max(-85, cam.pitch - 5)),
+      "+": () => (cam.zoom = Math.max(0.05, cam.zoom / 1.1)), "-": () => (cam.zoom = Math.min(20, cam.zoom * 1.1)),
+      w: () => (cam.pan_y += 0.02), s: () => (cam.pan_y -= 0.02), a: () => (cam.pan_x -= 0.02), d: () => (cam.pan_x += 0.02),
+    };
+    if (keys[e.key]) { e.preventDefault(); keys[e.key](); moved(); }
+  });
+  const divider = $("divider");
+  let dividing = false;
+  divider.addEventListener("pointerdown", (e) => { dividing = true; divider.setPointerCapture(e.pointerId); e.stopPropagation(); });
+  divider.addEventListener("pointermove", (e) => {
+    if (!dividing) return;
+    const r = view.getBoundingClientRect();
+    split = Math.max(0, Math.min(100, ((e.clientX - r.left) / r.width) * 100));
+    clip();
+  });
+  divider.addEventListener("pointerup", () => { dividing = false; });
+  divider.addEventListener("keydown", (e) => {
+    if (e.key === "ArrowLeft") split = Math.max(0, split - 5);
+    else if (e.key === "ArrowRight") split = Math.min(100, split + 5);
+    else return;
+    e.preventDefault();
+    clip();
+  });
+  for (const el of document.querySelectorAll("#controls select, #controls input")) {
+    el.addEventListener("change", () => update(false));
+  }
+  $("reset").addEventListener("click", () => { Object.assign(cam, { yaw: 0, pitch: 0, zoom: 1, pan_x: 0, pan_y: 0 }); update(false); });
+  $("measure").addEventListener("click", async () => {
+    $("status").textContent = "Rendering the reference…";
+    const r = await fetch("/api/error?" + params("a", false).toString());
+    const t = await r.text();
+    if (!r.ok) { $("status").textContent = "Error " + r.status + ": " + t; return; }
+    const j = JSON.parse(t);
+    $("status").textContent = "RMSE " + j.rmse.toFixed(4) + (j.psnr === null ? "" : ", PSNR " + j.psnr.toFixed(2) + " dB") + " against a 4 x 4-supersampled reference";
+  });
+}
+
+async function main() {
+  setup();
+  const r = await fetch("/api/scenes");
+  const names = await r.json();
+  const sel = $("scene");
+  for (const n of names) {
+    const o = document.createElement("option");
+    o.textContent = n;
+    sel.appendChild(o);
+  }
+  await update(false);
+}
+
+main();

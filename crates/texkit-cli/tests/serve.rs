@@ -1,0 +1,175 @@
+//! The playground's HTTP API, through a real `texkit serve` process.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+
+struct Server {
+    child: Child,
+    addr: String,
+}
+
+impl Server {
+    fn start() -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_texkit"))
+            .args(["serve", "--port", "0"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("texkit serve starts");
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let addr = line
+            .split("http://")
+            .nth(1)
+            .expect("the server prints its address")
+            .trim()
+            .trim_end_matches('/')
+            .to_owned();
+        Server { child, addr }
+    }
+
+    /// (status, headers, body) of GET `path`.
+    fn get(&self, path: &str) -> (u16, String, Vec<u8>) {
+        let mut s = TcpStream::connect(&self.addr).unwrap();
+        write!(
+            s,
+            "GET {path} HTTP/1.1\r\nHost: {}\r\nConnection: close\r\n\r\n",
+            self.addr
+        )
+        .unwrap();
+        let mut raw = Vec::new();
+        s.read_to_end(&mut raw).unwrap();
+        let split = raw
+            .windows(4)
+            .position(|w| w == b"\r\n\r\n")
+            .expect("a header");
+        let head = String::from_utf8_lossy(&raw[..split]).into_owned();
+        let status = head.split_whitespace().nth(1).unwrap().parse().unwrap();
+        let mut body = raw[split + 4..].to_vec();
+        if head
+            .to_ascii_lowercase()
+            .contains("transfer-encoding: chunked")
+        {
+            body = dechunk(&body);
+        }
+        (status, head, body)
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn dechunk(mut b: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    loop {
+        let end = b.windows(2).position(|w| w == b"\r\n").unwrap();
+        let n = usize::from_str_radix(std::str::from_utf8(&b[..end]).unwrap().trim(), 16).unwrap();
+        if n == 0 {
+            return out;
+        }
+        out.extend_from_slice(&b[end + 2..end + 2 + n]);
+        b = &b[end + 4 + n..];
+    }
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn pages_scenes_and_renders() {
+    let s = Server::start();
+    let (status, head, body) = s.get("/");
+    assert_eq!(status, 200);
+    assert!(head.contains("text/html") && text(&body).contains("texkit playground"));
+    assert_eq!(s.get("/app.js").0, 200);
+    assert_eq!(s.get("/style.css").0, 200);
+    let (status, _, body) = s.get("/api/scenes");
+    assert_eq!(status, 200);
+    assert!(text(&body).contains("\"sphere_pole\""));
+    let (status, head, png) =
+        s.get("/api/render?scene=sphere_pole&width=64&filter=ewa&yaw=30&pitch=10&zoom=1.2");
+    assert_eq!(status, 200, "{}", text(&png));
+    assert!(head.to_ascii_lowercase().contains("x-render-ms"));
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    // Another filter gives another image.
+    let (_, _, nearest) =
+        s.get("/api/render?scene=sphere_pole&width=64&filter=nearest&yaw=30&pitch=10&zoom=1.2");
+    assert_ne!(png, nearest);
+    // W1, whose texture is a file beside the scene.
+    let (status, _, body) = s.get("/api/render?scene=plane_to_horizon&width=48&filter=trilinear");
+    assert_eq!(status, 200, "{}", text(&body));
+    let (status, _, body) = s.get("/api/error?scene=sphere_pole&width=32&filter=trilinear");
+    assert_eq!(status, 200, "{}", text(&body));
+    assert!(text(&body).contains("\"rmse\""));
+}
+
+#[test]
+fn bad_requests_are_400s_that_say_why() {
+    let s = Server::start();
+    for (query, status, says) in [
+        (
+            "scene=sphere_pole&filter=bilinar",
+            400,
+            "expected one of: nearest, bilinear",
+        ),
+        ("scene=sphere_pole&bogus=1", 400, "unknown field `bogus`"),
+        ("scene=sphere_pole&width=100000", 400, "expected 1 to 1024"),
+        ("scene=sphere_pole&spp=64", 400, "spp 64"),
+        ("scene=sphere_pole&width=abc", 400, "width"),
+        ("scene=sphere_pole&zoom=NaN", 400, "zoom"),
+        (
+            "scene=sphere_pole&detail=bumpy",
+            400,
+            "expected one of: none, bump",
+        ),
+        ("scene=sphere_pole&interp=cubic", 400, "perspective, affine"),
+        ("scene=sphere_pole&linear=0", 400, "linear 0"),
+        ("scene=../../../etc/passwd", 404, "the scenes are"),
+        ("scene=%2Fetc%2Fpasswd", 404, "unknown scene"),
+        ("width=8", 400, "missing field `scene`"),
+    ] {
+        let (got, _, body) = s.get(&format!("/api/render?{query}"));
+        assert_eq!(got, status, "{query}: {}", text(&body));
+        assert!(text(&body).contains(says), "{query}: {}", text(&body));
+    }
+    assert_eq!(s.get("/nothing-here").0, 404);
+    // The server is still up after all that.
+    assert_eq!(s.get("/api/scenes").0, 200);
+}
+
+#[test]
+fn stale_requests_of_a_client_are_dropped() {
+    let s = std::sync::Arc::new(Server::start());
+    // Build the scene (and its cube map) once first.
+    assert_eq!(s.get("/api/render?scene=mirror_room&width=16").0, 200);
+    // Eight requests of one client at once, newest last: with two render
+    // slots, those still waiting when a newer one arrives are dropped (409);
+    // the newest is always served.
+    let handles: Vec<_> = (1..=8)
+        .map(|k| {
+            let s = s.clone();
+            std::thread::spawn(move || {
+                std::thread::sleep(std::time::Duration::from_millis(k * 5));
+                let (status, _, _) = s.get(&format!(
+                    "/api/render?scene=mirror_room&width=320&spp=4&client=c1&seq={k}"
+                ));
+                (k, status)
+            })
+        })
+        .collect();
+    let results: Vec<(u64, u16)> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    assert!(
+        results.iter().all(|&(_, st)| st == 200 || st == 409),
+        "{results:?}"
+    );
+    assert_eq!(results.last().unwrap().1, 200, "{results:?}");
+    assert!(results.iter().any(|&(_, st)| st == 409), "{results:?}");
+}
