@@ -103,6 +103,29 @@ fn pages_scenes_and_renders() {
     let (_, _, nearest) =
         s.get("/api/render?scene=sphere_pole&width=64&filter=nearest&yaw=30&pitch=10&zoom=1.2");
     assert_ne!(png, nearest);
+    // Every control changes what it should.
+    let base = "/api/render?scene=marble&width=48";
+    let (_, _, plain) = s.get(base);
+    for extra in [
+        "&frequency=3",
+        "&turbulence=0",
+        "&light_azimuth=-60&light_elevation=20",
+    ] {
+        let (status, _, other) = s.get(&format!("{base}{extra}"));
+        assert_eq!(status, 200, "{extra}: {}", text(&other));
+        assert_ne!(plain, other, "{extra} changed nothing");
+    }
+    let (status, _, lanczos) =
+        s.get("/api/render?scene=sphere_pole&width=64&filter=trilinear&mip_filter=lanczos");
+    assert_eq!(status, 200, "{}", text(&lanczos));
+    let (_, _, boxed) = s.get("/api/render?scene=sphere_pole&width=64&filter=trilinear");
+    assert_ne!(lanczos, boxed);
+    for kind in ["sphere", "latlong"] {
+        let (status, _, body) = s.get(&format!(
+            "/api/render?scene=mirror_room&width=48&envmap={kind}"
+        ));
+        assert_eq!(status, 200, "{kind}: {}", text(&body));
+    }
     // W1, whose texture is a file beside the scene.
     let (status, _, body) = s.get("/api/render?scene=plane_to_horizon&width=48&filter=trilinear");
     assert_eq!(status, 200, "{}", text(&body));
@@ -135,6 +158,17 @@ fn bad_requests_are_400s_that_say_why() {
         ("scene=../../../etc/passwd", 404, "the scenes are"),
         ("scene=%2Fetc%2Fpasswd", 404, "unknown scene"),
         ("width=8", 400, "missing field `scene`"),
+        (
+            "scene=sphere_pole&mip_filter=gauss",
+            400,
+            "box, kaiser, lanczos",
+        ),
+        (
+            "scene=mirror_room&envmap=dome",
+            400,
+            "sphere, cube, cylinder, latlong",
+        ),
+        ("scene=marble&density=2", 400, "density 2"),
     ] {
         let (got, _, body) = s.get(&format!("/api/render?{query}"));
         assert_eq!(got, status, "{query}: {}", text(&body));

@@ -14,12 +14,12 @@ function params(side, preview) {
   const w = Math.max(16, Math.min(1024, parseInt($("width").value, 10) || 480));
   p.set("width", String(preview ? Math.max(16, Math.round(w / 4)) : w));
   p.set("spp", preview ? "1" : String(Math.max(1, Math.min(4, parseInt($("spp").value, 10) || 1))));
-  for (const id of ["interp", "filter", "lod", "detail"]) {
+  for (const id of ["interp", "filter", "lod", "detail", "mip_filter", "envmap"]) {
     let v = $(id).value;
     if (side === "b" && (id === "filter" || id === "detail") && $(id + "_b").value) v = $(id + "_b").value;
     if (v) p.set(id, v);
   }
-  for (const id of ["max_aniso", "height_scale", "linear", "binary"]) {
+  for (const id of ["max_aniso", "height_scale", "linear", "binary", "ring_width", "frequency", "turbulence", "density"]) {
     if ($(id).value !== "") p.set(id, $(id).value);
   }
   if ($("light_on").checked) {

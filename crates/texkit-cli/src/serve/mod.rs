@@ -28,9 +28,11 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::Router;
 use serde::Deserialize;
+use texkit::envmap::EnvKind;
 use texkit::glam::Vec3;
+use texkit::procedural::solid::Solid;
 use texkit::surface::DetailKind;
-use texkit::{ColorSpace, FilterOptions, Interp, LodRule, Scene};
+use texkit::{ColorSpace, FilterOptions, Interp, LodRule, MipFilter, MipMap, Scene, Texture2D};
 use tokio::sync::Semaphore;
 
 /// Renders at once.
@@ -217,6 +219,12 @@ struct RenderQuery {
     zoom: Option<f32>,
     pan_x: Option<f32>,
     pan_y: Option<f32>,
+    mip_filter: Option<String>,
+    envmap: Option<String>,
+    ring_width: Option<f32>,
+    frequency: Option<f32>,
+    turbulence: Option<f32>,
+    density: Option<f32>,
     client: Option<String>,
     seq: Option<u64>,
 }
@@ -248,19 +256,57 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
         )
             .into_response());
     };
+    let nonempty = |v: &Option<String>| {
+        v.as_ref()
+            .map(|x| x.trim().to_owned())
+            .filter(|x| !x.is_empty())
+    };
+    let mip: Option<MipFilter> = nonempty(&q.mip_filter)
+        .map(|m| m.parse().map_err(|e: texkit::Error| bad(e.to_string())))
+        .transpose()?;
+    let env: Option<EnvKind> = nonempty(&q.envmap)
+        .map(|m| m.parse().map_err(|e: texkit::Error| bad(e.to_string())))
+        .transpose()?;
+    // Parsed scenes (with their pyramids and maps rebuilt as asked) are
+    // cached by what they depend on.
+    let key = format!(
+        "{}|{}|{}",
+        q.scene,
+        mip.map_or("", MipFilter::name),
+        env.map_or("", EnvKind::name)
+    );
     let cached = state
         .cache
         .lock()
-        .map(|c| c.get(&q.scene).cloned())
+        .map(|c| c.get(&key).cloned())
         .unwrap_or(None);
     let base = match cached {
         Some(s) => s,
         None => {
-            let s = Scene::from_toml(&src.text, &src.dir)
-                .map_err(|e| (StatusCode::INTERNAL_SERVER_ERROR, e.to_string()).into_response())?;
+            let failed = |e: texkit::Error| bad(e.to_string());
+            let mut s = Scene::from_toml(&src.text, &src.dir).map_err(failed)?;
+            if let Some(m) = mip {
+                for t in &mut s.textures {
+                    let pyramid =
+                        MipMap::from_image(t.mipmap().level(0), m, t.wrap()).map_err(failed)?;
+                    *t = Texture2D::new(pyramid)
+                        .with_wrap(t.wrap())
+                        .with_border(t.border())
+                        .with_filter(t.filter());
+                }
+            }
+            if let Some(kind) = env {
+                let size = if kind == EnvKind::Cube { 128 } else { 256 };
+                for e in &mut s.environments {
+                    *e = e.convert(kind, size).map_err(failed)?;
+                }
+            }
             let s = Arc::new(s);
             if let Ok(mut c) = state.cache.lock() {
-                c.insert(q.scene.clone(), s.clone());
+                if c.len() > 64 {
+                    c.clear();
+                }
+                c.insert(key, s.clone());
             }
             s
         }
@@ -343,6 +389,34 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
                     return Err(bad(format!("{name} {v}; expected 1 to 64 steps")));
                 }
                 *slot = v;
+            }
+        }
+    }
+    // Solid-texture parameters, on every solid texture that has them.
+    let ring_width = finite("ring_width", q.ring_width, 0.001, 10.0)?;
+    let frequency = finite("frequency", q.frequency, 0.0, 100.0)?;
+    let turbulence = finite("turbulence", q.turbulence, 0.0, 20.0)?;
+    let density = finite("density", q.density, 0.0, 1.0)?;
+    for m in &mut s.materials {
+        if let texkit::scene::BaseColor::Solid(solid) = &mut m.base_color {
+            match solid {
+                Solid::Wood {
+                    ring_width: w,
+                    frequency: f,
+                    ..
+                } => {
+                    *w = ring_width.unwrap_or(*w);
+                    *f = frequency.unwrap_or(*f);
+                }
+                Solid::Marble {
+                    frequency: f,
+                    turbulence: t,
+                    ..
+                } => {
+                    *f = frequency.unwrap_or(*f);
+                    *t = turbulence.unwrap_or(*t);
+                }
+                Solid::Bombing(b) => b.density = density.unwrap_or(b.density),
             }
         }
     }
