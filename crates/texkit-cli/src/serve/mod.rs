@@ -22,6 +22,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
+use axum::extract::rejection::QueryRejection;
 use axum::extract::{Query, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -529,19 +530,21 @@ async fn run<T: Send + 'static>(
     }
 }
 
+/// The scene a render request asks for and a render slot for it.
+async fn prepare(
+    state: &Arc<AppState>,
+    q: Result<Query<RenderQuery>, QueryRejection>,
+) -> Result<(Scene, tokio::sync::SemaphorePermit<'_>), Response> {
+    let Query(q) = q.map_err(|e| bad(e.body_text()))?;
+    let scene = scene_for(state, &q).await?;
+    Ok((scene, slot(state, &q).await?))
+}
+
 async fn render_png(
     State(state): State<Arc<AppState>>,
-    q: Result<Query<RenderQuery>, axum::extract::rejection::QueryRejection>,
+    q: Result<Query<RenderQuery>, QueryRejection>,
 ) -> Response {
-    let q = match q {
-        Ok(Query(q)) => q,
-        Err(e) => return bad(e.body_text()),
-    };
-    let scene = match scene_for(&state, &q).await {
-        Ok(s) => s,
-        Err(r) => return r,
-    };
-    let _permit = match slot(&state, &q).await {
+    let (scene, _permit) = match prepare(&state, q).await {
         Ok(p) => p,
         Err(r) => return r,
     };
@@ -569,17 +572,9 @@ async fn render_png(
 
 async fn render_error(
     State(state): State<Arc<AppState>>,
-    q: Result<Query<RenderQuery>, axum::extract::rejection::QueryRejection>,
+    q: Result<Query<RenderQuery>, QueryRejection>,
 ) -> Response {
-    let q = match q {
-        Ok(Query(q)) => q,
-        Err(e) => return bad(e.body_text()),
-    };
-    let scene = match scene_for(&state, &q).await {
-        Ok(s) => s,
-        Err(r) => return r,
-    };
-    let _permit = match slot(&state, &q).await {
+    let (scene, _permit) = match prepare(&state, q).await {
         Ok(p) => p,
         Err(r) => return r,
     };

@@ -139,18 +139,13 @@ pub fn irradiance_map(
             EnvironmentMap::from_fn(kind, size, |n| radiance(sh.irradiance(n)))?
         }
         IrradianceMethod::Exact => {
-            // Directions first, then one batch of the exact sum.
-            let dirs = EnvironmentMap::from_fn(kind, size, |d| Rgba::new(d.x, d.y, d.z, 1.0))?;
-            let img = dirs.to_image();
-            let normals: Vec<Vec3> = img
-                .texels()
-                .iter()
-                .map(|c| Vec3::new(c.r, c.g, c.b).normalize_or_zero())
-                .collect();
-            let e = exact_irradiance(env, &normals);
+            // Every texel's direction, then one batch of the exact sum.
+            super::check_size(kind, size)?;
+            let dirs = super::texel_directions(kind, size)?;
+            let e = exact_irradiance(env, dirs.texels());
             let texels = e.into_iter().map(radiance).collect();
-            let img = crate::image::Image::from_vec(img.width(), img.height(), texels)?;
-            EnvironmentMap::from_image(img, kind)?
+            let img = crate::image::Image::from_vec(dirs.width(), dirs.height(), texels)?;
+            EnvironmentMap::from_layout(kind, size, img)?
         }
     };
     out.with_filter(super::carried_filter(kind, env.filter()))

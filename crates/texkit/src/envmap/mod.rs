@@ -217,8 +217,15 @@ impl EnvironmentMap {
         check_size(kind, size)?;
         let img = texel_directions(kind, size)?;
         let texels: Vec<Rgba> = img.texels().par_iter().map(|&d| f(d)).collect();
-        let (w, h) = (img.width(), img.height());
-        let img = Image::from_vec(w, h, texels)?;
+        EnvironmentMap::from_layout(
+            kind,
+            size,
+            Image::from_vec(img.width(), img.height(), texels)?,
+        )
+    }
+
+    /// A map from texels in the layout of [`texel_directions`].
+    pub(crate) fn from_layout(kind: EnvKind, size: u32, img: Image<Rgba>) -> Result<Self> {
         if kind == EnvKind::Cube {
             return Ok(EnvironmentMap::from_cube(CubeMap::from_faces(
                 split_faces(&img, size),
@@ -429,12 +436,7 @@ impl EnvironmentMap {
             .collect();
         let mut texels = vec![FALLBACK; coords.len()];
         self.sample_many(&coords, &mut texels)?;
-        let img = Image::from_vec(w, h, texels)?;
-        let out = if kind == EnvKind::Cube {
-            EnvironmentMap::from_cube(CubeMap::from_faces(split_faces(&img, size))?)
-        } else {
-            EnvironmentMap::from_image(img, kind)?
-        };
+        let out = EnvironmentMap::from_layout(kind, size, Image::from_vec(w, h, texels)?)?;
         out.with_filter(carried_filter(kind, self.filter()))
     }
 

@@ -207,13 +207,7 @@ impl Texture2D {
                 ),
             ));
         }
-        let s = Sampling {
-            wrap: self.wrap,
-            border: self.border.to_vec4(),
-            lod: self.options.lod,
-            max_aniso: f32::from(self.options.max_aniso),
-            footprint: self.options.footprint,
-        };
+        let s = self.sampling();
         fn go<T: Texel>(
             levels: &[Image<T>],
             uvs: &[Vec2],
@@ -249,14 +243,19 @@ impl Texture2D {
         Ok(())
     }
 
-    fn run(&self, coords: &[TexCoord], out: &mut [Rgba]) {
-        let s = Sampling {
+    /// The settings every lookup kernel reads.
+    fn sampling(&self) -> Sampling {
+        Sampling {
             wrap: self.wrap,
             border: self.border.to_vec4(),
             lod: self.options.lod,
             max_aniso: f32::from(self.options.max_aniso),
             footprint: self.options.footprint,
-        };
+        }
+    }
+
+    fn run(&self, coords: &[TexCoord], out: &mut [Rgba]) {
+        let s = self.sampling();
         if self.options.filter == Filter::Sat {
             if let Ok(table) = self.mip.summed_area_table() {
                 return per_lookup(coords, out, &s, |c, dx, dy| {
