@@ -115,6 +115,19 @@ fn pages_scenes_and_renders() {
         assert_eq!(status, 200, "{extra}: {}", text(&other));
         assert_ne!(plain, other, "{extra} changed nothing");
     }
+    // The material-channel controls.
+    for (scene, extra) in [
+        ("transparency", "&opacity=0.2"),
+        ("material_channels", "&gloss=0.3"),
+        ("material_channels", "&reflectivity=0"),
+        ("alpha_coverage", "&alpha_cutoff=0.9"),
+    ] {
+        let base = format!("/api/render?scene={scene}&width=48&spp=1");
+        let (_, _, plain) = s.get(&base);
+        let (status, _, other) = s.get(&format!("{base}{extra}"));
+        assert_eq!(status, 200, "{extra}: {}", text(&other));
+        assert_ne!(plain, other, "{scene}{extra} changed nothing");
+    }
     let (status, _, lanczos) =
         s.get("/api/render?scene=sphere_pole&width=64&filter=trilinear&mip_filter=lanczos");
     assert_eq!(status, 200, "{}", text(&lanczos));
@@ -169,6 +182,7 @@ fn bad_requests_are_400s_that_say_why() {
             "sphere, cube, cylinder, latlong",
         ),
         ("scene=marble&density=2", 400, "density 2"),
+        ("scene=transparency&opacity=-1", 400, "opacity -1"),
     ] {
         let (got, _, body) = s.get(&format!("/api/render?{query}"));
         assert_eq!(got, status, "{query}: {}", text(&body));

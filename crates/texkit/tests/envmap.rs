@@ -558,8 +558,8 @@ fn scene_file_environment_errors_name_the_problem() {
         "{base}[[environments]]\nname = \"e\"\nfile = \"missing.exr\"\n"
     ));
     assert!(e.contains("missing.exr"), "{e}");
-    let e = err(&format!("{base}[[environments]]\nname = \"e\"\ngenerate = {{ kind = \"cube\", center = [0, 0, 0] }}\n[[materials]]\nname = \"m\"\nbase_color = [1, 1, 1]\nreflect = {{ envmap = \"e\", strength = 2 }}\n"));
-    assert!(e.contains("strength 2"), "{e}");
+    let e = err(&format!("{base}[[environments]]\nname = \"e\"\ngenerate = {{ kind = \"cube\", center = [0, 0, 0] }}\n[[materials]]\nname = \"m\"\nbase_color = [1, 1, 1]\nreflect = {{ envmap = \"e\", reflectivity = 2 }}\n"));
+    assert!(e.contains("reflectivity 2"), "{e}");
 }
 
 #[test]

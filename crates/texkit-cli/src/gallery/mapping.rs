@@ -160,7 +160,7 @@ fn procedural_plane() -> texkit::Result<Image<Rgba>> {
     let filtered = scene(FIG19_PROCEDURAL)?;
     let mut point = filtered.clone();
     for m in &mut point.materials {
-        if let texkit::scene::BaseColor::Procedural(p) = &mut m.base_color {
+        if let texkit::scene::Source::Procedural(p) = &mut m.base_color.source {
             p.antialias = false;
         }
     }

@@ -4,6 +4,7 @@
 mod antialias;
 mod environment;
 mod mapping;
+mod materials;
 mod surface;
 
 use texkit::glam::Vec2;
@@ -35,6 +36,8 @@ impl Figure {
 /// Every figure, in the seed's order.
 pub static FIGURES: &[Figure] = &[
     mapping::FIG01_GRADIENT,
+    materials::FIG01_CHANNELS,
+    materials::FIG01_TRANSPARENCY,
     mapping::FIG02_MAPPING,
     mapping::FIG05_TRIANGLE,
     mapping::FIG06_PATCH,
@@ -60,6 +63,7 @@ pub static FIGURES: &[Figure] = &[
     antialias::FIG20_FOOTPRINT,
     antialias::FIG21_CONVOLUTION,
     antialias::FIG22_PYRAMID,
+    materials::FIG22_ALPHA_COVERAGE,
     antialias::FIG23_STORAGE,
     antialias::FIG24_DIAGONALS,
     antialias::FIG25_UPSAMPLING,

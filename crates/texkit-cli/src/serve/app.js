@@ -19,7 +19,7 @@ function params(side, preview) {
     if (side === "b" && (id === "filter" || id === "detail") && $(id + "_b").value) v = $(id + "_b").value;
     if (v) p.set(id, v);
   }
-  for (const id of ["max_aniso", "height_scale", "linear", "binary", "ring_width", "frequency", "turbulence", "density"]) {
+  for (const id of ["max_aniso", "height_scale", "linear", "binary", "ring_width", "frequency", "turbulence", "density", "opacity", "gloss", "reflectivity", "alpha_cutoff"]) {
     if ($(id).value !== "") p.set(id, $(id).value);
   }
   if ($("light_on").checked) {

@@ -32,6 +32,7 @@ use serde::Deserialize;
 use texkit::envmap::EnvKind;
 use texkit::glam::Vec3;
 use texkit::procedural::solid::Solid;
+use texkit::scene::Component;
 use texkit::surface::DetailKind;
 use texkit::{ColorSpace, FilterOptions, Interp, LodRule, MipFilter, MipMap, Scene, Texture2D};
 use tokio::sync::Semaphore;
@@ -84,6 +85,18 @@ const BUILT_IN: &[(&str, &str)] = &[
     (
         "bombing",
         include_str!("../../../../scenes/fig08_bombing.toml"),
+    ),
+    (
+        "material_channels",
+        include_str!("../../../../scenes/material_channels.toml"),
+    ),
+    (
+        "transparency",
+        include_str!("../../../../scenes/transparency.toml"),
+    ),
+    (
+        "alpha_coverage",
+        include_str!("../../../../scenes/alpha_coverage.toml"),
     ),
 ];
 
@@ -226,6 +239,10 @@ struct RenderQuery {
     frequency: Option<f32>,
     turbulence: Option<f32>,
     density: Option<f32>,
+    opacity: Option<f32>,
+    gloss: Option<f32>,
+    reflectivity: Option<f32>,
+    alpha_cutoff: Option<f32>,
     client: Option<String>,
     seq: Option<u64>,
 }
@@ -399,7 +416,7 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
     let turbulence = finite("turbulence", q.turbulence, 0.0, 20.0)?;
     let density = finite("density", q.density, 0.0, 1.0)?;
     for m in &mut s.materials {
-        if let texkit::scene::BaseColor::Solid(solid) = &mut m.base_color {
+        if let texkit::scene::Source::Solid(solid) = &mut m.base_color.source {
             match solid {
                 Solid::Wood {
                     ring_width: w,
@@ -420,6 +437,28 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
                 Solid::Bombing(b) => b.density = density.unwrap_or(b.density),
             }
         }
+    }
+    // Material channels: opacity, gloss and reflectivity scale each
+    // material's channel (a texture stays a texture); the cutoff replaces.
+    let opacity = finite("opacity", q.opacity, 0.0, 1.0)?;
+    let gloss = finite("gloss", q.gloss, 0.0, 1.0)?;
+    let reflectivity = finite("reflectivity", q.reflectivity, 0.0, 1.0)?;
+    let cutoff = finite("alpha_cutoff", q.alpha_cutoff, 0.0, 1.0)?;
+    for m in &mut s.materials {
+        if let Some(k) = opacity.filter(|_| m.is_layered()) {
+            let mut c = m
+                .opacity
+                .unwrap_or(m.base_color.with_component(Component::A));
+            c.factor *= k;
+            m.opacity = Some(c);
+        }
+        if let Some(k) = gloss {
+            m.gloss.factor *= k;
+        }
+        if let (Some(k), Some(r)) = (reflectivity, m.reflect.as_mut()) {
+            r.reflectivity.factor *= k;
+        }
+        m.alpha_cutoff = cutoff.unwrap_or(m.alpha_cutoff);
     }
     // The light: the scene's first directional light, turned.
     let az = finite("light_azimuth", q.light_azimuth, -360.0, 360.0)?;

@@ -1,8 +1,10 @@
 //! glTF 2.0 models (`.gltf` with embedded or external buffers, and `.glb`):
 //! the triangle primitives of the default scene with their node transforms,
-//! POSITION, NORMAL (computed when missing), TEXCOORD_0, and each material's
-//! base colour (factor and texture, with its sampler's wrap modes and
-//! filter). glTF's texture origin is the top left, as texkit's.
+//! POSITION, NORMAL (computed when missing), TEXCOORD_0, TANGENT, and each
+//! material's metallic-roughness parameters: base colour, metallic and
+//! roughness (factors and textures, with their samplers' wrap modes and
+//! filters), normal texture, emissive factor and texture, alpha mode and
+//! cutoff. glTF's texture origin is the top left, as texkit's.
 //!
 //! Images and buffers are read by texkit itself (base64 data URIs, files
 //! relative to the model, or buffer views), so image decoding goes through
@@ -20,15 +22,30 @@ use crate::error::{Error, Result};
 use crate::image::{decode_bytes, ColorSpace, Decoded, Limits};
 use crate::texture::{Filter, MipFilter, MipMap, Texture2D, Wrap2, WrapMode};
 
-/// A glTF material's base colour.
+/// A glTF material (metallic-roughness).
 #[derive(Clone, Debug)]
 pub struct GltfMaterial {
     /// `baseColorFactor` (linear RGBA).
     pub factor: Vec4,
     /// Index into [`GltfModel::textures`] of `baseColorTexture`.
     pub texture: Option<usize>,
-    /// `normalTexture`: index into [`GltfModel::normal_maps`] and its scale.
+    /// `normalTexture`: index into [`GltfModel::data_maps`] and its scale.
     pub normal: Option<(usize, f32)>,
+    /// `metallicFactor`.
+    pub metallic: f32,
+    /// `roughnessFactor`.
+    pub roughness: f32,
+    /// `metallicRoughnessTexture` (G roughness, B metalness): index into
+    /// [`GltfModel::data_maps`].
+    pub metallic_roughness: Option<usize>,
+    /// `emissiveFactor` (linear RGB).
+    pub emissive: Vec3,
+    /// Index into [`GltfModel::textures`] of `emissiveTexture`.
+    pub emissive_texture: Option<usize>,
+    /// `alphaMode`.
+    pub alpha_mode: crate::scene::AlphaMode,
+    /// `alphaCutoff` (0.5 when absent).
+    pub alpha_cutoff: f32,
 }
 
 /// What texkit takes from a glTF file.
@@ -40,8 +57,9 @@ pub struct GltfModel {
     pub materials: Vec<GltfMaterial>,
     /// Base-colour textures (sRGB), with the sampler's wrap and filter.
     pub textures: Vec<Texture2D>,
-    /// Normal textures (linear data).
-    pub normal_maps: Vec<Texture2D>,
+    /// Data textures, read without the sRGB decode: normal and
+    /// metallic-roughness textures.
+    pub data_maps: Vec<Texture2D>,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> Error {
@@ -102,23 +120,41 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
         .textures()
         .map(|t| texture(path, &buffers, &t, ColorSpace::Srgb))
         .collect::<Result<Vec<_>>>()?;
-    // Normal textures hold data: read again without the sRGB decode.
-    let mut normal_maps = Vec::new();
+    // Normal and metallic-roughness textures hold data: read again without
+    // the sRGB decode.
+    let mut data_maps = Vec::new();
+    let mut data = |t: &gltf::Texture| -> Result<usize> {
+        data_maps.push(texture(path, &buffers, t, ColorSpace::Linear)?);
+        Ok(data_maps.len() - 1)
+    };
     let materials = doc
         .materials()
         .map(|m| {
             let pbr = m.pbr_metallic_roughness();
             let normal = match m.normal_texture() {
-                Some(n) => {
-                    normal_maps.push(texture(path, &buffers, &n.texture(), ColorSpace::Linear)?);
-                    Some((normal_maps.len() - 1, n.scale()))
-                }
+                Some(n) => Some((data(&n.texture())?, n.scale())),
                 None => None,
             };
+            let metallic_roughness = match pbr.metallic_roughness_texture() {
+                Some(t) => Some(data(&t.texture())?),
+                None => None,
+            };
+            use crate::scene::AlphaMode;
             Ok(GltfMaterial {
                 factor: Vec4::from_array(pbr.base_color_factor()),
                 texture: pbr.base_color_texture().map(|t| t.texture().index()),
                 normal,
+                metallic: pbr.metallic_factor(),
+                roughness: pbr.roughness_factor(),
+                metallic_roughness,
+                emissive: Vec3::from_array(m.emissive_factor()),
+                emissive_texture: m.emissive_texture().map(|t| t.texture().index()),
+                alpha_mode: match m.alpha_mode() {
+                    gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+                    gltf::material::AlphaMode::Mask => AlphaMode::Mask,
+                    gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+                },
+                alpha_cutoff: m.alpha_cutoff().unwrap_or(0.5),
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -165,7 +201,7 @@ pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
         meshes,
         materials,
         textures,
-        normal_maps,
+        data_maps,
     })
 }
 

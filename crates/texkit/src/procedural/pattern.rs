@@ -10,6 +10,7 @@
 //!   rows of 2 (each 0.5 x 0.25 of the tile, odd rows shifted by half a
 //!   brick): mortar 0.03 wide at height 0, faces at 0.9 to 1 (a little
 //!   Perlin noise), bevels 0.04 wide rising smoothly; tileable.
+//! - `fence(size, cells)`: a wire mesh with alpha (an alpha-test input).
 
 use crate::color::Rgba;
 use crate::error::Result;
@@ -117,6 +118,25 @@ pub fn bricks_height(size: u32) -> Result<Image<Rgba>> {
     })
 }
 
+/// A wire fence for alpha testing: `cells` x `cells` square meshes whose
+/// wires are an eighth of a cell wide, with one-texel soft edges; colour a
+/// galvanised grey, alpha 1 on the wires and 0 in the holes (about 23% of
+/// the texels are wire).
+pub fn fence(size: u32, cells: u32) -> Result<Image<Rgba>> {
+    let cell = size as f32 / cells.max(1) as f32;
+    let half = cell / 16.0;
+    Image::from_fn(size, size, |x, y| {
+        // Distance in texels from the texel centre to the nearest wire axis.
+        let d = |t: u32| {
+            let p = (t as f32 + 0.5) % cell;
+            p.min(cell - p)
+        };
+        let a = |t: u32| (half + 0.5 - d(t)).clamp(0.0, 1.0);
+        let alpha = a(x).max(a(y));
+        Rgba::new(0.62, 0.64, 0.66, alpha)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -138,5 +158,13 @@ mod tests {
         // cos(pi k r^2) = -1 first at r^2 = 1 / k.
         let r = (1.0f32 / 64.0).sqrt();
         assert!(zone_plate(0.5 + r, 0.5, 64.0) < 1e-6);
+    }
+
+    #[test]
+    fn fence_wires_cover_about_a_quarter() {
+        let f = fence(64, 4).unwrap();
+        let covered: f32 = f.texels().iter().map(|t| t.a).sum::<f32>() / (64.0 * 64.0);
+        // Wires 2 texels wide every 16: 1 - (14/16)^2.
+        assert!((covered - 0.234).abs() < 0.01, "{covered}");
     }
 }

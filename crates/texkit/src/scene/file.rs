@@ -11,6 +11,7 @@
 //! cull_back_faces = false
 //! # environment = "sky"         # an environment seen where no surface is (instead of background)
 //! shadows = false               # shadow rays to directional and point lights (through a BVH)
+//! transparency_layers = 16      # A-buffer depth: transparent fragments kept a sub-pixel (1 to 256)
 //!
 //! [camera]
 //! position = [0, 1, 3]
@@ -21,7 +22,8 @@
 //! [[textures]]
 //! name = "bricks"
 //! file = "bricks.png"           # relative to the scene file; or, instead:
-//! # pattern = "checker"         # built in: checker, zone_plate, test_card, bricks (a height field)
+//! # pattern = "checker"         # built in: checker, zone_plate, test_card, bricks (a height field),
+//! #                             # fence (a wire mesh with alpha; squares = cells)
 //! # size = 256                  # pattern size in texels
 //! # squares = 8                 # checker squares on a side
 //! # colors = [[1, 1, 1], [0, 0, 0]]   # checker colours, linear RGB
@@ -38,16 +40,30 @@
 //!
 //! [[materials]]
 //! name = "wall"
-//! base_color = "bricks"         # a texture name, [r, g, b] (linear), or a solid texture:
+//! # Every channel below takes: a number, [r, g, b] or [r, g, b, a] (linear),
+//! # a texture's name (raster or procedural), a solid texture
+//! # { solid = "wood" | "marble" | "bombing", ... }, or a raster texture read
+//! # its own way: { texture = "bricks", filter = "ewa", wrap = "clamp", lod = "axis",
+//! #   scale = [2, 1], offset = [0, 0], rotate = 30 (degrees), component = "r",
+//! #   factor = 1 (or [r, g, b(, a)]), invert = false }
+//! base_color = "bricks"         # colour; its alpha is the default opacity
 //! # base_color = { solid = "wood", ring_width = 1, axis = "z", noise = 0, frequency = 1 }
 //! # base_color = { solid = "marble", frequency = 4, turbulence = 4, colors = [[..], [..]] }
 //! # base_color = { solid = "bombing", cell = 1, density = 0.6, min_radius = 0.2, max_radius = 0.5,
 //! #                seed = 0, holes = false, base = [r, g, b], colors = [[..], [..], [..]] }
 //! lighting = "lambert"          # unlit, lambert, phong
 //! specular = [0.04, 0.04, 0.04] # phong
-//! shininess = 32                # phong
+//! # gloss = 0.5                 # 0 rough to 1 polished (a channel), or instead:
+//! shininess = 32                # the Blinn-Phong exponent (gloss = 1 - (2 / (n + 2))^(1/4))
+//! # opacity = 0.5               # a channel (textures read alpha unless `component` says);
+//! #                             # giving it makes alpha_mode "blend"
+//! # alpha_mode = "opaque"       # opaque, mask (alpha test), blend (the A-buffer)
+//! # alpha_cutoff = 0.5          # mask: opacity below this is discarded
+//! # alpha_coverage = true       # mask: the opacity texture keeps its coverage on every level
+//! # emission = [0, 0, 0]        # a channel, added after lighting
 //!
-//! # reflect = { envmap = "sky", strength = 1 }  # mirror reflection, strength 0 to 1
+//! # reflect = { envmap = "sky", reflectivity = 1 }  # mirror; reflectivity is a channel, 0 to 1
+//! #                             # (without gloss or shininess, a reflective material is a perfect mirror)
 //! # diffuse_env = "sky"         # diffuse light from an environment (SH9 irradiance)
 //! # height = "bricks"           # a height texture (R; 1 = surface, 0 = deepest)
 //! # height_scale = 0.05         # depth of h = 0 below the surface, in uv units
@@ -90,7 +106,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use serde::Deserialize;
 
 use super::{Camera, Light, Lighting, Material, Output, Scene};
@@ -100,7 +116,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{primitives, Mesh, Transform};
 use crate::image::ColorSpace;
 use crate::raster::Interp;
-use crate::scene::BaseColor;
+use crate::scene::{AlphaMode, Channel, Component, Source, UvTransform};
 use crate::texture::{FilterOptions, MipFilter, MipMap, Texture2D, Wrap2};
 
 type V3 = [f32; 3];
@@ -146,7 +162,7 @@ struct FileGenerate {
 #[serde(deny_unknown_fields)]
 struct FileReflect {
     envmap: String,
-    strength: Option<f32>,
+    reflectivity: Option<toml::Value>,
 }
 
 #[derive(Deserialize, Default)]
@@ -160,6 +176,7 @@ struct FileOutput {
     cull_back_faces: Option<bool>,
     environment: Option<String>,
     shadows: Option<bool>,
+    transparency_layers: Option<u32>,
 }
 
 #[derive(Deserialize)]
@@ -221,11 +238,7 @@ const PROCEDURALS: [&str; 8] = [
 
 /// The base colour a `procedural = { kind = ... }` texture gives; `rasters`
 /// names the raster textures (for texture bombing's stamp).
-fn procedural(
-    t: &FileTexture,
-    table: &toml::Table,
-    rasters: &[(&str, usize)],
-) -> Result<BaseColor> {
+fn procedural(t: &FileTexture, table: &toml::Table, rasters: &[(&str, usize)]) -> Result<Source> {
     use crate::procedural::filtered::{Kind, Procedural, Space};
     let kind = table
         .get("kind")
@@ -254,7 +267,7 @@ fn procedural(
         table.remove("kind");
         table.insert("solid".into(), kind.into());
         let s: FileSolid = toml::Value::Table(table).try_into().map_err(bad)?;
-        return Ok(BaseColor::Solid(solid(&s)?));
+        return Ok(Source::Solid(solid(&s)?));
     }
     let p: FileProcedural = toml::Value::Table(table.clone()).try_into().map_err(bad)?;
     if p.kind == "texture_bombing" {
@@ -315,7 +328,7 @@ fn procedural(
     let colors = p
         .colors
         .map_or([Vec3::ZERO, Vec3::ONE], |c| [v3(c[0]), v3(c[1])]);
-    Ok(BaseColor::Procedural(Procedural {
+    Ok(Source::Procedural(Procedural {
         kind,
         space,
         colors,
@@ -323,12 +336,34 @@ fn procedural(
     }))
 }
 
+/// A channel's table form: `{ texture = "name", ... }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileChannel {
+    texture: String,
+    filter: Option<String>,
+    wrap: Option<String>,
+    lod: Option<String>,
+    scale: Option<FileScale2>,
+    offset: Option<V2>,
+    rotate: Option<f32>,
+    component: Option<String>,
+    factor: Option<FileScale4>,
+    invert: Option<bool>,
+}
+
 #[derive(Deserialize)]
 #[serde(untagged)]
-enum FileColor {
-    Constant(V3),
-    Texture(String),
-    Solid(FileSolid),
+enum FileScale2 {
+    Uniform(f32),
+    PerAxis(V2),
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum FileScale4 {
+    Uniform(f32),
+    PerChannel(Vec<f32>),
 }
 
 #[derive(Deserialize)]
@@ -472,16 +507,22 @@ fn solid(s: &FileSolid) -> Result<crate::procedural::solid::Solid> {
 #[serde(deny_unknown_fields)]
 struct FileMaterial {
     name: String,
-    base_color: FileColor,
+    base_color: Option<toml::Value>,
     lighting: Option<String>,
     specular: Option<V3>,
     shininess: Option<f32>,
+    gloss: Option<toml::Value>,
+    opacity: Option<toml::Value>,
+    alpha_mode: Option<String>,
+    alpha_cutoff: Option<f32>,
+    alpha_coverage: Option<bool>,
+    emission: Option<toml::Value>,
     reflect: Option<FileReflect>,
     diffuse_env: Option<String>,
     detail: Option<String>,
-    height: Option<String>,
+    height: Option<toml::Value>,
     height_scale: Option<f32>,
-    normal_map: Option<String>,
+    normal_map: Option<toml::Value>,
     normal_scale: Option<f32>,
     steps: Option<FileSteps>,
     self_shadow: Option<bool>,
@@ -546,7 +587,7 @@ const OBJECT_TYPES: [&str; 10] = [
     "quad", "triangle", "plane", "cube", "sphere", "cylinder", "cone", "pyramid", "patch", "mesh",
 ];
 const LIGHT_TYPES: [&str; 3] = ["ambient", "directional", "point"];
-const PATTERNS: [&str; 4] = ["checker", "zone_plate", "test_card", "bricks"];
+const PATTERNS: [&str; 5] = ["checker", "zone_plate", "test_card", "bricks", "fence"];
 
 fn v3(a: V3) -> Vec3 {
     Vec3::from_array(a)
@@ -605,7 +646,7 @@ fn texture_bombing(
     p: &FileProcedural,
     space: crate::procedural::filtered::Space,
     rasters: &[(&str, usize)],
-) -> Result<BaseColor> {
+) -> Result<Source> {
     use crate::procedural::texture_bombing::TextureBombing;
     let what = format!("texture '{}'", t.name);
     if space != crate::procedural::filtered::Space::Uv && t.space.is_some() {
@@ -640,7 +681,7 @@ fn texture_bombing(
             ),
         ));
     }
-    Ok(BaseColor::TextureBombing(b))
+    Ok(Source::TextureBombing(b))
 }
 
 fn build(f: FileScene, dir: &Path) -> Result<Scene> {
@@ -659,6 +700,7 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
         cull_back_faces: o.cull_back_faces.unwrap_or(false),
         environment: None,
         shadows: o.shadows.unwrap_or(false),
+        transparency_layers: o.transparency_layers.unwrap_or(16),
     };
     finite("output.background", &output.background.to_array())?;
     let c = &f.camera;
@@ -675,7 +717,7 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     // What each named texture gives a material: a raster texture's index or
     // a procedural texture. Rasters first, so procedural textures may name
     // them (texture bombing's stamp).
-    let mut texture_colors = vec![BaseColor::Constant(Vec3::ONE); f.textures.len()];
+    let mut texture_colors = vec![Source::Constant(Vec4::ONE); f.textures.len()];
     let mut rasters = Vec::new();
     for (i, t) in f.textures.iter().enumerate() {
         if t.procedural.is_some() {
@@ -694,7 +736,7 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
             ));
         }
         rasters.push((t.name.as_str(), scene.textures.len()));
-        texture_colors[i] = BaseColor::Texture(scene.textures.len());
+        texture_colors[i] = Source::Texture(scene.textures.len());
         scene.add_texture(texture(t, dir)?);
     }
     for (i, t) in f.textures.iter().enumerate() {
@@ -711,25 +753,67 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     }
     let materials = named("material", f.materials.iter().map(|m| m.name.as_str()))?;
     for m in &f.materials {
-        let base_color = match &m.base_color {
-            FileColor::Constant(c) => {
-                finite(&format!("material '{}' base_color", m.name), c)?;
-                BaseColor::Constant(v3(*c))
-            }
-            FileColor::Solid(sol) => BaseColor::Solid(solid(sol)?),
-            FileColor::Texture(name) => {
-                texture_colors[find(
-                    &textures,
-                    "texture",
-                    name,
-                    &format!("material '{}'", m.name),
-                )?]
-            }
+        let user = format!("material '{}'", m.name);
+        let mut sources = Sources {
+            scene: &mut scene,
+            textures: &textures,
+            named: &texture_colors,
+            user: &user,
         };
-        let mut mat = Material {
-            base_color,
-            ..Material::constant(Vec3::ONE)
-        };
+        let mut mat = Material::constant(Vec3::ONE);
+        if let Some(v) = &m.base_color {
+            mat.base_color = sources.channel("base_color", v)?;
+        }
+        if let Some(v) = &m.opacity {
+            let mut c = sources.channel("opacity", v)?;
+            if c.source.texture().is_some() && !channel_sets(v, "component") {
+                c.component = Component::A;
+            }
+            mat.opacity = Some(c);
+            mat.alpha_mode = AlphaMode::Blend;
+        }
+        if let Some(v) = &m.emission {
+            mat.emission = sources.channel("emission", v)?;
+        }
+        match (&m.gloss, m.shininess) {
+            (Some(_), Some(_)) => {
+                return Err(Error::invalid(
+                    "scene",
+                    format!("{user} sets gloss and shininess; give one (gloss 0 to 1, or a Blinn-Phong exponent)"),
+                ))
+            }
+            (Some(v), None) => mat.gloss = sources.channel("gloss", v)?,
+            (None, Some(s)) => {
+                if !(s.is_finite() && s >= 0.0) {
+                    return Err(Error::invalid(
+                        "scene",
+                        format!("{user} shininess {s}; expected a number >= 0"),
+                    ));
+                }
+                mat.gloss = Channel::scalar(crate::scene::material::gloss_of_shininess(s));
+            }
+            // A reflective material without a gloss is a perfect mirror.
+            (None, None) if m.reflect.is_some() => mat.gloss = Channel::scalar(1.0),
+            (None, None) => {}
+        }
+        if let Some(r) = &m.reflect {
+            let reflectivity = match &r.reflectivity {
+                Some(v) => sources.channel("reflectivity", v)?,
+                None => Channel::scalar(1.0),
+            };
+            if let Some(k) = reflectivity.constant_scalar() {
+                if !(0.0..=1.0).contains(&k) {
+                    return Err(Error::invalid(
+                        "scene",
+                        format!("{user} reflectivity {k}; expected 0 to 1"),
+                    ));
+                }
+            }
+            mat.reflect = Some(crate::scene::Reflect {
+                environment: find(&environments, "environment", &r.envmap, &user)?,
+                reflectivity,
+            });
+        }
         mat.lighting = m
             .lighting
             .as_deref()
@@ -740,36 +824,28 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
             finite("specular", &s)?;
             mat.specular = v3(s);
         }
-        if let Some(s) = m.shininess {
-            if !(s.is_finite() && s >= 0.0) {
+        if let Some(a) = &m.alpha_mode {
+            mat.alpha_mode = a.parse()?;
+        }
+        if let Some(c) = m.alpha_cutoff {
+            if !(0.0..=1.0).contains(&c) {
                 return Err(Error::invalid(
                     "scene",
-                    format!(
-                        "material '{}' shininess {s}; expected a number >= 0",
-                        m.name
-                    ),
+                    format!("{user} alpha_cutoff {c}; expected 0 to 1"),
                 ));
             }
-            mat.shininess = s;
+            mat.alpha_cutoff = c;
         }
-        let user = format!("material '{}'", m.name);
-        if let Some(r) = &m.reflect {
-            let strength = r.strength.unwrap_or(1.0);
-            if !(0.0..=1.0).contains(&strength) {
-                return Err(Error::invalid(
-                    "scene",
-                    format!("{user} reflect strength {strength}; expected 0 to 1"),
-                ));
-            }
-            mat.reflect = Some(crate::scene::Reflect {
-                environment: find(&environments, "environment", &r.envmap, &user)?,
-                strength,
-            });
-        }
+        mat.alpha_coverage = m.alpha_coverage.unwrap_or(true);
         if let Some(name) = &m.diffuse_env {
             mat.diffuse_env = Some(find(&environments, "environment", name, &user)?);
         }
-        mat.detail = detail(&mut scene, m, &rasters, &user)?;
+        let maps = [("height", &m.height), ("normal_map", &m.normal_map)]
+            .map(|(key, v)| v.as_ref().map(|v| sources.detail_map(key, v)).transpose());
+        let [height, normal_map] = maps;
+        let (height, normal_map) = (height?, normal_map?);
+        preserve_coverage(&mut scene, &mut mat)?;
+        mat.detail = detail(&mut scene, m, height, normal_map, &user)?;
         scene.add_material(mat);
     }
     for (i, ob) in f.objects.iter().enumerate() {
@@ -818,22 +894,237 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     Ok(scene)
 }
 
+/// What a material's channels can name: the scene's textures so far.
+struct Sources<'a> {
+    scene: &'a mut Scene,
+    textures: &'a [(&'a str, usize)],
+    named: &'a [Source],
+    user: &'a str,
+}
+
+/// The forms a channel takes, for error messages.
+const CHANNEL_FORMS: &str = "a number, [r, g, b] or [r, g, b, a] (linear), a texture's name, \
+    { texture = \"name\", filter, wrap, lod, scale, offset, rotate, component, factor, invert } \
+    or { solid = \"wood\" | \"marble\" | \"bombing\", ... }";
+
+impl Sources<'_> {
+    /// Channel `key` of the material from its TOML value.
+    fn channel(&mut self, key: &str, v: &toml::Value) -> Result<Channel> {
+        let bad =
+            |message: String| Error::invalid("scene", format!("{} {key}: {message}", self.user));
+        match v {
+            toml::Value::Integer(_) | toml::Value::Float(_) => {
+                let x = v
+                    .as_float()
+                    .unwrap_or_else(|| v.as_integer().unwrap_or(0) as f64)
+                    as f32;
+                finite(&format!("{} {key}", self.user), &[x])?;
+                Ok(Channel::scalar(x))
+            }
+            toml::Value::Array(a) => {
+                let x: Vec<f32> = a
+                    .iter()
+                    .map(|e| e.as_float().or_else(|| e.as_integer().map(|i| i as f64)))
+                    .collect::<Option<Vec<f64>>>()
+                    .ok_or_else(|| bad("an array must hold numbers".into()))?
+                    .into_iter()
+                    .map(|x| x as f32)
+                    .collect();
+                finite(&format!("{} {key}", self.user), &x)?;
+                match x[..] {
+                    [r, g, b] => Ok(Channel::constant(Vec4::new(r, g, b, 1.0))),
+                    [r, g, b, a] => Ok(Channel::constant(Vec4::new(r, g, b, a))),
+                    _ => Err(bad(format!(
+                        "{} numbers given; expected 3 (RGB) or 4 (RGBA)",
+                        x.len()
+                    ))),
+                }
+            }
+            toml::Value::String(name) => Ok(Channel::of(self.named_source(name)?)),
+            toml::Value::Table(t) if t.contains_key("solid") => {
+                let sol: FileSolid = v
+                    .clone()
+                    .try_into()
+                    .map_err(|e: toml::de::Error| bad(e.to_string()))?;
+                Ok(Channel::of(Source::Solid(solid(&sol)?)))
+            }
+            toml::Value::Table(_) => {
+                let c: FileChannel = v
+                    .clone()
+                    .try_into()
+                    .map_err(|e: toml::de::Error| bad(format!("{e}; expected {CHANNEL_FORMS}")))?;
+                self.table(key, &c)
+            }
+            _ => Err(bad(format!("expected {CHANNEL_FORMS}"))),
+        }
+    }
+
+    fn named_source(&self, name: &str) -> Result<Source> {
+        Ok(self.named[find(self.textures, "texture", name, self.user)?])
+    }
+
+    /// A height or normal map: a raster texture's name or the `{ texture =
+    /// ... }` form without component, factor or invert.
+    fn detail_map(&mut self, key: &str, v: &toml::Value) -> Result<Channel> {
+        let c = self.channel(key, v)?;
+        let plain = c.component == Component::R && c.factor == Vec4::ONE && !c.invert;
+        match c.source {
+            Source::Texture(_) if plain => Ok(c),
+            Source::Texture(_) => Err(Error::invalid(
+                "scene",
+                format!("{} {key}: component, factor and invert are for colour and scalar channels; a {key} reads its texture as it is", self.user),
+            )),
+            _ => Err(Error::invalid(
+                "scene",
+                format!(
+                    "{} {key}: expected a raster texture's name or {{ texture = \"name\", filter, wrap, lod, scale, offset, rotate }} \
+                     (surface detail marches through a raster height field; bake a procedural one with `texkit bake`)",
+                    self.user
+                ),
+            )),
+        }
+    }
+
+    /// The `{ texture = ... }` form.
+    fn table(&mut self, key: &str, c: &FileChannel) -> Result<Channel> {
+        let mut ch = Channel::of(self.named_source(&c.texture)?);
+        if c.filter.is_some() || c.wrap.is_some() || c.lod.is_some() {
+            let Source::Texture(t) = ch.source else {
+                return Err(Error::invalid(
+                    "scene",
+                    format!(
+                        "{} {key}: filter, wrap and lod are for raster textures; '{}' is procedural",
+                        self.user, c.texture
+                    ),
+                ));
+            };
+            // The channel's own copy of the texture (the pyramid is shared).
+            let mut tex = self.scene.textures[t].clone();
+            if let Some(f) = &c.filter {
+                tex = tex.with_filter(f.parse::<FilterOptions>()?);
+            }
+            if let Some(l) = &c.lod {
+                let options = tex.filter().with_lod(l.parse()?);
+                tex = tex.with_filter(options);
+            }
+            if let Some(w) = &c.wrap {
+                tex = tex.with_wrap(w.parse::<crate::texture::WrapMode>()?);
+            }
+            ch.source = Source::Texture(self.scene.add_texture(tex));
+        }
+        let scale = match c.scale {
+            None => Vec2::ONE,
+            Some(FileScale2::Uniform(s)) => Vec2::splat(s),
+            Some(FileScale2::PerAxis(s)) => Vec2::from_array(s),
+        };
+        ch.transform = UvTransform {
+            scale,
+            offset: Vec2::from_array(c.offset.unwrap_or([0.0; 2])),
+            rotation: c.rotate.unwrap_or(0.0).to_radians(),
+        };
+        let t = &ch.transform;
+        finite(
+            &format!("{} {key} scale, offset and rotate", self.user),
+            &[t.scale.x, t.scale.y, t.offset.x, t.offset.y, t.rotation],
+        )?;
+        if let Some(comp) = &c.component {
+            ch.component = comp.parse()?;
+        }
+        ch.factor = match &c.factor {
+            None => Vec4::ONE,
+            Some(FileScale4::Uniform(f)) => Vec4::splat(*f),
+            Some(FileScale4::PerChannel(f)) => match f[..] {
+                [r, g, b] => Vec4::new(r, g, b, 1.0),
+                [r, g, b, a] => Vec4::new(r, g, b, a),
+                _ => {
+                    return Err(Error::invalid(
+                        "scene",
+                        format!(
+                            "{} {key} factor: {} numbers; expected 1, 3 or 4",
+                            self.user,
+                            f.len()
+                        ),
+                    ))
+                }
+            },
+        };
+        finite(
+            &format!("{} {key} factor", self.user),
+            &ch.factor.to_array(),
+        )?;
+        ch.invert = c.invert.unwrap_or(false);
+        Ok(ch)
+    }
+}
+
+/// Whether a channel's TOML value is a table that sets `key`.
+fn channel_sets(v: &toml::Value, key: &str) -> bool {
+    v.as_table().is_some_and(|t| t.contains_key(key))
+}
+
+/// A mask material whose opacity is read from a raster texture gets its
+/// own copy of the texture whose pyramid keeps the cutout's coverage
+/// (Castano 2010), unless `alpha_coverage = false`.
+fn preserve_coverage(scene: &mut Scene, m: &mut Material) -> Result<()> {
+    if m.alpha_mode != AlphaMode::Mask || !m.alpha_coverage {
+        return Ok(());
+    }
+    let channel = match &mut m.opacity {
+        Some(c) => c,
+        None => {
+            let mut c = m.base_color;
+            c.component = Component::A;
+            m.opacity = Some(c);
+            m.opacity.as_mut().expect("just set")
+        }
+    };
+    let Source::Texture(t) = channel.source else {
+        return Ok(());
+    };
+    let component = match channel.component {
+        Component::R => 0,
+        Component::G => 1,
+        Component::B => 2,
+        Component::A => 3,
+        Component::Luminance => return Ok(()),
+    };
+    // The test is on value x factor; the pyramid stores value.
+    let f = channel.factor.to_array()[component];
+    if f <= 0.0 || channel.invert {
+        return Ok(());
+    }
+    let tex = scene.textures[t].with_alpha_coverage(component, m.alpha_cutoff / f)?;
+    channel.source = Source::Texture(scene.add_texture(tex));
+    Ok(())
+}
+
 /// A material's surface detail; builds its horizon map when it needs one.
 fn detail(
     scene: &mut Scene,
     m: &FileMaterial,
-    rasters: &[(&str, usize)],
+    height: Option<Channel>,
+    normal_map: Option<Channel>,
     user: &str,
 ) -> Result<crate::surface::Detail> {
     use crate::surface::{Detail, DetailKind, HorizonMap};
     let mut d = Detail::default();
-    let texture = |name: &Option<String>| {
-        name.as_deref()
-            .map(|n| find(rasters, "raster texture", n, user))
-            .transpose()
-    };
-    d.height = texture(&m.height)?;
-    d.normal_map = texture(&m.normal_map)?;
+    let index = |c: &Channel| c.source.texture().expect("detail_map gives rasters");
+    d.height = height.as_ref().map(index);
+    d.normal_map = normal_map.as_ref().map(index);
+    let transforms: Vec<UvTransform> = [height, normal_map]
+        .iter()
+        .flatten()
+        .map(|c| c.transform)
+        .collect();
+    if let [a, b] = transforms[..] {
+        if a != b {
+            return Err(Error::invalid(
+                "scene",
+                format!("{user}: the height and normal_map are read through one uv transform; give both the same scale, offset and rotate"),
+            ));
+        }
+    }
+    d.transform = transforms.first().copied().unwrap_or_default();
     d.kind = match &m.detail {
         Some(k) => k.parse()?,
         None if d.normal_map.is_some() => DetailKind::Normal,
@@ -1005,6 +1296,7 @@ fn texture(t: &FileTexture, dir: &Path) -> Result<Texture2D> {
                 "zone_plate" => crate::procedural::pattern::zone_plate_image(size)?,
                 "test_card" => crate::procedural::pattern::test_card(size)?,
                 "bricks" => crate::procedural::pattern::bricks_height(size)?,
+                "fence" => crate::procedural::pattern::fence(size, t.squares.unwrap_or(8))?,
                 other => return Err(Error::unknown("texture pattern", other, &PATTERNS)),
             };
             Texture2D::new(MipMap::from_image(img, mip_filter, wrap)?).with_wrap(wrap)
@@ -1166,30 +1458,13 @@ fn mesh_object(
             let model = crate::geometry::gltf::load_gltf(&path)?;
             let first_texture = scene.textures.len();
             scene.textures.extend(model.textures);
-            let first_normal = scene.textures.len();
-            scene.textures.extend(model.normal_maps);
+            let first_data = scene.textures.len();
+            scene.textures.extend(model.data_maps);
             let mats: Vec<usize> = model
                 .materials
                 .iter()
-                .map(|gm| {
-                    let base_color = match gm.texture {
-                        Some(t) => BaseColor::Texture(first_texture + t),
-                        None => BaseColor::Constant(Vec3::ONE),
-                    };
-                    let mut detail = crate::surface::Detail::default();
-                    if let Some((t, scale)) = gm.normal {
-                        detail.kind = crate::surface::DetailKind::Normal;
-                        detail.normal_map = Some(first_normal + t);
-                        detail.normal_scale = scale;
-                    }
-                    scene.add_material(Material {
-                        base_color,
-                        tint: gm.factor.truncate(),
-                        detail,
-                        ..Material::constant(Vec3::ONE).with_lighting(lighting)
-                    })
-                })
-                .collect();
+                .map(|gm| gltf_material(scene, gm, lighting, first_texture, first_data))
+                .collect::<Result<_>>()?;
             let fallback = material.unwrap_or_else(|| default(scene));
             for (mesh, gm) in model.meshes {
                 let mat = material
@@ -1207,6 +1482,56 @@ fn mesh_object(
         }
     }
     Ok(())
+}
+
+/// A glTF metallic-roughness material as texkit channels: base colour
+/// (texture x factor), gloss = 1 - roughness (the texture's G x factor),
+/// emission (texture x factor), the normal texture, alpha mode and cutoff
+/// (mask textures keep their coverage down the pyramid). Metalness has no
+/// channel: texkit's lighting models have no metal response.
+fn gltf_material(
+    scene: &mut Scene,
+    gm: &crate::geometry::gltf::GltfMaterial,
+    lighting: Lighting,
+    first_texture: usize,
+    first_data: usize,
+) -> Result<usize> {
+    let mut base_color = match gm.texture {
+        Some(t) => Channel::texture(first_texture + t),
+        None => Channel::constant(Vec4::ONE),
+    };
+    base_color.factor = gm.factor;
+    let mut gloss = match gm.metallic_roughness {
+        Some(t) => Channel::texture(first_data + t).with_component(Component::G),
+        None => Channel::scalar(1.0),
+    };
+    gloss.factor = Vec4::splat(gm.roughness);
+    gloss.invert = true;
+    let mut emission = match gm.emissive_texture {
+        Some(t) => Channel::texture(first_texture + t),
+        None => Channel::constant(Vec4::ONE),
+    };
+    emission.factor = gm.emissive.extend(1.0);
+    if gm.emissive == Vec3::ZERO {
+        emission = Channel::scalar(0.0);
+    }
+    let mut detail = crate::surface::Detail::default();
+    if let Some((t, scale)) = gm.normal {
+        detail.kind = crate::surface::DetailKind::Normal;
+        detail.normal_map = Some(first_data + t);
+        detail.normal_scale = scale;
+    }
+    let mut m = Material {
+        base_color,
+        gloss,
+        emission,
+        alpha_mode: gm.alpha_mode,
+        alpha_cutoff: gm.alpha_cutoff.clamp(0.0, 1.0),
+        detail,
+        ..Material::constant(Vec3::ONE).with_lighting(lighting)
+    };
+    preserve_coverage(scene, &mut m)?;
+    Ok(scene.add_material(m))
 }
 
 fn light(l: &FileLight) -> Result<Light> {

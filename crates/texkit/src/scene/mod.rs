@@ -2,6 +2,7 @@
 //! code or read from a TOML scene file ([`file`]).
 
 pub mod camera;
+pub mod channel;
 pub mod file;
 pub mod light;
 pub mod material;
@@ -9,8 +10,9 @@ pub mod material;
 use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, View};
+pub use channel::{Channel, Component, Source, UvTransform};
 pub use light::Light;
-pub use material::{BaseColor, Lighting, Material, Reflect};
+pub use material::{AlphaMode, Lighting, Material, Reflect};
 
 use crate::color::Rgba;
 use crate::envmap::EnvironmentMap;
@@ -38,6 +40,10 @@ pub struct Output {
     pub environment: Option<usize>,
     /// Cast a shadow ray to each directional and point light.
     pub shadows: bool,
+    /// Transparent fragments kept a sub-pixel (the A-buffer's bound): the
+    /// nearest this many in front of the nearest opaque surface are
+    /// composited, farther ones are dropped.
+    pub transparency_layers: u32,
 }
 
 impl Default for Output {
@@ -51,6 +57,7 @@ impl Default for Output {
             cull_back_faces: false,
             environment: None,
             shadows: false,
+            transparency_layers: 16,
         }
     }
 }

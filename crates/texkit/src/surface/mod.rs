@@ -81,6 +81,8 @@ pub struct Detail {
     pub offset_limiting: bool,
     /// Horizon map (index into the scene's horizon maps) for `horizon`.
     pub horizon: Option<usize>,
+    /// The uv transform the height and normal maps are read through.
+    pub transform: crate::scene::UvTransform,
 }
 
 impl Default for Detail {
@@ -96,6 +98,7 @@ impl Default for Detail {
             self_shadow: true,
             offset_limiting: false,
             horizon: None,
+            transform: crate::scene::UvTransform::IDENTITY,
         }
     }
 }

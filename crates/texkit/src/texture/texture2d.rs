@@ -122,6 +122,16 @@ impl Texture2D {
         self
     }
 
+    /// The same texture over a pyramid whose component `c` keeps the
+    /// coverage of an alpha test at `cutoff` on every level
+    /// ([`MipMap::with_preserved_coverage`]).
+    pub fn with_alpha_coverage(&self, c: usize, cutoff: f32) -> Result<Self> {
+        Ok(Texture2D {
+            mip: Arc::new(self.mip.with_preserved_coverage(c, cutoff)?),
+            ..self.clone()
+        })
+    }
+
     /// The pyramid.
     #[must_use]
     pub fn mipmap(&self) -> &MipMap {

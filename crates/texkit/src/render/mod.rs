@@ -19,16 +19,19 @@ use crate::envmap::EnvCoord;
 use crate::error::{Error, Result};
 use crate::image::{Image, Limits};
 use crate::names::names;
-use crate::procedural::filtered::Space;
 use crate::procedural::solid::Solid;
 use crate::raster::clip::{clip_triangle, ClipVertex};
 use crate::raster::interp::{affine_planes, perspective_planes, with_derivatives, Planes};
 use crate::raster::scanline::{ScanTriangle, MAX_COORD};
 use crate::raster::Interp;
 use crate::raytrace::SceneBvh;
-use crate::scene::{opaque, BaseColor, Light, Lighting, Material, Scene, View};
+use crate::scene::material::shininess;
+use crate::scene::{opaque, AlphaMode, Light, Lighting, Material, Scene, Source, View};
 use crate::surface::{self, DetailKind};
-use crate::texture::{level_of_detail, Ellipse, TexCoord};
+use crate::texture::{level_of_detail, Ellipse, TexCoord, Texture2D};
+
+mod channels;
+mod layers;
 
 /// Output pixels on a side of a tile.
 const TILE: u32 = 32;
@@ -100,9 +103,11 @@ pub fn render_reference(
     }
     // Procedural textures are point sampled: the supersampling filters them.
     for m in &mut s.materials {
-        if let BaseColor::Procedural(p) = &mut m.base_color {
-            p.antialias = false;
-        }
+        m.for_each_channel_mut(|c| {
+            if let Source::Procedural(p) = &mut c.source {
+                p.antialias = false;
+            }
+        });
     }
     let inner = (max_samples / s.output.spp.max(1)).max(1);
     render_with(&s, Aov::Color, inner, progress)
@@ -194,20 +199,9 @@ pub(crate) fn check(scene: &Scene) -> Result<()> {
         }
     }
     for m in &scene.materials {
-        let texture = match m.base_color {
-            BaseColor::Texture(t) => Some(t),
-            BaseColor::TextureBombing(b) => Some(b.texture),
-            _ => None,
-        };
-        if let Some(t) = texture {
-            if t >= scene.textures.len() {
-                return Err(Error::invalid(
-                    "material",
-                    format!("texture {t} of {}", scene.textures.len()),
-                ));
-            }
-        }
+        check_channels(m, scene.textures.len())?;
     }
+    check_layers(scene)?;
     let envs = scene.environments.len();
     let uses = scene
         .materials
@@ -224,11 +218,11 @@ pub(crate) fn check(scene: &Scene) -> Result<()> {
     }
     for m in &scene.materials {
         surface::check(&m.detail, scene.textures.len(), scene.horizon_maps.len())?;
-        if let Some(r) = m.reflect {
-            if !(0.0..=1.0).contains(&r.strength) {
+        if let Some(k) = m.reflect.and_then(|r| r.reflectivity.constant_scalar()) {
+            if !(0.0..=1.0).contains(&k) {
                 return Err(Error::invalid(
-                    "reflect strength",
-                    format!("{}; expected 0 to 1", r.strength),
+                    "reflectivity",
+                    format!("{k}; expected 0 to 1"),
                 ));
             }
         }
@@ -237,6 +231,72 @@ pub(crate) fn check(scene: &Scene) -> Result<()> {
         if t.filter().filter == crate::texture::Filter::Sat {
             t.mipmap().summed_area_table()?;
         }
+    }
+    Ok(())
+}
+
+/// Checks a material's channels: texture indices, finite numbers, cutoff.
+fn check_channels(m: &Material, textures: usize) -> Result<()> {
+    for (name, c) in m.channels() {
+        if let Some(t) = c.source.texture() {
+            if t >= textures {
+                return Err(Error::invalid(
+                    "material",
+                    format!("its {name} reads texture {t} of {textures}"),
+                ));
+            }
+        }
+        let t = &c.transform;
+        let numbers = [t.scale.x, t.scale.y, t.offset.x, t.offset.y, t.rotation];
+        let constant = match c.source {
+            Source::Constant(v) => v.is_finite(),
+            _ => true,
+        };
+        if !(constant && c.factor.is_finite() && numbers.iter().all(|v| v.is_finite())) {
+            return Err(Error::invalid(
+                "material",
+                format!(
+                    "its {name} holds a NaN or infinite number (value, factor or uv transform)"
+                ),
+            ));
+        }
+    }
+    if !(0.0..=1.0).contains(&m.alpha_cutoff) {
+        return Err(Error::invalid(
+            "alpha_cutoff",
+            format!("{}; expected 0 to 1", m.alpha_cutoff),
+        ));
+    }
+    Ok(())
+}
+
+/// Largest A-buffer entries a tile holds (sub-pixels x layers): 64 MB.
+const MAX_LAYER_ENTRIES: u64 = 1 << 22;
+
+/// Largest `transparency_layers`.
+pub const MAX_TRANSPARENCY_LAYERS: u32 = 256;
+
+/// Checks the A-buffer's bound against the tile size at this `spp`.
+fn check_layers(scene: &Scene) -> Result<()> {
+    let out = &scene.output;
+    let layers = out.transparency_layers;
+    if !(1..=MAX_TRANSPARENCY_LAYERS).contains(&layers) {
+        return Err(Error::invalid(
+            "transparency_layers",
+            format!("{layers}; expected 1 to {MAX_TRANSPARENCY_LAYERS}"),
+        ));
+    }
+    let side = u64::from(TILE * out.spp);
+    let entries = side * side * u64::from(layers);
+    if scene.materials.iter().any(Material::is_layered) && entries > MAX_LAYER_ENTRIES {
+        return Err(Error::invalid(
+            "transparency_layers",
+            format!(
+                "{layers} layers at spp {} need {entries} A-buffer entries a {TILE} x {TILE} tile; \
+                 at most {MAX_LAYER_ENTRIES} (lower transparency_layers or spp)",
+                out.spp
+            ),
+        ));
     }
     Ok(())
 }
@@ -449,9 +509,25 @@ fn render_tile(
     );
     let mut depth = vec![0f64; (sw * sh) as usize];
     let mut id = vec![NONE; (sw * sh) as usize];
-    // Visibility: nearest surface (largest 1/w) per sub-pixel.
+    // Mask and blend materials go to the A-buffer (colour renders only).
+    let layered: Vec<bool> = scene
+        .materials
+        .iter()
+        .map(|m| aov == Aov::Color && m.is_layered())
+        .collect();
+    let mut abuf = bin
+        .iter()
+        .any(|&t| layered[triangles[t as usize].material as usize])
+        .then(|| {
+            layers::ABuffer::new(
+                (sw * sh) as usize,
+                scene.output.transparency_layers as usize,
+            )
+        });
+    // Visibility: nearest opaque surface (largest 1/w) per sub-pixel.
     for &t in bin {
         let tri = &triangles[t as usize];
+        let mut layers = abuf.as_mut().filter(|_| layered[tri.material as usize]);
         let rows = (tri.scan.rows.0.max(sy0), tri.scan.rows.1.min(sy0 + sh - 1));
         for j in rows.0..=rows.1 {
             let (a, b) = tri.scan.span(j);
@@ -460,7 +536,9 @@ fn render_tile(
             for i in a..=b {
                 let q = tri.planes.depth.at(i as f64 + 0.5, yc);
                 let k = ((j - sy0) * sw + (i - sx0)) as usize;
-                if q > depth[k] {
+                if let Some(l) = layers.as_mut() {
+                    l.insert(k, q, t);
+                } else if q > depth[k] {
                     depth[k] = q;
                     id[k] = t;
                 }
@@ -478,7 +556,7 @@ fn render_tile(
                     && (m.lighting != Lighting::Unlit
                         || m.environments().next().is_some()
                         || m.detail.kind != DetailKind::None
-                        || matches!(m.base_color, BaseColor::Solid(_) | BaseColor::Procedural(_))))
+                        || reads_position(m)))
         })
         .collect();
     let mirrors: Vec<bool> = scene
@@ -596,6 +674,26 @@ fn render_tile(
             }
         }
     }
+    // The A-buffer's fragments in front of the opaque surface, nearest
+    // first, after the opaque ones: (sub-pixel, first, count) per sub-pixel.
+    let opaque_count = frags.len();
+    let mut stacks = Vec::new();
+    if let Some(l) = &abuf {
+        for (k, &d) in depth.iter().enumerate() {
+            let front = l.in_front(k, d);
+            if front.is_empty() {
+                continue;
+            }
+            let (col, row) = (k as i64 % sw, k as i64 / sw);
+            let (x, y) = ((sx0 + col) as f64 + 0.5, (sy0 + row) as f64 + 0.5);
+            stacks.push((k, frags.len(), front.len()));
+            for &(q, t) in front {
+                let mut g = fragment(k, &triangles[t as usize], x, y, 1.0);
+                g.depth = (1.0 / q) as f32;
+                frags.push(g);
+            }
+        }
+    }
     let background = match aov {
         Aov::Color => opaque(scene.output.background),
         _ => Rgba::TRANSPARENT,
@@ -619,6 +717,8 @@ fn render_tile(
     let eye = view.origin.as_vec3();
     let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
     let mut colours = shade(shading, eye, &frags, aov);
+    let layer_colours = colours.split_off(opaque_count);
+    frags.truncate(opaque_count);
     // Cut-outs: where a fragment falls in a hole, the surface behind it.
     if has_holes(scene) {
         for (f, c) in frags.iter().zip(colours.iter_mut()) {
@@ -672,6 +772,10 @@ fn render_tile(
         for (k, c) in empty.into_iter().zip(seen) {
             samples[k] = Rgba::new(c.r, c.g, c.b, 1.0);
         }
+    }
+    for (k, first, count) in stacks {
+        let stack = &layer_colours[first - opaque_count..first - opaque_count + count];
+        samples[k] = layers::composite(stack, samples[k]);
     }
     if n == 1 {
         return samples;
@@ -729,7 +833,19 @@ fn displace(scene: &Scene) -> Result<std::borrow::Cow<'_, Scene>> {
     for o in &mut s.objects {
         if let Some(d) = displaced(o) {
             let h = d.height.expect("check() asks displace for a height");
-            o.mesh = surface::displace::displaced(&o.mesh, &scene.textures[h], d.height_scale)?;
+            // The height field is read through the detail's uv transform.
+            let mut mesh = o.mesh.clone();
+            for v in &mut mesh.vertices {
+                v.uv = d.transform.linear(v.uv) + d.transform.offset;
+            }
+            let mut shifted =
+                surface::displace::displaced(&mesh, &scene.textures[h], d.height_scale)?;
+            if !d.transform.is_identity() {
+                for v in &mut shifted.vertices {
+                    v.uv = d.transform.unapply(v.uv);
+                }
+            }
+            o.mesh = shifted;
         }
     }
     Ok(std::borrow::Cow::Owned(s))
@@ -827,6 +943,13 @@ pub(crate) fn shade_hits(shading: &Shading, eye: Vec3, hits: &[Hit]) -> Vec<Rgba
     shade(shading, eye, &frags, Aov::Color)
 }
 
+/// Whether a channel of `m` reads the surface position (solid and
+/// procedural textures).
+fn reads_position(m: &Material) -> bool {
+    m.channels()
+        .any(|(_, c)| matches!(c.source, Source::Solid(_) | Source::Procedural(_)))
+}
+
 /// Surfaces a sub-pixel looks through at most, holes after holes.
 const MAX_LAYERS: usize = 8;
 
@@ -834,7 +957,7 @@ const MAX_LAYERS: usize = 8;
 /// relief mapping, whose silhouettes are discarded fragments).
 fn has_holes(scene: &Scene) -> bool {
     scene.materials.iter().any(|m| {
-        matches!(m.base_color, BaseColor::Solid(Solid::Bombing(b)) if b.holes)
+        matches!(m.base_color.source, Source::Solid(Solid::Bombing(b)) if b.holes)
             || relief_silhouettes(scene, m)
     })
 }
@@ -858,16 +981,34 @@ fn relief_silhouettes(scene: &Scene, m: &Material) -> bool {
 fn is_hole(scene: &Scene, to_object: &[Mat4], eye: Vec3, f: &Fragment) -> bool {
     let m = &scene.materials[f.material as usize];
     if relief_silhouettes(scene, m) {
-        return surface::apply(&m.detail, &scene.textures, &site(f, eye)).discard;
+        return detail(&m.detail, scene, f, eye).discard;
     }
-    match m.base_color {
-        BaseColor::Solid(s @ Solid::Bombing(b)) if b.holes => {
+    match m.base_color.source {
+        Source::Solid(s @ Solid::Bombing(b)) if b.holes => {
             s.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
                 .w
                 == 0.0
         }
         _ => false,
     }
+}
+
+/// The surface-detail stage at fragment `f`, in the height and normal
+/// maps' uv (`d.transform`), with the moved uv carried back to the
+/// surface's.
+fn detail(d: &surface::Detail, scene: &Scene, f: &Fragment, eye: Vec3) -> surface::Surface {
+    if d.transform.is_identity() {
+        return surface::apply(d, &scene.textures, &site(f, eye));
+    }
+    let c = d.transform.apply(TexCoord::new(f.uv, f.dx, f.dy));
+    let mut at = site(f, eye);
+    (at.uv, at.dx, at.dy) = (c.uv, c.dx, c.dy);
+    // A mesh's tangents follow its own uv: the frame comes from the
+    // transformed derivatives instead.
+    at.tangent = None;
+    let mut s = surface::apply(d, &scene.textures, &at);
+    s.uv = d.transform.unapply(s.uv);
+    s
 }
 
 /// What the surface-detail stage reads of a fragment.
@@ -888,13 +1029,11 @@ fn site(f: &Fragment, eye: Vec3) -> surface::Site {
 /// Texture samples a side for a reference fragment: enough for about one
 /// sample a texel along the footprint's major axis, at most `inner`.
 fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
-    match scene.materials[f.material as usize].base_color {
-        BaseColor::Constant(_) => 1,
-        BaseColor::Solid(_) | BaseColor::Procedural(_) | BaseColor::TextureBombing(_) => inner,
-        BaseColor::Texture(t) => {
-            let tex = &scene.textures[t];
-            let size = Vec2::new(tex.width() as f32, tex.height() as f32);
-            let (dx, dy) = TexCoord::new(f.uv, f.dx, f.dy).finite_derivatives();
+    match scene.materials[f.material as usize].base_color.source {
+        Source::Constant(_) => 1,
+        Source::Solid(_) | Source::Procedural(_) | Source::TextureBombing(_) => inner,
+        Source::Texture(_) => {
+            let (_, dx, dy, size) = base_lookup(scene, f).expect("a raster base colour");
             let major = Ellipse::of(dx * size, dy * size).major;
             if major.is_finite() {
                 (major.ceil() as u32).clamp(1, inner)
@@ -903,6 +1042,22 @@ fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
             }
         }
     }
+}
+
+/// The raster base colour's texture at fragment `f`, the lookup's finite
+/// uv derivatives through the channel's transform, and the texture's size.
+fn base_lookup<'s>(scene: &'s Scene, f: &Fragment) -> Option<(&'s Texture2D, Vec2, Vec2, Vec2)> {
+    let base = &scene.materials[f.material as usize].base_color;
+    let Source::Texture(t) = base.source else {
+        return None;
+    };
+    let tex = &scene.textures[t];
+    let size = Vec2::new(tex.width() as f32, tex.height() as f32);
+    let (dx, dy) = base
+        .transform
+        .apply(TexCoord::new(f.uv, f.dx, f.dy))
+        .finite_derivatives();
+    Some((tex, dx, dy, size))
 }
 
 /// Shades fragments: texture lookups batched per texture, then lighting.
@@ -914,18 +1069,9 @@ fn shade(shading: &Shading, eye: Vec3, frags: &[Fragment], aov: Aov) -> Vec<Rgba
             return frags
                 .iter()
                 .map(|f| {
-                    let d = match material(f).base_color {
-                        BaseColor::Texture(t) => {
-                            let tex = &scene.textures[t];
-                            let size = Vec2::new(tex.width() as f32, tex.height() as f32);
-                            let (dx, dy) = TexCoord::new(f.uv, f.dx, f.dy).finite_derivatives();
-                            level_of_detail(dx, dy, size, tex.filter().lod).clamp(-32.0, 32.0)
-                        }
-                        BaseColor::Constant(_)
-                        | BaseColor::Solid(_)
-                        | BaseColor::Procedural(_)
-                        | BaseColor::TextureBombing(_) => 0.0,
-                    };
+                    let d = base_lookup(scene, f).map_or(0.0, |(tex, dx, dy, size)| {
+                        level_of_detail(dx, dy, size, tex.filter().lod).clamp(-32.0, 32.0)
+                    });
                     Rgba::new(f.uv.x, f.uv.y, d, 1.0)
                 })
                 .collect();
@@ -950,7 +1096,7 @@ fn shade(shading: &Shading, eye: Vec3, frags: &[Fragment], aov: Aov) -> Vec<Rgba
         .map(|f| {
             let d = &material(f).detail;
             (d.kind != DetailKind::None && d.kind != DetailKind::Displace)
-                .then(|| surface::apply(d, &scene.textures, &site(f, eye)))
+                .then(|| detail(d, scene, f, eye))
         })
         .collect();
     let moved: Vec<Fragment>;
@@ -971,56 +1117,46 @@ fn shade(shading: &Shading, eye: Vec3, frags: &[Fragment], aov: Aov) -> Vec<Rgba
     } else {
         frags
     };
-    // Base colours: constants directly, textures in one batch each.
-    let mut base = vec![Vec4::ONE; frags.len()];
-    for (t, tex) in scene.textures.iter().enumerate() {
-        let which: Vec<usize> = (0..frags.len())
-            .filter(|&k| material(&frags[k]).base_color == BaseColor::Texture(t))
-            .collect();
-        if which.is_empty() {
-            continue;
-        }
-        let coords: Vec<TexCoord> = which
+    // Channels: constants directly, each raster texture in one batch.
+    let any = |p: &dyn Fn(&Material) -> bool| frags.iter().any(|f| p(material(f)));
+    let base = channels::eval(scene, to_object, frags, Vec4::ONE, |m| Some(&m.base_color));
+    let opacity = any(&Material::is_layered).then(|| {
+        let own = channels::eval_scalar(scene, to_object, frags, 0.0, |m| m.opacity.as_ref());
+        frags
             .iter()
-            .map(|&k| TexCoord::new(frags[k].uv, frags[k].dx, frags[k].dy))
-            .collect();
-        let mut texels = vec![Rgba::TRANSPARENT; coords.len()];
-        tex.sample_many(&coords, &mut texels)
-            .expect("lengths match");
-        for (&k, c) in which.iter().zip(texels) {
-            base[k] = c.to_vec4();
-        }
-    }
-    let mirrored = reflections(scene, eye, frags);
+            .zip(own)
+            .zip(&base)
+            .map(|((f, o), b)| {
+                if material(f).opacity.is_some() {
+                    o
+                } else {
+                    b.w
+                }
+            })
+            .collect::<Vec<f32>>()
+    });
+    let glossy = |m: &Material| m.lighting == Lighting::Phong || m.reflect.is_some();
+    let gloss = any(&glossy).then(|| {
+        channels::eval_scalar(scene, to_object, frags, 1.0, |m| {
+            glossy(m).then_some(&m.gloss)
+        })
+    });
+    let emission = any(&|m| m.emission.constant_value() != Some(Vec4::ZERO))
+        .then(|| channels::eval(scene, to_object, frags, Vec4::ZERO, |m| Some(&m.emission)));
+    let reflectivity = any(&|m| m.reflect.is_some()).then(|| {
+        channels::eval_scalar(scene, to_object, frags, 0.0, |m| {
+            m.reflect.as_ref().map(|r| &r.reflectivity)
+        })
+    });
+    let mirrored = reflections(scene, eye, frags, gloss.as_deref());
     frags
         .iter()
-        .zip(base)
+        .enumerate()
         .zip(mirrored)
         .zip(&detailed)
-        .map(|(((f, b), mirror), detail)| {
+        .map(|(((k, f), mirror), detail)| {
             let m = material(f);
-            let b = match m.base_color {
-                BaseColor::Constant(c) => c.extend(1.0),
-                BaseColor::Texture(_) => b,
-                BaseColor::Solid(solid) => {
-                    solid.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
-                }
-                BaseColor::TextureBombing(t) => {
-                    t.eval(&scene.textures[t.texture], &TexCoord::new(f.uv, f.dx, f.dy))
-                }
-                BaseColor::Procedural(p) => {
-                    let o = &to_object[f.object as usize];
-                    match p.space {
-                        Space::Object => p.eval(
-                            o.transform_point3(f.position),
-                            o.transform_vector3(f.dpdx),
-                            o.transform_vector3(f.dpdy),
-                        ),
-                        Space::World => p.eval(f.position, f.dpdx, f.dpdy),
-                        Space::Uv => p.eval(f.uv.extend(0.0), f.dx.extend(0.0), f.dy.extend(0.0)),
-                    }
-                }
-            } * m.tint.extend(1.0);
+            let b = base[k];
             let shadow = |dir: Vec3, distance: f32| {
                 let detail = match detail {
                     Some(s) => {
@@ -1042,7 +1178,8 @@ fn shade(shading: &Shading, eye: Vec3, frags: &[Fragment], aov: Aov) -> Vec<Rgba
                     _ => detail,
                 }
             };
-            let mut c = light(m, b.truncate(), f, eye, &scene.lights, &shadow);
+            let exponent = gloss.as_ref().map_or(0.0, |g| shininess(g[k]));
+            let mut c = light(m, b.truncate(), f, eye, &scene.lights, &shadow, exponent);
             if let Some(e) = m.diffuse_env {
                 let n = facing(f.normal, eye - f.position);
                 let diffuse = b.truncate()
@@ -1054,13 +1191,19 @@ fn shade(shading: &Shading, eye: Vec3, frags: &[Fragment], aov: Aov) -> Vec<Rgba
                     c + diffuse
                 };
             }
-            if let Some(r) = m.reflect {
-                c = c * (1.0 - r.strength) + mirror * r.strength;
+            if let Some(r) = &reflectivity {
+                let r = r[k].clamp(0.0, 1.0);
+                c = c * (1.0 - r) + mirror * r;
             }
-            // Composite over the background by the texture's alpha.
-            let bg = scene.output.background;
-            let c = c * b.w + bg * (1.0 - b.w);
-            Rgba::new(c.x, c.y, c.z, 1.0)
+            if let Some(e) = &emission {
+                c += e[k].truncate();
+            }
+            let alpha = match (m.alpha_mode, &opacity) {
+                (AlphaMode::Mask, Some(o)) => f32::from(u8::from(o[k] >= m.alpha_cutoff)),
+                (AlphaMode::Blend, Some(o)) => o[k].clamp(0.0, 1.0),
+                _ => 1.0,
+            };
+            Rgba::new(c.x, c.y, c.z, alpha)
         })
         .collect()
 }
@@ -1079,7 +1222,11 @@ fn facing(n: Vec3, view: Vec3) -> Vec3 {
 /// the chain rule of r = d - 2 (d . n) n through those of the view
 /// direction d and the unit normal n, so curved mirrors filter their
 /// reflections.
-fn reflections(scene: &Scene, eye: Vec3, frags: &[Fragment]) -> Vec<Vec3> {
+///
+/// A glossy material (gloss g < 1) widens the footprint to at least the
+/// lobe width a = (1 - g)^2 radians on each axis, so the environment's
+/// pyramid supplies the pre-filtered level.
+fn reflections(scene: &Scene, eye: Vec3, frags: &[Fragment], gloss: Option<&[f32]>) -> Vec<Vec3> {
     let mut out = vec![Vec3::ZERO; frags.len()];
     for (e, env) in scene.environments.iter().enumerate() {
         let which: Vec<usize> = (0..frags.len())
@@ -1106,11 +1253,19 @@ fn reflections(scene: &Scene, eye: Vec3, frags: &[Fragment]) -> Vec<Vec3> {
                 let dn = d.dot(n);
                 let reflect_d =
                     |dd: Vec3, dnn: Vec3| dd - 2.0 * ((dd.dot(n) + d.dot(dnn)) * n + dn * dnn);
-                EnvCoord {
-                    dir: d - 2.0 * dn * n,
-                    dx: reflect_d(ddx, dnx),
-                    dy: reflect_d(ddy, dny),
+                let dir = d - 2.0 * dn * n;
+                let (mut dx, mut dy) = (reflect_d(ddx, dnx), reflect_d(ddy, dny));
+                let width = gloss.map_or(0.0, |g| {
+                    if g[k] < 1.0 {
+                        crate::scene::material::lobe_width(g[k])
+                    } else {
+                        0.0
+                    }
+                });
+                if width > 0.0 {
+                    (dx, dy) = widen(dir, dx, dy, width);
                 }
+                EnvCoord { dir, dx, dy }
             })
             .collect();
         let mut seen = vec![Rgba::TRANSPARENT; coords.len()];
@@ -1122,6 +1277,26 @@ fn reflections(scene: &Scene, eye: Vec3, frags: &[Fragment]) -> Vec<Vec3> {
     out
 }
 
+/// Derivatives `dx`, `dy` of direction `dir` lengthened to at least
+/// `width` (a glossy lobe's spread); a zero one takes a direction
+/// perpendicular to `dir`. Out of line: inlined into the reflection loop,
+/// it sent LLVM's x86 shuffle combiner into minutes of work.
+#[inline(never)]
+fn widen(dir: Vec3, dx: Vec3, dy: Vec3, width: f32) -> (Vec3, Vec3) {
+    let (t1, t2) = dir.normalize_or_zero().any_orthonormal_pair();
+    let at_least = |v: Vec3, fallback: Vec3| {
+        let len = v.length();
+        if len >= width {
+            v
+        } else if len > 0.0 {
+            v * (width / len)
+        } else {
+            fallback * width
+        }
+    };
+    (at_least(dx, t1), at_least(dy, t2))
+}
+
 /// The lighting models of [`Material`].
 fn light(
     m: &Material,
@@ -1130,6 +1305,7 @@ fn light(
     eye: Vec3,
     lights: &[Light],
     shadow: &dyn Fn(Vec3, f32) -> f32,
+    shininess: f32,
 ) -> Vec3 {
     if m.lighting == Lighting::Unlit {
         return base;
@@ -1163,7 +1339,7 @@ fn light(
         c += base * radiance * ndl;
         if m.lighting == Lighting::Phong {
             let half = (dir + view).normalize_or_zero();
-            c += m.specular * radiance * n.dot(half).max(0.0).powf(m.shininess);
+            c += m.specular * radiance * n.dot(half).max(0.0).powf(shininess);
         }
     }
     c

@@ -1,0 +1,292 @@
+//! Material channels: where the value of one material property comes from.
+//!
+//! The seed's introduction names what textures simulate on a surface:
+//! colour, reflection, gloss, transparency and bump. Each of texkit's
+//! material properties is a [`Channel`]: a [`Source`] (a constant, a raster
+//! texture, a solid or procedural texture, texture bombing) read at the
+//! fragment, through the channel's own uv transform, then multiplied by
+//! `factor` (glTF's factors). Scalar properties read one [`Component`] of
+//! the value and may be inverted (glTF's roughness drives gloss as
+//! `1 - roughness`).
+//!
+//! Defaults: transform identity (scale 1, offset 0, rotation 0), component
+//! `r`, factor 1, no inversion. A raster channel's filter and wrap are its
+//! texture's; a scene file that sets them on a channel gets its own copy of
+//! the texture (the pyramid is shared).
+
+use glam::{Vec2, Vec4};
+
+use crate::names::names;
+use crate::procedural::filtered::Procedural;
+use crate::procedural::solid::Solid;
+use crate::procedural::texture_bombing::TextureBombing;
+use crate::texture::TexCoord;
+
+/// What a channel reads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Source {
+    /// A constant (linear RGBA; scalar channels read one component).
+    Constant(Vec4),
+    /// A raster texture (index into the scene's textures), sampled at the
+    /// transformed surface uv with its exact derivatives.
+    Texture(usize),
+    /// A solid texture, evaluated at the object-space surface point.
+    Solid(Solid),
+    /// A procedural texture with its own anti-aliasing, evaluated in its
+    /// space with the point's screen derivatives.
+    Procedural(Procedural),
+    /// A raster texture stamped at random in the cells of uv space.
+    TextureBombing(TextureBombing),
+}
+
+impl Source {
+    /// The raster texture this source reads, if any.
+    #[must_use]
+    pub fn texture(&self) -> Option<usize> {
+        match *self {
+            Source::Texture(t) => Some(t),
+            Source::TextureBombing(b) => Some(b.texture),
+            _ => None,
+        }
+    }
+
+    /// Whether the value depends on the surface uv (the uv transform
+    /// applies).
+    #[must_use]
+    pub fn reads_uv(&self) -> bool {
+        match self {
+            Source::Texture(_) | Source::TextureBombing(_) => true,
+            Source::Procedural(p) => p.space == crate::procedural::filtered::Space::Uv,
+            Source::Constant(_) | Source::Solid(_) => false,
+        }
+    }
+}
+
+/// An affine map of texture coordinates: uv' = R(rotation) (uv * scale) +
+/// offset. Derivatives go through the linear part, so filtering stays
+/// exact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    /// Repeats along u and v.
+    pub scale: Vec2,
+    /// Added after scaling and rotating.
+    pub offset: Vec2,
+    /// Counter-clockwise, radians.
+    pub rotation: f32,
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        UvTransform::IDENTITY
+    }
+}
+
+impl UvTransform {
+    /// uv' = uv.
+    pub const IDENTITY: UvTransform = UvTransform {
+        scale: Vec2::ONE,
+        offset: Vec2::ZERO,
+        rotation: 0.0,
+    };
+
+    /// Whether this is the identity.
+    #[must_use]
+    pub fn is_identity(&self) -> bool {
+        *self == UvTransform::IDENTITY
+    }
+
+    /// The linear part applied to a vector: rotate(scale * v).
+    #[must_use]
+    pub fn linear(&self, v: Vec2) -> Vec2 {
+        let (sin, cos) = self.rotation.sin_cos();
+        let (x, y) = (v.x * self.scale.x, v.y * self.scale.y);
+        Vec2::new(cos * x - sin * y, sin * x + cos * y)
+    }
+
+    /// A lookup's coordinate and derivatives carried through the map.
+    #[must_use]
+    pub fn apply(&self, c: TexCoord) -> TexCoord {
+        if self.is_identity() {
+            return c;
+        }
+        TexCoord::new(
+            self.linear(c.uv) + self.offset,
+            self.linear(c.dx),
+            self.linear(c.dy),
+        )
+    }
+
+    /// The surface uv a transformed uv came from (the uv itself when the
+    /// map is singular).
+    #[must_use]
+    pub fn unapply(&self, uv: Vec2) -> Vec2 {
+        if self.is_identity() || self.scale.x == 0.0 || self.scale.y == 0.0 {
+            return uv;
+        }
+        let (sin, cos) = self.rotation.sin_cos();
+        let p = uv - self.offset;
+        let (x, y) = (cos * p.x + sin * p.y, -sin * p.x + cos * p.y);
+        Vec2::new(x / self.scale.x, y / self.scale.y)
+    }
+}
+
+/// Which component of a value a scalar channel reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Component {
+    /// Red (grey images have R = G = B).
+    #[default]
+    R,
+    /// Green (glTF's roughness).
+    G,
+    /// Blue (glTF's metalness).
+    B,
+    /// Alpha.
+    A,
+    /// Rec. 709 luminance of RGB.
+    Luminance,
+}
+
+names!(Component, "channel component", { R => "r", G => "g", B => "b", A => "a", Luminance => "luminance" });
+
+impl Component {
+    /// The component of `v`.
+    #[must_use]
+    pub fn of(self, v: Vec4) -> f32 {
+        match self {
+            Component::R => v.x,
+            Component::G => v.y,
+            Component::B => v.z,
+            Component::A => v.w,
+            Component::Luminance => 0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z,
+        }
+    }
+}
+
+/// One material property's source and how it is read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Channel {
+    /// What is read.
+    pub source: Source,
+    /// Applied to the surface uv before a uv-space source is read.
+    pub transform: UvTransform,
+    /// The component scalar channels read.
+    pub component: Component,
+    /// Multiplies the source's value (glTF's factors).
+    pub factor: Vec4,
+    /// Scalar channels: 1 - value (after the factor).
+    pub invert: bool,
+}
+
+impl Channel {
+    /// A constant RGBA value.
+    #[must_use]
+    pub fn constant(v: Vec4) -> Self {
+        Channel {
+            source: Source::Constant(v),
+            transform: UvTransform::IDENTITY,
+            component: Component::R,
+            factor: Vec4::ONE,
+            invert: false,
+        }
+    }
+
+    /// A constant scalar (every component `v`).
+    #[must_use]
+    pub fn scalar(v: f32) -> Self {
+        Channel::constant(Vec4::splat(v))
+    }
+
+    /// A source read with the defaults.
+    #[must_use]
+    pub fn of(source: Source) -> Self {
+        Channel {
+            source,
+            ..Channel::scalar(0.0)
+        }
+    }
+
+    /// A raster texture read with the defaults.
+    #[must_use]
+    pub fn texture(t: usize) -> Self {
+        Channel::of(Source::Texture(t))
+    }
+
+    /// The value when it is the same everywhere.
+    #[must_use]
+    pub fn constant_value(&self) -> Option<Vec4> {
+        match self.source {
+            Source::Constant(c) => Some(c * self.factor),
+            _ => None,
+        }
+    }
+
+    /// The scalar constant when it is the same everywhere.
+    #[must_use]
+    pub fn constant_scalar(&self) -> Option<f32> {
+        self.constant_value().map(|v| self.scalar_of_scaled(v))
+    }
+
+    /// The scalar a channel gives for a source value `v` (before the factor).
+    #[must_use]
+    pub fn scalar_of(&self, v: Vec4) -> f32 {
+        self.scalar_of_scaled(v * self.factor)
+    }
+
+    /// The scalar for a value the factor was already applied to.
+    pub(crate) fn scalar_of_scaled(&self, v: Vec4) -> f32 {
+        let s = self.component.of(v);
+        if self.invert {
+            1.0 - s
+        } else {
+            s
+        }
+    }
+
+    /// The same channel with a uv transform.
+    #[must_use]
+    pub fn with_transform(mut self, t: UvTransform) -> Self {
+        self.transform = t;
+        self
+    }
+
+    /// The same channel reading another component.
+    #[must_use]
+    pub fn with_component(mut self, c: Component) -> Self {
+        self.component = c;
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transform_maps_derivatives_through_its_linear_part() {
+        let t = UvTransform {
+            scale: Vec2::new(2.0, 3.0),
+            offset: Vec2::new(0.5, -1.0),
+            rotation: std::f32::consts::FRAC_PI_2,
+        };
+        let c = t.apply(TexCoord::new(
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.1, 0.0),
+            Vec2::new(0.0, 0.1),
+        ));
+        // Scale to (2, 3), rotate a quarter turn to (-3, 2), offset.
+        assert!((c.uv - Vec2::new(-2.5, 1.0)).length() < 1e-5, "{:?}", c.uv);
+        assert!((c.dx - Vec2::new(0.0, 0.2)).length() < 1e-6);
+        assert!((c.dy - Vec2::new(-0.3, 0.0)).length() < 1e-6);
+        let back = t.unapply(c.uv);
+        assert!((back - Vec2::ONE).length() < 1e-5, "{back:?}");
+    }
+
+    #[test]
+    fn scalar_channels_read_their_component_scaled_and_inverted() {
+        let mut c = Channel::texture(0).with_component(Component::G);
+        c.factor = Vec4::splat(0.5);
+        c.invert = true;
+        assert_eq!(c.scalar_of(Vec4::new(0.0, 0.8, 0.0, 1.0)), 0.6);
+        assert_eq!(Channel::scalar(0.25).constant_scalar(), Some(0.25));
+    }
+}
