@@ -505,3 +505,59 @@ fn a_height_maps_uv_transform_equals_transformed_surface_uvs() {
     .to_string();
     assert!(e.contains("reads its texture as it is"), "{e}");
 }
+
+#[test]
+fn a_volume_texture_is_read_at_the_object_space_point() {
+    use texkit::texture::volume::Volume;
+    let dir = std::env::temp_dir().join(format!("texkit-volume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Texel centres hold their own coordinates: trilinear reproduces p.
+    let n = 8;
+    let c = |i: u32| (i as f32 + 0.5) / n as f32;
+    let v = Volume::from_fn([n, n, n], |i, j, k| Rgba::new(c(i), c(j), c(k), 1.0)).unwrap();
+    v.write(&dir.join("ramp.tkv")).unwrap();
+    let scene = |filter: &str| {
+        format!(
+            "[output]\nwidth = 32\nheight = 32\n[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\nfov_y = 40\n\
+             [[textures]]\nname = \"v\"\nvolume = \"ramp.tkv\"\nregion = {{ min = [-1, -1, -1], max = [1, 1, 1] }}\nfilter = \"{filter}\"\nwrap = \"clamp\"\n\
+             [[materials]]\nname = \"m\"\nbase_color = \"v\"\n\
+             [[objects]]\ntype = \"quad\"\nmaterial = \"m\"\npositions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]\n\
+             transform = {{ translate = [0.2, 0, 0] }}\n"
+        )
+    };
+    let s = Scene::from_toml(&scene("trilinear"), &dir).unwrap();
+    let img = render(&s, Aov::Color, &|_, _| {}).unwrap();
+    let mut checked = 0;
+    for j in 0..32 {
+        for i in 0..32 {
+            let (o, d) = ray(&s.camera, 32, 32, i, j);
+            let t = -o[2] / d[2];
+            // Object space: the quad was moved 0.2 along x.
+            let (x, y) = ((o[0] + t * d[0]) as f32 - 0.2, (o[1] + t * d[1]) as f32);
+            let local = Vec3::new((x + 1.0) / 2.0, (y + 1.0) / 2.0, 0.5);
+            if local.min_element() < 1.0 / 16.0 || local.max_element() > 15.0 / 16.0 {
+                continue;
+            }
+            let got = img.get(i, j).to_vec4().truncate();
+            assert!(
+                (got - local).abs().max_element() < 1e-4,
+                "({i}, {j}): {got} vs {local}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 200, "{checked}");
+    // Mipmapped and nearest render; a 2D filter name is refused.
+    for f in ["mipmapped", "nearest"] {
+        render(
+            &Scene::from_toml(&scene(f), &dir).unwrap(),
+            Aov::Color,
+            &|_, _| {},
+        )
+        .unwrap();
+    }
+    let e = Scene::from_toml(&scene("ewa"), &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nearest, trilinear, mipmapped"), "{e}");
+}

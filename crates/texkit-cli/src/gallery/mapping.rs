@@ -73,6 +73,19 @@ pub const FIG07_PYRAMID: Figure = Figure {
     render: || one(FIG07),
 };
 
+pub const FIG07_BAKED: Figure = Figure {
+    number: 7,
+    name: "baked_volume",
+    section: "2",
+    title: "A solid texture and the 3D raster texture baked from it",
+    caption: "Left, the wood evaluated procedurally at each visible point; right, the same wood \
+              baked into a 64 x 64 x 64 volume over the pyramid's box and read back at each \
+              object-space point through the volume's 3D mip pyramid (trilinear on the two \
+              levels the pixel's footprint spans): the rings keep their shape and soften to the \
+              volume's resolution.",
+    render: baked,
+};
+
 pub const FIG07_MARBLE_SPHERE: Figure = Figure {
     number: 7,
     name: "marble_sphere",
@@ -172,6 +185,31 @@ fn procedural_plane() -> texkit::Result<Image<Rgba>> {
 
 fn scene(text: &str) -> texkit::Result<Scene> {
     Scene::from_toml(text, std::path::Path::new("."))
+}
+
+fn baked() -> texkit::Result<Image<Rgba>> {
+    use texkit::scene::{Source, VolumeFilter, VolumeSource};
+    use texkit::texture::volume::{Texture3D, Volume};
+    let solid = Scene::from_toml(FIG07, std::path::Path::new("."))?;
+    let mut volume = solid.clone();
+    let (min, max) = (texkit::glam::Vec3::splat(-1.0), texkit::glam::Vec3::ONE);
+    for m in &mut volume.materials {
+        if let Source::Solid(wood) = m.base_color.source {
+            volume
+                .volumes
+                .push(Texture3D::new(Volume::bake(&wood, [64; 3], min, max)?));
+            m.base_color.source = Source::Volume(VolumeSource {
+                volume: volume.volumes.len() - 1,
+                min,
+                max,
+                filter: VolumeFilter::Mipmapped,
+            });
+        }
+    }
+    row(&[
+        render(&solid, Aov::Color, &|_, _| {})?,
+        render(&volume, Aov::Color, &|_, _| {})?,
+    ])
 }
 
 fn one(text: &str) -> texkit::Result<Image<Rgba>> {

@@ -42,6 +42,7 @@ pub static FIGURES: &[Figure] = &[
     mapping::FIG05_TRIANGLE,
     mapping::FIG06_PATCH,
     mapping::FIG07_PYRAMID,
+    mapping::FIG07_BAKED,
     mapping::FIG07_MARBLE_SPHERE,
     mapping::FIG07_NOISE,
     mapping::FIG08_BOMBING,

@@ -8,11 +8,13 @@
 
 use super::noise::Noise;
 
-const LANES: usize = 8;
+pub(super) const LANES: usize = 8;
 
 /// The tables of one noise field in the batch layout.
 pub(super) struct Batch<'a> {
     perm: &'a [u8; 512],
+    /// The permutation widened to i32 (the AVX2 path gathers from it).
+    perm32: Box<[i32; 512]>,
     gx: Vec<f32>,
     gy: Vec<f32>,
     gz: Vec<f32>,
@@ -24,6 +26,7 @@ impl<'a> Batch<'a> {
     pub(super) fn new(n: &'a Noise) -> Self {
         Batch {
             perm: &n.perm,
+            perm32: Box::new(n.perm.map(i32::from)),
             gx: n.gradients.iter().map(|g| g.x as f32).collect(),
             gy: n.gradients.iter().map(|g| g.y as f32).collect(),
             gz: n.gradients.iter().map(|g| g.z as f32).collect(),
@@ -46,7 +49,33 @@ impl<'a> Batch<'a> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn run_avx2(&self, points: &[[f32; 3]], out: &mut [f32]) {
-        self.run_portable(points, out);
+        let tables = super::batch_avx2::Tables {
+            perm: &self.perm32,
+            gx: &self.gx,
+            gy: &self.gy,
+            gz: &self.gz,
+            mask: i32::from(self.mask),
+            quintic: self.quintic,
+        };
+        // SAFETY (both calls): AVX2 is enabled here; the gradient tables
+        // have an entry for every masked hash (`Noise` builds them so).
+        let whole = points.len() / LANES * LANES;
+        let (done, tail) = out.split_at_mut(whole);
+        let rest = &points[whole..];
+        for (p, o) in points[..whole]
+            .chunks_exact(LANES)
+            .zip(done.chunks_exact_mut(LANES))
+        {
+            let p: &[[f32; 3]; LANES] = p.try_into().expect("chunks of LANES");
+            let v = unsafe { super::batch_avx2::eight(&tables, p) };
+            o.copy_from_slice(&v);
+        }
+        if !rest.is_empty() {
+            let mut block = [[0f32; 3]; LANES];
+            block[..rest.len()].copy_from_slice(rest);
+            let v = unsafe { super::batch_avx2::eight(&tables, &block) };
+            tail.copy_from_slice(&v[..tail.len()]);
+        }
     }
 
     #[inline(always)]
@@ -163,6 +192,40 @@ mod tests {
             for (p, o) in points.iter().zip(&out) {
                 let want = n.noise3(p[0].into(), p[1].into(), p[2].into());
                 assert!((f64::from(*o) - want).abs() < 2e-6, "{p:?}: {o} vs {want}");
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_path_gives_the_portable_bits() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        for n in [Noise::improved(), Noise::seeded(3), Noise::classic(7)] {
+            let b = super::Batch::new(&n);
+            let points: Vec<[f32; 3]> = (0..4099)
+                .map(|i| {
+                    let i = i as f32;
+                    [
+                        (i * 0.754_877).fract() * 600.0 - 300.0,
+                        i * 0.01,
+                        -(i * 0.569_84).fract() * 9.0,
+                    ]
+                })
+                .chain([
+                    [f32::NAN, 1.0, 2.0],
+                    [3e9, -3e9, 0.25],
+                    [1e30, -1e30, 0.5],
+                    [-0.0, 0.0, 255.5],
+                ])
+                .collect();
+            let (mut a, mut v) = (vec![0f32; points.len()], vec![0f32; points.len()]);
+            b.run_portable(&points, &mut a);
+            // SAFETY: AVX2 was detected above.
+            unsafe { b.run_avx2(&points, &mut v) };
+            for ((p, x), y) in points.iter().zip(&a).zip(&v) {
+                assert_eq!(x.to_bits(), y.to_bits(), "{p:?}: portable {x}, avx2 {y}");
             }
         }
     }

@@ -1,6 +1,8 @@
 //! Textures computed by a procedure rather than read from a file.
 
 mod batch;
+#[cfg(target_arch = "x86_64")]
+mod batch_avx2;
 pub mod filtered;
 pub mod noise;
 pub mod pattern;

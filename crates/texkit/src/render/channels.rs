@@ -3,11 +3,11 @@
 //! through its own channel's uv transform), solid and procedural textures
 //! point by point with the fragment's derivatives.
 
-use glam::{Mat4, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 use super::Fragment;
 use crate::procedural::filtered::Space;
-use crate::scene::{Channel, Material, Scene, Source};
+use crate::scene::{Channel, Material, Scene, Source, VolumeFilter};
 use crate::texture::TexCoord;
 
 /// How one material gives a channel.
@@ -108,6 +108,24 @@ fn point(scene: &Scene, to_object: &[Mat4], ch: &Channel, f: &Fragment) -> Vec4 
             solid.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
         }
         Source::TextureBombing(b) => b.eval(&scene.textures[b.texture], &uv()),
+        Source::Volume(v) => {
+            let o = &to_object[f.object as usize];
+            let tex = &scene.volumes[v.volume];
+            let p = v.local(o.transform_point3(f.position));
+            match v.filter {
+                VolumeFilter::Nearest => tex.nearest(p).to_vec4(),
+                VolumeFilter::Trilinear => tex.trilinear(p).to_vec4(),
+                VolumeFilter::Mipmapped => {
+                    // The footprint's longer axis in level-0 texels.
+                    let [w, h, d] = tex.levels()[0].size();
+                    let texels = Vec3::new(w as f32, h as f32, d as f32);
+                    let step =
+                        |dp: Vec3| (v.local(o.transform_point3(f.position + dp)) - p) * texels;
+                    let len = step(f.dpdx).length().max(step(f.dpdy).length());
+                    tex.sample_lod(p, len.max(1e-30).log2()).to_vec4()
+                }
+            }
+        }
         Source::Procedural(p) => {
             let o = &to_object[f.object as usize];
             match p.space {

@@ -199,7 +199,7 @@ pub(crate) fn check(scene: &Scene) -> Result<()> {
         }
     }
     for m in &scene.materials {
-        check_channels(m, scene.textures.len())?;
+        check_channels(m, scene.textures.len(), scene.volumes.len())?;
     }
     check_layers(scene)?;
     let envs = scene.environments.len();
@@ -236,8 +236,20 @@ pub(crate) fn check(scene: &Scene) -> Result<()> {
 }
 
 /// Checks a material's channels: texture indices, finite numbers, cutoff.
-fn check_channels(m: &Material, textures: usize) -> Result<()> {
+fn check_channels(m: &Material, textures: usize, volumes: usize) -> Result<()> {
     for (name, c) in m.channels() {
+        if let Source::Volume(v) = c.source {
+            let extent = v.max - v.min;
+            if v.volume >= volumes || !extent.is_finite() || extent.min_element() <= 0.0 {
+                return Err(Error::invalid(
+                    "material",
+                    format!(
+                        "its {name} reads volume {} of {volumes} over [{}, {}]; expected an existing volume and a box with max > min on every axis",
+                        v.volume, v.min, v.max
+                    ),
+                ));
+            }
+        }
         if let Some(t) = c.source.texture() {
             if t >= textures {
                 return Err(Error::invalid(
@@ -946,8 +958,12 @@ pub(crate) fn shade_hits(shading: &Shading, eye: Vec3, hits: &[Hit]) -> Vec<Rgba
 /// Whether a channel of `m` reads the surface position (solid and
 /// procedural textures).
 fn reads_position(m: &Material) -> bool {
-    m.channels()
-        .any(|(_, c)| matches!(c.source, Source::Solid(_) | Source::Procedural(_)))
+    m.channels().any(|(_, c)| {
+        matches!(
+            c.source,
+            Source::Solid(_) | Source::Procedural(_) | Source::Volume(_)
+        )
+    })
 }
 
 /// Surfaces a sub-pixel looks through at most, holes after holes.
@@ -1031,7 +1047,10 @@ fn site(f: &Fragment, eye: Vec3) -> surface::Site {
 fn supersampling(scene: &Scene, f: &Fragment, inner: u32) -> u32 {
     match scene.materials[f.material as usize].base_color.source {
         Source::Constant(_) => 1,
-        Source::Solid(_) | Source::Procedural(_) | Source::TextureBombing(_) => inner,
+        Source::Solid(_)
+        | Source::Procedural(_)
+        | Source::TextureBombing(_)
+        | Source::Volume(_) => inner,
         Source::Texture(_) => {
             let (_, dx, dy, size) = base_lookup(scene, f).expect("a raster base colour");
             let major = Ellipse::of(dx * size, dy * size).major;

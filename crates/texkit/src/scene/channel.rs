@@ -37,6 +37,44 @@ pub enum Source {
     Procedural(Procedural),
     /// A raster texture stamped at random in the cells of uv space.
     TextureBombing(TextureBombing),
+    /// A raster solid texture (a volume), read at the object-space point.
+    Volume(VolumeSource),
+}
+
+/// How a volume (index into the scene's volumes) covers object space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VolumeSource {
+    /// Index into [`crate::scene::Scene::volumes`].
+    pub volume: usize,
+    /// The object-space box the volume fills.
+    pub min: glam::Vec3,
+    /// Its far corner.
+    pub max: glam::Vec3,
+    /// The lookup.
+    pub filter: VolumeFilter,
+}
+
+/// A volume's lookup.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum VolumeFilter {
+    /// The texel containing the point.
+    Nearest,
+    /// The eight texels around it, on level 0.
+    Trilinear,
+    /// Trilinear on the two pyramid levels the point's footprint spans
+    /// (its longer screen derivative, in texels).
+    #[default]
+    Mipmapped,
+}
+
+names!(VolumeFilter, "volume filter", { Nearest => "nearest", Trilinear => "trilinear", Mipmapped => "mipmapped" });
+
+impl VolumeSource {
+    /// Where object-space point `p` falls in the volume's unit cube.
+    #[must_use]
+    pub fn local(&self, p: glam::Vec3) -> glam::Vec3 {
+        (p - self.min) / (self.max - self.min)
+    }
 }
 
 impl Source {
@@ -57,7 +95,7 @@ impl Source {
         match self {
             Source::Texture(_) | Source::TextureBombing(_) => true,
             Source::Procedural(p) => p.space == crate::procedural::filtered::Space::Uv,
-            Source::Constant(_) | Source::Solid(_) => false,
+            Source::Constant(_) | Source::Solid(_) | Source::Volume(_) => false,
         }
     }
 }

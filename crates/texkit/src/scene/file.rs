@@ -37,6 +37,9 @@
 //! #   texture_bombing (texture = a raster texture's name, cell, density, scale, seed, base)
 //! # space = "object"             # object, world or uv (procedural textures)
 //! mip_filter = "box"            # box, kaiser, lanczos
+//! # volume = "wood.tkv"         # instead: a raster solid texture (`texkit bake ... -o wood.tkv`), read at
+//! # region = { min = [-1, -1, -1], max = [1, 1, 1] }   # the object-space box it fills;
+//! #                             # filter nearest, trilinear or mipmapped (default), wrap as above
 //!
 //! [[materials]]
 //! name = "wall"
@@ -204,6 +207,15 @@ struct FileTexture {
     mip_filter: Option<String>,
     procedural: Option<toml::Table>,
     space: Option<String>,
+    volume: Option<PathBuf>,
+    region: Option<FileRegion>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileRegion {
+    min: V3,
+    max: V3,
 }
 
 #[derive(Deserialize)]
@@ -720,6 +732,16 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     let mut texture_colors = vec![Source::Constant(Vec4::ONE); f.textures.len()];
     let mut rasters = Vec::new();
     for (i, t) in f.textures.iter().enumerate() {
+        if let Some(file) = &t.volume {
+            texture_colors[i] = volume(&mut scene, t, &dir.join(file))?;
+            continue;
+        }
+        if t.region.is_some() {
+            return Err(Error::invalid(
+                "texture",
+                format!("'{}': region is for volume textures", t.name),
+            ));
+        }
         if t.procedural.is_some() {
             if t.file.is_some() || t.pattern.is_some() {
                 return Err(Error::invalid(
@@ -1242,6 +1264,55 @@ fn find(index: &[(&str, usize)], kind: &str, name: &str, user: &str) -> Result<u
                 ),
             )
         })
+}
+
+/// A raster solid texture (`volume = "file.tkv"`) over its object-space
+/// `region` (default the cube [-1, 1]^3), with `filter` nearest, trilinear
+/// or mipmapped (default) and `wrap` (default repeat).
+fn volume(scene: &mut Scene, t: &FileTexture, file: &Path) -> Result<Source> {
+    use crate::scene::{VolumeFilter, VolumeSource};
+    use crate::texture::volume::{Texture3D, Volume};
+    if t.file.is_some() || t.pattern.is_some() || t.procedural.is_some() || t.lod.is_some() {
+        return Err(Error::invalid(
+            "texture",
+            format!("'{}': a volume takes region, filter and wrap only", t.name),
+        ));
+    }
+    let (min, max) = t
+        .region
+        .as_ref()
+        .map_or((Vec3::splat(-1.0), Vec3::ONE), |r| (v3(r.min), v3(r.max)));
+    finite("volume region", &[min.to_array(), max.to_array()].concat())?;
+    if (max - min).min_element() <= 0.0 {
+        return Err(Error::invalid(
+            "texture",
+            format!(
+                "'{}': region max {max} must exceed min {min} on every axis",
+                t.name
+            ),
+        ));
+    }
+    let filter: VolumeFilter = t
+        .filter
+        .as_deref()
+        .map(str::parse)
+        .transpose()?
+        .unwrap_or_default();
+    let wrap: crate::texture::WrapMode = t
+        .wrap
+        .as_deref()
+        .map(str::parse)
+        .transpose()?
+        .unwrap_or_default();
+    scene
+        .volumes
+        .push(Texture3D::new(Volume::read(file)?).with_wrap([wrap; 3]));
+    Ok(Source::Volume(VolumeSource {
+        volume: scene.volumes.len() - 1,
+        min,
+        max,
+        filter,
+    }))
 }
 
 fn texture(t: &FileTexture, dir: &Path) -> Result<Texture2D> {

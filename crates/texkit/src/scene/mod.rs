@@ -10,7 +10,7 @@ pub mod material;
 use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, View};
-pub use channel::{Channel, Component, Source, UvTransform};
+pub use channel::{Channel, Component, Source, UvTransform, VolumeFilter, VolumeSource};
 pub use light::Light;
 pub use material::{AlphaMode, Lighting, Material, Reflect};
 
@@ -93,6 +93,8 @@ pub struct Scene {
     pub environments: Vec<EnvironmentMap>,
     /// Horizon maps, referred to by index from materials' detail.
     pub horizon_maps: Vec<crate::surface::HorizonMap>,
+    /// Raster solid textures, referred to by index from channels.
+    pub volumes: Vec<crate::texture::volume::Texture3D>,
 }
 
 impl Scene {
@@ -108,6 +110,7 @@ impl Scene {
             lights: Vec::new(),
             environments: Vec::new(),
             horizon_maps: Vec::new(),
+            volumes: Vec::new(),
         }
     }
 
