@@ -87,17 +87,6 @@ impl Source {
             _ => None,
         }
     }
-
-    /// Whether the value depends on the surface uv (the uv transform
-    /// applies).
-    #[must_use]
-    pub fn reads_uv(&self) -> bool {
-        match self {
-            Source::Texture(_) | Source::TextureBombing(_) => true,
-            Source::Procedural(p) => p.space == crate::procedural::filtered::Space::Uv,
-            Source::Constant(_) | Source::Solid(_) | Source::Volume(_) => false,
-        }
-    }
 }
 
 /// An affine map of texture coordinates: uv' = R(rotation) (uv * scale) +
