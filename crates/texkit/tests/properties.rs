@@ -65,7 +65,8 @@ proptest! {
         seed in any::<u32>(), u in -2.0f32..2.0, v in -2.0f32..2.0,
         d in 0.01f32..9.0, angle in 0.0f32..6.3,
     ) {
-        let tex = Texture2D::from_image(texture(64, 32, seed)).unwrap();
+        let tex = Texture2D::from_image(texture(64, 32, seed)).unwrap()
+            .with_filter(FilterOptions::new(Filter::Trilinear).with_lod(LodRule::Axis));
         // A round footprint of 2^d texels, so D = d under the axis rule.
         let r = 2f32.powf(d);
         let dx = Vec2::new(angle.cos() * r / 64.0, angle.sin() * r / 32.0);

@@ -501,3 +501,113 @@ positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
         .to_string();
     assert!(e.contains("scale in (0, 1]"), "{e}");
 }
+
+/// The direct path (unlit, opaque, one bilinear or trilinear raster colour)
+/// equals the general one. A material with an emission of 1e-30 takes the
+/// general path and adds nothing an f32 colour can hold, so each scene is
+/// rendered both ways: every wrap mode, LOD rule, uv transform and factor,
+/// both interpolations, with spp 2, a lit object in front and a constant
+/// colour beside.
+#[test]
+fn the_direct_path_equals_the_general_one() {
+    let scene = |filter: &str, wrap: &str, lod: &str, interp: &str, emission: &str| {
+        let text = format!(
+            r#"
+[output]
+width = 96
+height = 80
+spp = 2
+interp = "{interp}"
+[camera]
+position = [0, 1, 0]
+look_at = [0.3, 0.7920884, -0.9781476]
+up = [0, 1, 0]
+fov_y = 60
+[[textures]]
+name = "t"
+pattern = "test_card"
+size = 64
+filter = "{filter}"
+wrap = "{wrap}"
+lod = "{lod}"
+[[materials]]
+name = "ground"
+base_color = {{ texture = "t", scale = [1.5, 0.75], rotate = 20, offset = [0.1, 0.3], factor = [0.9, 0.5, 1, 1] }}
+{emission}
+[[materials]]
+name = "flat"
+base_color = [0.2, 0.4, 0.6]
+{emission}
+[[materials]]
+name = "lit"
+base_color = "t"
+lighting = "lambert"
+[[lights]]
+type = "directional"
+direction = [0, -1, -1]
+color = [1, 1, 1]
+[[objects]]
+type = "quad"
+material = "ground"
+positions = [[-400, 0, -1], [400, 0, -1], [400, 0, -400], [-400, 0, -400]]
+uvs = [[-100, 0.25], [100, 0.25], [100, 100], [-100, 100]]
+[[objects]]
+type = "sphere"
+material = "lit"
+transform = {{ translate = [0.4, 0.6, -3], scale = 0.4 }}
+[[objects]]
+type = "cube"
+material = "flat"
+transform = {{ translate = [-0.8, 0.5, -3], scale = 0.3 }}
+"#
+        );
+        Scene::from_toml(&text, Path::new(".")).unwrap()
+    };
+    for filter in ["bilinear", "trilinear", "aniso", "ewa"] {
+        for (wrap, lod, interp) in [
+            ("repeat", "component", "perspective"),
+            ("clamp", "axis", "perspective"),
+            ("mirror", "diagonal", "affine"),
+            ("border", "component", "perspective"),
+        ] {
+            let direct = render(
+                &scene(filter, wrap, lod, interp, ""),
+                Aov::Color,
+                &|_, _| {},
+            )
+            .unwrap();
+            let general = render(
+                &scene(
+                    filter,
+                    wrap,
+                    lod,
+                    interp,
+                    "emission = [1e-30, 1e-30, 1e-30]",
+                ),
+                Aov::Color,
+                &|_, _| {},
+            )
+            .unwrap();
+            // uv in f32 from planes re-based to each run of 32 sub-pixels is
+            // a few ulps off the general path's f64 uv rounded once: up to
+            // about 1e-3 texel here, at the test card's sharp edges.
+            let (mut worst, mut total) = (0f32, 0f64);
+            for (a, b) in direct.texels().iter().zip(general.texels()) {
+                let d = (a.to_vec4() - b.to_vec4()).abs().max_element();
+                worst = worst.max(d);
+                total += f64::from(d);
+            }
+            let mean = total / direct.texels().len() as f64;
+            assert!(
+                worst < 2e-3 && mean < 1e-4,
+                "{filter} {wrap} {lod} {interp}: {worst} {mean}"
+            );
+            // The scene is not trivially uniform.
+            let first = direct.texels()[direct.texels().len() - 1];
+            assert!(direct
+                .texels()
+                .iter()
+                .any(|c| (c.to_vec4() - first.to_vec4()).length() > 0.1));
+        }
+    }
+}

@@ -40,8 +40,9 @@ pub struct Args {
     /// repeat, clamp, mirror or border (transparent black).
     #[arg(long, default_value = "repeat", value_parser = library::<WrapMode>)]
     wrap: WrapMode,
-    /// Mip level rule: axis (OpenGL) or diagonal (the seed's Figure 24).
-    #[arg(long, default_value = "axis", value_parser = library::<LodRule>)]
+    /// Mip level rule: component (the largest derivative component, as
+    /// llvmpipe), axis (OpenGL's exact rule) or diagonal (the seed's Figure 24).
+    #[arg(long, default_value = "component", value_parser = library::<LodRule>)]
     lod: LodRule,
     /// The texture holds data (heights, normals), not sRGB colour: no decoding.
     #[arg(long)]

@@ -124,7 +124,7 @@ class Texture:
         duv_dy=None,
         filter: str = "trilinear",
         wrap: str = "repeat",
-        lod: str = "axis",
+        lod: str = "component",
         max_aniso: int = 16,
         border: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     ) -> np.ndarray:
@@ -137,7 +137,8 @@ class Texture:
             duv_dy: (du/dy, dv/dy), the second axis.
             filter: nearest, bilinear, trilinear, aniso, ewa, sat or convolve.
             wrap: repeat, clamp, mirror or border.
-            lod: axis (OpenGL's rule) or diagonal (the seed's Figure 24).
+            lod: component (the largest derivative component, as llvmpipe; the
+                default), axis (OpenGL's exact rule) or diagonal (the seed's Figure 24).
             max_aniso: Largest axis ratio aniso and ewa follow (1 to 64).
             border: The border colour (linear RGBA) for wrap="border" and
                 non-finite uv.

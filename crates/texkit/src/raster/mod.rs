@@ -5,6 +5,7 @@
 //! scanning and Catmull-Smith's two passes.
 
 pub mod clip;
+pub mod depth;
 pub mod interp;
 pub mod scanline;
 pub mod warp;

@@ -21,6 +21,7 @@ use crate::image::{Image, Limits};
 use crate::names::names;
 use crate::procedural::solid::Solid;
 use crate::raster::clip::{clip_triangle, ClipVertex};
+use crate::raster::depth::depth_span;
 use crate::raster::interp::{affine_planes, perspective_planes, with_derivatives, Planes};
 use crate::raster::scanline::{ScanTriangle, MAX_COORD};
 use crate::raster::Interp;
@@ -31,6 +32,7 @@ use crate::surface::{self, DetailKind};
 use crate::texture::{level_of_detail, Ellipse, TexCoord, Texture2D};
 
 mod channels;
+mod direct;
 mod layers;
 
 /// Output pixels on a side of a tile.
@@ -132,25 +134,24 @@ fn render_with(
     let shading = Shading::new(scene);
     let done = AtomicUsize::new(0);
     let total = bins.len();
-    let tiles: Vec<Vec<Rgba>> = bins
-        .par_iter()
+    let width = out.width as usize;
+    let mut pixels = vec![Rgba::TRANSPARENT; width * out.height as usize];
+    // A band of tiles a work item, each tile written in place.
+    pixels
+        .par_chunks_mut(width * TILE as usize)
+        .zip(bins.par_chunks(tx as usize))
         .enumerate()
-        .map(|(t, bin)| {
-            let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
-            let tile = render_tile(&shading, &view, &triangles, bin, (x0, y0), aov, inner);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            tile
-        })
-        .collect();
-    let mut pixels = vec![Rgba::TRANSPARENT; out.width as usize * out.height as usize];
-    for (t, tile) in tiles.iter().enumerate() {
-        let (x0, y0) = ((t as u32 % tx) * TILE, (t as u32 / tx) * TILE);
-        let w = TILE.min(out.width - x0) as usize;
-        for (r, src) in tile.chunks_exact(w).enumerate() {
-            let start = (y0 as usize + r) * out.width as usize + x0 as usize;
-            pixels[start..start + w].copy_from_slice(src);
-        }
-    }
+        .for_each(|(r, (band, bins))| {
+            for (c, bin) in bins.iter().enumerate() {
+                let (x0, y0) = (c as u32 * TILE, r as u32 * TILE);
+                let tile = Target {
+                    pixels: &mut band[x0 as usize..],
+                    stride: width,
+                };
+                render_tile(&shading, &view, &triangles, bin, (x0, y0), aov, inner, tile);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            }
+        });
     let image = Image::from_vec(out.width, out.height, pixels)?;
     Ok(image)
 }
@@ -496,6 +497,19 @@ struct Fragment {
     object: u32,
 }
 
+/// Where a tile's pixels go: row r of the tile starts at `pixels[r * stride]`.
+struct Target<'p> {
+    pixels: &'p mut [Rgba],
+    stride: usize,
+}
+
+impl Target<'_> {
+    /// Row `r` of a tile `w` pixels wide.
+    fn row(&mut self, r: usize, w: usize) -> &mut [Rgba] {
+        &mut self.pixels[r * self.stride..r * self.stride + w]
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn render_tile(
     shading: &Shading,
@@ -505,7 +519,8 @@ fn render_tile(
     (x0, y0): (u32, u32),
     aov: Aov,
     inner: u32,
-) -> Vec<Rgba> {
+    mut target: Target,
+) {
     let (scene, to_object) = (shading.scene, &shading.to_object[..]);
     let n = scene.output.spp;
     let (w, h) = (
@@ -544,16 +559,25 @@ fn render_tile(
         for j in rows.0..=rows.1 {
             let (a, b) = tri.scan.span(j);
             let (a, b) = (a.max(sx0), b.min(sx0 + sw - 1));
+            if a > b {
+                continue;
+            }
             let yc = j as f64 + 0.5;
-            for i in a..=b {
-                let q = tri.planes.depth.at(i as f64 + 0.5, yc);
-                let k = ((j - sy0) * sw + (i - sx0)) as usize;
-                if let Some(l) = layers.as_mut() {
-                    l.insert(k, q, t);
-                } else if q > depth[k] {
-                    depth[k] = q;
-                    id[k] = t;
+            let start = ((j - sy0) * sw + (a - sx0)) as usize;
+            let span = start..start + (b - a + 1) as usize;
+            if let Some(l) = layers.as_mut() {
+                for (k, i) in span.zip(a..=b) {
+                    l.insert(k, tri.planes.depth.at(i as f64 + 0.5, yc), t);
                 }
+            } else {
+                depth_span(
+                    &tri.planes.depth,
+                    a,
+                    yc,
+                    &mut depth[span.clone()],
+                    &mut id[span],
+                    t,
+                );
             }
         }
     }
@@ -654,8 +678,17 @@ fn render_tile(
             object: tri.object,
         }
     };
-    let mut frags = Vec::with_capacity(id.len());
-    for row in 0..sh {
+    let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
+    let direct = shading.direct(aov, inner);
+    if let Some(d) = direct {
+        d.shade(triangles, &id, (sx0, sy0, sw as usize), &mut samples);
+    }
+    // Fragment records for what the direct path did not shade.
+    let general = bin
+        .iter()
+        .any(|&t| !direct.is_some_and(|d| d.handles(triangles[t as usize].material)));
+    let mut frags = Vec::new();
+    for row in (0..sh).filter(|_| general) {
         let y = (sy0 + row) as f64 + 0.5;
         for col in 0..sw {
             let k = (row * sw + col) as usize;
@@ -664,6 +697,9 @@ fn render_tile(
                 continue;
             }
             let tri = &triangles[t as usize];
+            if direct.is_some_and(|d| d.handles(tri.material)) {
+                continue;
+            }
             let x = (sx0 + col) as f64 + 0.5;
             let f = fragment(k, tri, x, y, 1.0);
             let m = if inner > 1 {
@@ -727,7 +763,6 @@ fn render_tile(
         }
     };
     let eye = view.origin.as_vec3();
-    let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
     let mut colours = shade(shading, eye, &frags, aov);
     let layer_colours = colours.split_off(opaque_count);
     frags.truncate(opaque_count);
@@ -790,13 +825,16 @@ fn render_tile(
         samples[k] = layers::composite(stack, samples[k]);
     }
     if n == 1 {
-        return samples;
+        for (r, src) in samples.chunks_exact(w as usize).enumerate() {
+            target.row(r, w as usize).copy_from_slice(src);
+        }
+        return;
     }
     // Box filter N x N sub-pixels into each pixel.
     let inv = 1.0 / (n * n) as f32;
-    let mut tile = Vec::with_capacity((w * h) as usize);
     for py in 0..h {
-        for px in 0..w {
+        let out = target.row(py as usize, w as usize);
+        for (px, o) in (0..w).zip(out) {
             let mut acc = Vec4::ZERO;
             for sy in 0..n {
                 let row = ((py * n + sy) as i64 * sw) as usize;
@@ -804,10 +842,9 @@ fn render_tile(
                     acc += samples[row + (px * n + sx) as usize].to_vec4();
                 }
             }
-            tile.push((acc * inv).into());
+            *o = (acc * inv).into();
         }
     }
-    tile
 }
 
 /// What shading needs beyond the fragments: the scene, object-to-world
@@ -816,6 +853,8 @@ pub(crate) struct Shading<'a> {
     pub scene: &'a Scene,
     to_object: Vec<Mat4>,
     occluders: Option<SceneBvh>,
+    /// The materials shaded without fragment records.
+    direct: Option<direct::Direct<'a>>,
 }
 
 impl<'a> Shading<'a> {
@@ -828,7 +867,15 @@ impl<'a> Shading<'a> {
                 .map(|o| o.transform.inverse())
                 .collect(),
             occluders: scene.output.shadows.then(|| SceneBvh::of(scene)).flatten(),
+            direct: direct::Direct::new(scene),
         }
+    }
+
+    /// The direct path, for colour renders without texture supersampling.
+    fn direct(&self, aov: Aov, inner: u32) -> Option<&direct::Direct<'a>> {
+        self.direct
+            .as_ref()
+            .filter(|_| aov == Aov::Color && inner == 1)
     }
 }
 

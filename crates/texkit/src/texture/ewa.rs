@@ -22,7 +22,7 @@ use glam::{Vec2, Vec4};
 use super::footprint::{texel_ellipse, Ellipse};
 use super::lookup::{floor_i32, texel_space, trilinear_at, Sampling};
 use super::texel::Texel;
-use super::wrap::remap;
+use super::wrap::{remap, WrapMode};
 use crate::image::Image;
 
 /// The ellipse's semi-axes are this times the derivative vectors. pbrt
@@ -145,7 +145,6 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, a1: Vec2, a2: Vec2, s: &Sampl
     let inv_2a = 0.5 / a;
     let k = 4.0 * a * c - b * b;
     let texels = level.texels();
-    let lut = (TABLE_SIZE - 1) as f32;
     let mut raw = Vec4::ZERO;
     let mut total = 0f32;
     let mut border_weight = 0f32;
@@ -161,32 +160,38 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, a1: Vec2, a2: Vec2, s: &Sampl
         if i1 < i0 {
             continue;
         }
-        // r2 along the chord by forward differences:
-        // r2(x + 1) - r2(x) = A (2 x + 1) + B y.
-        let x0 = i0 as f32 - ci;
-        let mut r2 = a * x0 * x0 + b * x0 * y + c * y * y;
-        let mut d = a * (2.0 * x0 + 1.0) + b * y;
-        let mut weight = || {
-            let t = (r2 * lut + 0.5).clamp(0.0, lut) as usize;
-            r2 += d;
-            d += 2.0 * a;
-            WEIGHTS[t]
+        let chord = Chord {
+            a,
+            by: b * y,
+            cyy: c * y * y,
+            ci,
         };
         let outer = remap(j, no, mode_o).map(|o| o as usize * outer_step);
         match outer {
             Some(o) if i0 >= 0 && i1 < ni as i32 => {
                 // The whole chord inside the texture.
-                let mut at = o + i0 as usize * inner_step;
-                for _ in i0..=i1 {
-                    let wt = weight();
-                    raw += texels[at].raw() * wt;
-                    total += wt;
-                    at += inner_step;
+                let first = o + i0 as usize * inner_step;
+                let (sum, weights) =
+                    chord.inside(&texels[first..], inner_step, i0, (i1 - i0 + 1) as usize);
+                raw += sum;
+                total += weights;
+            }
+            Some(o) if mode_i == WrapMode::Repeat => {
+                // Across the edge of a repeating level: one run a period.
+                let mut i = i0;
+                while i <= i1 {
+                    let r = i.rem_euclid(ni as i32);
+                    let n = (i1 - i + 1).min(ni as i32 - r);
+                    let first = o + r as usize * inner_step;
+                    let (sum, weights) = chord.inside(&texels[first..], inner_step, i, n as usize);
+                    raw += sum;
+                    total += weights;
+                    i += n;
                 }
             }
             _ => {
                 for i in i0..=i1 {
-                    let wt = weight();
+                    let wt = chord.weight(i);
                     match (outer, remap(i, ni, mode_i)) {
                         (Some(o), Some(i)) => raw += texels[o + i as usize * inner_step].raw() * wt,
                         _ => border_weight += wt,
@@ -201,6 +206,108 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, a1: Vec2, a2: Vec2, s: &Sampl
     } else {
         super::lookup::bilinear(level, uv, s)
     }
+}
+
+/// One chord of the ellipse: r2(i) = (A x + B y) x + C y^2 at x = i - ci.
+struct Chord {
+    a: f32,
+    by: f32,
+    cyy: f32,
+    ci: f32,
+}
+
+impl Chord {
+    /// The weight of texel `i` of the chord.
+    #[inline(always)]
+    fn weight(&self, i: i32) -> f32 {
+        let x = i as f32 - self.ci;
+        let r2 = (self.a * x + self.by) * x + self.cyy;
+        WEIGHTS[weight_index(r2)]
+    }
+
+    /// The weighted sum and the total weight of `n` texels, the first
+    /// `texels[0]` (texel `i0` of the chord), `stride` apart.
+    #[inline]
+    fn inside<T: Texel>(&self, texels: &[T], stride: usize, i0: i32, n: usize) -> (Vec4, f32) {
+        assert!(
+            (n - 1) * stride < texels.len(),
+            "the chord is inside the level"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 checked just above; the texels are in bounds (assert).
+            return unsafe { self.inside_avx2(texels, stride, i0, n) };
+        }
+        let (mut raw, mut total) = (Vec4::ZERO, 0f32);
+        for k in 0..n {
+            let wt = self.weight(i0 + k as i32);
+            raw += texels[k * stride].raw() * wt;
+            total += wt;
+        }
+        (raw, total)
+    }
+
+    /// [`Chord::inside`] eight texels at a time: r2 and the table indices
+    /// in SIMD (the same operations, so the same weights), the texels
+    /// accumulated in two chains.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn inside_avx2<T: Texel>(
+        &self,
+        texels: &[T],
+        stride: usize,
+        i0: i32,
+        n: usize,
+    ) -> (Vec4, f32) {
+        use std::arch::x86_64::*;
+        let lut = _mm256_set1_ps((TABLE_SIZE - 1) as f32);
+        let (a, by, cyy, ci) = (
+            _mm256_set1_ps(self.a),
+            _mm256_set1_ps(self.by),
+            _mm256_set1_ps(self.cyy),
+            _mm256_set1_ps(self.ci),
+        );
+        let mut acc = [_mm_setzero_ps(); 2];
+        let mut total = _mm256_setzero_ps();
+        let p = texels.as_ptr();
+        for start in (0..n).step_by(8) {
+            let i = _mm256_add_epi32(
+                _mm256_set1_epi32(i0 + start as i32),
+                _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+            );
+            let x = _mm256_sub_ps(_mm256_cvtepi32_ps(i), ci);
+            let r2 = _mm256_add_ps(
+                _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(a, x), by), x),
+                cyy,
+            );
+            // (r2 * lut + 0.5).clamp(0, lut), truncated, as `weight_index`.
+            let t = _mm256_add_ps(_mm256_mul_ps(r2, lut), _mm256_set1_ps(0.5));
+            let t = _mm256_min_ps(_mm256_max_ps(t, _mm256_setzero_ps()), lut);
+            let mut idx = [0i32; 8];
+            _mm256_storeu_si256(idx.as_mut_ptr().cast(), _mm256_cvttps_epi32(t));
+            let count = (n - start).min(8);
+            let mut wts = [0f32; 8];
+            for k in 0..count {
+                wts[k] = *WEIGHTS.get_unchecked(idx[k] as usize);
+            }
+            total = _mm256_add_ps(total, _mm256_loadu_ps(wts.as_ptr()));
+            for k in 0..count {
+                let texel = T::raw_sse(p.add((start + k) * stride));
+                acc[k & 1] = _mm_add_ps(acc[k & 1], _mm_mul_ps(texel, _mm_set1_ps(wts[k])));
+            }
+        }
+        let mut t = [0f32; 8];
+        _mm256_storeu_ps(t.as_mut_ptr(), total);
+        let raw = Vec4::from(_mm_add_ps(acc[0], acc[1]));
+        (raw, t.iter().sum())
+    }
+}
+
+/// The table entry of r2 (0 at the centre, 1 on the ellipse).
+#[inline(always)]
+fn weight_index(r2: f32) -> usize {
+    let lut = (TABLE_SIZE - 1) as f32;
+    (r2 * lut + 0.5).clamp(0.0, lut) as usize
 }
 
 /// ceil for |x| <= COORD_LIMIT.

@@ -140,23 +140,31 @@ unsafe fn masked(w: __m256, m: __m256i) -> __m256 {
     _mm256_and_ps(w, _mm256_castsi256_ps(m))
 }
 
-/// The taps of eight lookups.
+/// The taps of eight lookups in registers: flat texel indices, weights
+/// (times `scale`) and, for border wrap, the border colour's weight.
+pub(crate) struct TapsV {
+    pub idx: [__m256i; 4],
+    pub weight: [__m256; 4],
+    pub border: Option<__m256>,
+}
+
+/// The taps of eight lookups at `u`, `v` on levels of `w` x `h` texels.
 ///
 /// # Safety
-/// The CPU must support AVX2; `u`, `v` finite (see `kernel::gather_uv`).
-#[inline]
-#[target_feature(enable = "avx2")]
-pub(crate) unsafe fn taps(
-    l: &Lanes,
+/// Only for callers compiled with AVX2 (it is inlined into them); `u`, `v`
+/// finite (see `kernel::gather_uv`).
+#[inline(always)]
+pub(crate) unsafe fn taps_v(
+    u: __m256,
+    v: __m256,
+    wi: __m256i,
+    hi: __m256i,
     mode_u: WrapMode,
     mode_v: WrapMode,
     scale: f32,
-    out: &mut Taps,
-) {
-    let wi = _mm256_loadu_si256(l.w.as_ptr().cast());
-    let hi = _mm256_loadu_si256(l.h.as_ptr().cast());
-    let ax = axis(_mm256_loadu_ps(l.u.as_ptr()), wi, mode_u);
-    let ay = axis(_mm256_loadu_ps(l.v.as_ptr()), hi, mode_v);
+) -> TapsV {
+    let ax = axis(u, wi, mode_u);
+    let ay = axis(v, hi, mode_v);
     let r0 = _mm256_mullo_epi32(ay.i0, wi);
     let r1 = _mm256_mullo_epi32(ay.i1, wi);
     let idx = [
@@ -165,9 +173,6 @@ pub(crate) unsafe fn taps(
         _mm256_add_epi32(r1, ax.i0),
         _mm256_add_epi32(r1, ax.i1),
     ];
-    for (dst, i) in out.idx.iter_mut().zip(idx) {
-        _mm256_storeu_si256(dst.as_mut_ptr().cast(), i);
-    }
     let one = _mm256_set1_ps(1.0);
     let (fx, fy) = (ax.frac, ay.frac);
     let (x0, x1, y0, y1) = (_mm256_sub_ps(one, fx), fx, _mm256_sub_ps(one, fy), fy);
@@ -189,10 +194,7 @@ pub(crate) unsafe fn taps(
         _mm256_mul_ps(ix0, iy1),
         _mm256_mul_ps(ix1, iy1),
     ];
-    for (dst, wt) in out.weight.iter_mut().zip(wts) {
-        _mm256_storeu_ps(dst.as_mut_ptr(), _mm256_mul_ps(wt, s));
-    }
-    if border {
+    let border = border.then(|| {
         let total = [
             _mm256_mul_ps(x0, y0),
             _mm256_mul_ps(x1, y0),
@@ -203,6 +205,44 @@ pub(crate) unsafe fn taps(
         for t in 1..4 {
             b = _mm256_add_ps(b, _mm256_sub_ps(total[t], wts[t]));
         }
+        b
+    });
+    TapsV {
+        idx,
+        weight: wts.map(|w| _mm256_mul_ps(w, s)),
+        border,
+    }
+}
+
+/// The taps of eight lookups.
+///
+/// # Safety
+/// The CPU must support AVX2; `u`, `v` finite (see `kernel::gather_uv`).
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn taps(
+    l: &Lanes,
+    mode_u: WrapMode,
+    mode_v: WrapMode,
+    scale: f32,
+    out: &mut Taps,
+) {
+    let t = taps_v(
+        _mm256_loadu_ps(l.u.as_ptr()),
+        _mm256_loadu_ps(l.v.as_ptr()),
+        _mm256_loadu_si256(l.w.as_ptr().cast()),
+        _mm256_loadu_si256(l.h.as_ptr().cast()),
+        mode_u,
+        mode_v,
+        scale,
+    );
+    for (dst, i) in out.idx.iter_mut().zip(t.idx) {
+        _mm256_storeu_si256(dst.as_mut_ptr().cast(), i);
+    }
+    for (dst, w) in out.weight.iter_mut().zip(t.weight) {
+        _mm256_storeu_ps(dst.as_mut_ptr(), w);
+    }
+    if let Some(b) = t.border {
         _mm256_storeu_ps(out.border.as_mut_ptr(), b);
     }
 }

@@ -4,6 +4,7 @@
 pub mod aniso;
 pub mod convolve;
 pub mod coord;
+pub(crate) mod direct;
 pub mod ewa;
 pub mod filter;
 pub mod footprint;

@@ -25,6 +25,14 @@ pub(crate) trait Texel: Copy + Send + Sync + 'static {
     /// The mean of four texels, rounded to the nearest texel.
     fn average4(a: Self, b: Self, c: Self, d: Self) -> Self;
 
+    /// [`Texel::raw`] of the texel at `p` in an SSE register.
+    ///
+    /// # Safety
+    /// `p` points at a texel, and the caller is compiled with AVX2 (the
+    /// widening is SSE4.1's).
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn raw_sse(p: *const Self) -> std::arch::x86_64::__m128;
+
     /// One row of a 2 x 2 box step: `out[x]` is the mean of texels 2x and
     /// 2x + 1 of rows `r0` and `r1` (`r0`, `r1` hold at least 2 `out.len()`).
     #[inline(always)]
@@ -43,6 +51,13 @@ const U16_SCALE: f32 = 1.0 / 65535.0;
 
 impl Texel for [u16; 4] {
     const SCALE: f32 = U16_SCALE;
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn raw_sse(p: *const Self) -> std::arch::x86_64::__m128 {
+        use std::arch::x86_64::*;
+        _mm_cvtepi32_ps(_mm_cvtepu16_epi32(_mm_loadl_epi64(p.cast())))
+    }
 
     #[inline(always)]
     fn raw(self) -> Vec4 {
@@ -92,6 +107,12 @@ impl Texel for [u16; 4] {
 
 impl Texel for Rgba {
     const SCALE: f32 = 1.0;
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn raw_sse(p: *const Self) -> std::arch::x86_64::__m128 {
+        std::arch::x86_64::_mm_loadu_ps(p.cast())
+    }
 
     #[inline(always)]
     fn raw(self) -> Vec4 {

@@ -254,7 +254,7 @@ impl Texture2D {
     }
 
     /// The settings every lookup kernel reads.
-    fn sampling(&self) -> Sampling {
+    pub(crate) fn sampling(&self) -> Sampling {
         Sampling {
             wrap: self.wrap,
             border: self.border.to_vec4(),

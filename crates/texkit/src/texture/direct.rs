@@ -1,0 +1,775 @@
+//! Lookups straight from registers, for the renderer's direct path
+//! (`render/direct.rs`): the bilinear and trilinear filters of
+//! [`super::lookup`] over eight lanes whose uv and exact derivatives are
+//! already in AVX2 registers, on 16-bit (8-bit sources) or float texels.
+//!
+//! Per block of eight: the level of detail of each lane (the same rules,
+//! operations and rounding as [`super::filter::level_of_detail`]), its two
+//! levels and their sizes gathered from small tables, the taps of both
+//! levels in SIMD (`kernel_avx2::taps_v`, shared with the batch kernel),
+//! and the level blend folded into the tap weights. The texels are then
+//! read a lane at a time, each texel one load widened to four floats and
+//! accumulated with a fused multiply-add; the second level's reads are
+//! skipped when no lane of the block blends. Several blocks go through each
+//! step together, so their long dependency chains (a division, a logarithm,
+//! the wrap arithmetic) overlap.
+//!
+//! Results equal the batch kernel's up to the rounding of the fused blend
+//! (about 1e-6 relative); tests compare them. Needs AVX2 and FMA; without
+//! them [`DirectSampler::new`] gives `None` and callers use the batch API.
+
+use std::arch::x86_64::*;
+
+use glam::{Vec2, Vec4};
+
+use super::aniso::probe_weights;
+use super::coord::TexCoord;
+use super::filter::{Filter, LodRule, MAX_ANISO_LIMIT};
+use super::kernel_avx2::taps_v;
+use super::lookup::Sampling;
+use super::mipmap::Levels;
+use super::texel::Texel;
+use super::texture2d::Texture2D;
+use super::wrap::{Wrap2, WrapMode};
+use crate::color::Rgba;
+
+/// The most levels a pyramid has (sides below 2^32).
+const MAX_LEVELS: usize = 33;
+
+/// A texture prepared for [`DirectSampler::sample`].
+pub(crate) struct DirectSampler<'a> {
+    texels: Texels<'a>,
+    /// The pyramid and settings, for the filters run a lookup at a time.
+    levels: &'a Levels,
+    sampling: Sampling,
+    /// Level 0's size; level k is max(1, size >> k) on each axis.
+    width: i32,
+    height: i32,
+    last: i32,
+    size: (f32, f32),
+    wrap: Wrap2,
+    border: Vec4,
+    lod: LodRule,
+    filter: DirectFilter,
+}
+
+/// The filters [`DirectSampler`] runs.
+#[derive(Clone, Copy, PartialEq)]
+enum DirectFilter {
+    Bilinear,
+    Trilinear,
+    /// Probes along the major axis, as [`super::aniso`].
+    Aniso {
+        max_aniso: f32,
+    },
+    /// Heckbert's EWA, one lane at a time ([`super::ewa`]).
+    Ewa,
+}
+
+/// Eight lookups: uv and the derivatives (du/dx, dv/dx), (du/dy, dv/dy).
+#[derive(Clone, Copy)]
+pub(crate) struct Coords8 {
+    pub u: __m256,
+    pub v: __m256,
+    pub dudx: __m256,
+    pub dvdx: __m256,
+    pub dudy: __m256,
+    pub dvdy: __m256,
+}
+
+impl<'a> DirectSampler<'a> {
+    /// `tex` prepared for direct lookups, when its filter is bilinear or
+    /// trilinear and the CPU has AVX2 and FMA.
+    pub(crate) fn new(tex: &'a Texture2D) -> Option<Self> {
+        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+            return None;
+        }
+        let options = tex.filter();
+        let filter = match options.filter {
+            Filter::Bilinear => DirectFilter::Bilinear,
+            Filter::Trilinear => DirectFilter::Trilinear,
+            Filter::Aniso => DirectFilter::Aniso {
+                max_aniso: f32::from(options.max_aniso),
+            },
+            Filter::Ewa => DirectFilter::Ewa,
+            _ => return None,
+        };
+        let mip = tex.mipmap();
+        let sizes: Vec<(u32, u32)> = (0..mip.level_count()).map(|k| mip.level_size(k)).collect();
+        let (width, height) = sizes[0];
+        let halved = sizes
+            .iter()
+            .enumerate()
+            .all(|(k, &s)| s == ((width >> k).max(1), (height >> k).max(1)));
+        if !halved || sizes.len() > MAX_LEVELS {
+            return None;
+        }
+        let texels = match &mip.levels {
+            Levels::Unorm16(l) => Texels::Unorm16(l.iter().map(|l| l.texels()).collect()),
+            Levels::Float(l) => Texels::Float(l.iter().map(|l| l.texels()).collect()),
+        };
+        Some(DirectSampler {
+            texels,
+            levels: &mip.levels,
+            sampling: tex.sampling(),
+            width: i32::try_from(width).ok()?,
+            height: i32::try_from(height).ok()?,
+            last: sizes.len() as i32 - 1,
+            size: (width as f32, height as f32),
+            wrap: tex.wrap(),
+            border: tex.border().to_vec4(),
+            lod: options.lod,
+            filter,
+        })
+    }
+
+    /// The mip level D of eight footprints, as `level_of_detail` computes it
+    /// (non-finite derivatives count as zero).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn level_of_detail(&self, c: &Coords8) -> __m256 {
+        let finite = |x: __m256| _mm256_and_ps(x, finite_mask(x));
+        let (su, sv) = (_mm256_set1_ps(self.size.0), _mm256_set1_ps(self.size.1));
+        let ax = _mm256_mul_ps(finite(c.dudx), su);
+        let ay = _mm256_mul_ps(finite(c.dvdx), sv);
+        let bx = _mm256_mul_ps(finite(c.dudy), su);
+        let by = _mm256_mul_ps(finite(c.dvdy), sv);
+        let len2 = |x: __m256, y: __m256| _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y));
+        let l2 = match self.lod {
+            LodRule::Component => {
+                let m = _mm256_max_ps(
+                    _mm256_max_ps(abs(ax), abs(bx)),
+                    _mm256_max_ps(abs(ay), abs(by)),
+                );
+                _mm256_mul_ps(m, m)
+            }
+            LodRule::Axis => _mm256_max_ps(len2(ax, ay), len2(bx, by)),
+            LodRule::Diagonal => _mm256_max_ps(
+                len2(_mm256_add_ps(ax, bx), _mm256_add_ps(ay, by)),
+                len2(_mm256_sub_ps(ax, bx), _mm256_sub_ps(ay, by)),
+            ),
+        };
+        _mm256_mul_ps(_mm256_set1_ps(0.5), log2(l2))
+    }
+
+    /// The level pair and blend fraction of eight lookups at levels `d`:
+    /// D <= 0 or NaN reads level 0; D beyond the last level, the last.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn levels(&self, d: __m256) -> (__m256i, __m256i, __m256) {
+        let zero = _mm256_setzero_ps();
+        let pos = _mm256_cmp_ps::<_CMP_GT_OQ>(d, zero);
+        let dc = _mm256_min_ps(_mm256_max_ps(d, zero), _mm256_set1_ps(64.0));
+        let d0 = _mm256_floor_ps(dc);
+        let level = _mm256_cvttps_epi32(d0);
+        let last = _mm256_set1_epi32(self.last);
+        let beyond = _mm256_cmpgt_epi32(level, _mm256_sub_epi32(last, _mm256_set1_epi32(1)));
+        let posi = _mm256_castps_si256(pos);
+        let k0 = _mm256_and_si256(posi, _mm256_blendv_epi8(level, last, beyond));
+        let next = _mm256_add_epi32(level, _mm256_set1_epi32(1));
+        let k1 = _mm256_and_si256(posi, _mm256_blendv_epi8(next, last, beyond));
+        let blends = _mm256_andnot_ps(_mm256_castsi256_ps(beyond), pos);
+        (k0, k1, _mm256_and_ps(blends, _mm256_sub_ps(dc, d0)))
+    }
+
+    /// The taps of eight lookups on levels `k`, weighted by `share`.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn taps(&self, u: __m256, v: __m256, k: __m256i, share: __m256, out: &mut LevelTaps) {
+        // Level sizes by shifts: gathers are slow on many CPUs.
+        let ione = _mm256_set1_epi32(1);
+        let w = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.width), k), ione);
+        let h = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.height), k), ione);
+        let t = taps_v(u, v, w, h, self.wrap.u, self.wrap.v, self.texels.scale());
+        _mm256_storeu_si256(out.level.as_mut_ptr().cast(), k);
+        for j in 0..4 {
+            _mm256_storeu_si256(out.idx[j].as_mut_ptr().cast(), t.idx[j]);
+            _mm256_storeu_ps(
+                out.weight[j].as_mut_ptr(),
+                _mm256_mul_ps(t.weight[j], share),
+            );
+        }
+        let border = t.border.unwrap_or(_mm256_setzero_ps());
+        _mm256_storeu_ps(out.border.as_mut_ptr(), _mm256_mul_ps(border, share));
+    }
+
+    /// `N` blocks of eight lookups into `out`, in linear light; non-finite
+    /// uv gives the border colour. Each step runs over all blocks before
+    /// the next, so the blocks' long dependency chains overlap.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA (checked by [`DirectSampler::new`]).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn sample<const N: usize>(&self, c: &[Coords8; N], out: &mut [[Vec4; 8]; N]) {
+        match self.filter {
+            DirectFilter::Aniso { max_aniso } => {
+                for (c, out) in c.iter().zip(out.iter_mut()) {
+                    self.aniso(c, max_aniso, out);
+                }
+                return;
+            }
+            DirectFilter::Ewa => {
+                for (c, out) in c.iter().zip(out.iter_mut()) {
+                    self.ewa(c, out);
+                }
+                return;
+            }
+            DirectFilter::Bilinear | DirectFilter::Trilinear => {}
+        }
+        let zero = _mm256_setzero_ps();
+        let ok: [__m256; N] =
+            std::array::from_fn(|b| _mm256_and_ps(finite_mask(c[b].u), finite_mask(c[b].v)));
+        let u: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].u, ok[b]));
+        let v: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].v, ok[b]));
+        let izero = _mm256_setzero_si256();
+        let sel: [(__m256i, __m256i, __m256); N] = if self.filter == DirectFilter::Trilinear {
+            let d: [__m256; N] = std::array::from_fn(|b| self.level_of_detail(&c[b]));
+            std::array::from_fn(|b| self.levels(d[b]))
+        } else {
+            [(izero, izero, zero); N]
+        };
+        let one = _mm256_set1_ps(1.0);
+        // Taps written in place: they are large to move.
+        let mut first: [LevelTaps; N] = std::array::from_fn(|_| LevelTaps::default());
+        let mut second: [LevelTaps; N] = std::array::from_fn(|_| LevelTaps::default());
+        for b in 0..N {
+            let (k0, _, t) = sel[b];
+            self.taps(u[b], v[b], k0, _mm256_sub_ps(one, t), &mut first[b]);
+        }
+        // The second level only where some lane of the block blends.
+        let blend: [bool; N] = std::array::from_fn(|b| {
+            _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(sel[b].2, zero)) != 0
+        });
+        for b in (0..N).filter(|&b| blend[b]) {
+            let (_, k1, t) = sel[b];
+            self.taps(u[b], v[b], k1, t, &mut second[b]);
+        }
+        let border = _mm_loadu_ps(self.border.as_ref().as_ptr());
+        let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
+        for b in 0..N {
+            let taps = [&first[b], &second[b]];
+            let taps = &taps[..1 + usize::from(blend[b])];
+            match &self.texels {
+                Texels::Unorm16(l) => accumulate(l, taps, &mut out[b]),
+                Texels::Float(l) => accumulate(l, taps, &mut out[b]),
+            }
+            let finite = _mm256_movemask_ps(ok[b]);
+            for (lane, o) in out[b].iter_mut().enumerate() {
+                if with_border {
+                    let w: f32 = taps.iter().map(|t| t.border[lane]).sum();
+                    *o += self.border * w;
+                }
+                if finite & (1 << lane) == 0 {
+                    *o = Vec4::from(border);
+                }
+            }
+        }
+    }
+}
+
+impl DirectSampler<'_> {
+    /// Eight anisotropic lookups, as [`super::aniso::aniso`]: the footprint
+    /// ellipses, their levels and probe counts in SIMD (the operations of
+    /// `Ellipse::of` and `texel_ellipse`), each lane's probes queued eight
+    /// at a time, then the probes of all lanes through the SIMD taps, each
+    /// probe's texels added to its lane.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn aniso(&self, c: &Coords8, max_aniso: f32, out: &mut [Vec4; 8]) {
+        let lanes = |x: __m256| {
+            let mut a = [0f32; 8];
+            _mm256_storeu_ps(a.as_mut_ptr(), x);
+            a
+        };
+        let fin = |x: __m256| _mm256_and_ps(x, finite_mask(x));
+        let (su, sv) = (_mm256_set1_ps(self.size.0), _mm256_set1_ps(self.size.1));
+        let (ax, ay) = (
+            _mm256_mul_ps(fin(c.dudx), su),
+            _mm256_mul_ps(fin(c.dvdx), sv),
+        );
+        let (bx, by) = (
+            _mm256_mul_ps(fin(c.dudy), su),
+            _mm256_mul_ps(fin(c.dvdy), sv),
+        );
+        let e = ellipse(ax, ay, bx, by, max_aniso);
+        let (d, n) = (lanes(e.d), lanes(e.probes));
+        let (axis_u, axis_v) = (
+            lanes(_mm256_div_ps(_mm256_mul_ps(e.dir_x, e.major), su)),
+            lanes(_mm256_div_ps(_mm256_mul_ps(e.dir_y, e.major), sv)),
+        );
+        let (u, v) = (lanes(c.u), lanes(c.v));
+        let last = self.last as usize;
+        let mut q = Probes::default();
+        let step8 = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+        for l in 0..8 {
+            out[l] = Vec4::ZERO;
+            if !(u[l].is_finite() && v[l].is_finite()) {
+                out[l] = self.border;
+                continue;
+            }
+            let uv = self.wrap.reduce(Vec2::new(u[l], v[l]));
+            let n = n[l] as usize;
+            let axis = Vec2::new(axis_u[l], axis_v[l]);
+            let d = d[l];
+            let levels: [(usize, f32); 2] = if d.is_nan() || d <= 0.0 {
+                [(0, 1.0), (0, 0.0)]
+            } else {
+                let d0 = d.floor();
+                let k = d0 as usize;
+                if k >= last {
+                    [(last, 1.0), (last, 0.0)]
+                } else {
+                    let t = d - d0;
+                    [(k, 1.0 - t), (k + 1, t)]
+                }
+            };
+            let first = uv + axis * (0.5 / n as f32 - 0.5);
+            let step = axis / n as f32;
+            let mut weights = [0f32; MAX_PROBES + 8];
+            weights[..n].copy_from_slice(probe_weights(n));
+            for (k, share) in levels {
+                if share == 0.0 {
+                    continue;
+                }
+                if q.len + n + 8 > PROBES {
+                    self.probes(&q, out);
+                    q.len = 0;
+                }
+                // Eight probes a store; those past n are overwritten or unread.
+                for i in (0..n).step_by(8) {
+                    let at = q.len + i;
+                    let k8 = _mm256_add_ps(step8, _mm256_set1_ps(i as f32));
+                    let put = |dst: &mut [f32; PROBES], x: __m256| {
+                        _mm256_storeu_ps(dst.as_mut_ptr().add(at), x);
+                    };
+                    let along = |o: f32, s: f32| {
+                        _mm256_add_ps(_mm256_set1_ps(o), _mm256_mul_ps(_mm256_set1_ps(s), k8))
+                    };
+                    put(&mut q.u, along(first.x, step.x));
+                    put(&mut q.v, along(first.y, step.y));
+                    let w = _mm256_loadu_ps(weights.as_ptr().add(i));
+                    put(&mut q.weight, _mm256_mul_ps(w, _mm256_set1_ps(share)));
+                    _mm256_storeu_si256(
+                        q.level.as_mut_ptr().add(at).cast(),
+                        _mm256_set1_epi32(k as i32),
+                    );
+                    _mm_storel_epi64(q.lane.as_mut_ptr().add(at).cast(), _mm_set1_epi8(l as i8));
+                }
+                q.len += n;
+            }
+        }
+        if q.len > 0 {
+            self.probes(&q, out);
+        }
+    }
+
+    /// Eight EWA lookups, each as `sample_many` makes it: non-finite uv
+    /// gives the border colour, non-finite derivatives count as zero, uv is
+    /// reduced to one period first.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn ewa(&self, c: &Coords8, out: &mut [Vec4; 8]) {
+        let lanes = |x: __m256| {
+            let mut a = [0f32; 8];
+            _mm256_storeu_ps(a.as_mut_ptr(), x);
+            a
+        };
+        let (u, v) = (lanes(c.u), lanes(c.v));
+        let (dudx, dvdx, dudy, dvdy) = (lanes(c.dudx), lanes(c.dvdx), lanes(c.dudy), lanes(c.dvdy));
+        for l in 0..8 {
+            let c = TexCoord::new(
+                Vec2::new(u[l], v[l]),
+                Vec2::new(dudx[l], dvdx[l]),
+                Vec2::new(dudy[l], dvdy[l]),
+            );
+            out[l] = if c.uv.is_finite() {
+                let (dx, dy) = c.finite_derivatives();
+                let uv = self.sampling.wrap.reduce(c.uv);
+                match self.levels {
+                    Levels::Unorm16(l) => super::ewa::ewa(l, uv, dx, dy, &self.sampling),
+                    Levels::Float(l) => super::ewa::ewa(l, uv, dx, dy, &self.sampling),
+                }
+            } else {
+                self.border
+            };
+        }
+    }
+
+    /// Adds the weighted bilinear lookups of the queued probes to their lanes.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn probes(&self, q: &Probes, out: &mut [Vec4; 8]) {
+        let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
+        let mut taps = LevelTaps::default();
+        for start in (0..q.len).step_by(8) {
+            let load = |a: &[f32; PROBES]| _mm256_loadu_ps(a.as_ptr().add(start));
+            let level = _mm256_loadu_si256(q.level.as_ptr().add(start).cast());
+            self.taps(load(&q.u), load(&q.v), level, load(&q.weight), &mut taps);
+            let mut sums = [Vec4::ZERO; 8];
+            match &self.texels {
+                Texels::Unorm16(l) => accumulate(l, &[&taps], &mut sums),
+                Texels::Float(l) => accumulate(l, &[&taps], &mut sums),
+            }
+            let count = (q.len - start).min(8);
+            for (p, sum) in sums.iter().enumerate().take(count) {
+                let lane = usize::from(q.lane[start + p]);
+                out[lane] += *sum;
+                if with_border {
+                    out[lane] += self.border * taps.border[p];
+                }
+            }
+        }
+    }
+}
+
+/// Probes a queue holds before they are read (eight of them slack for
+/// the last store of eight).
+const PROBES: usize = 264;
+/// The most probes of one lookup.
+const MAX_PROBES: usize = MAX_ANISO_LIMIT as usize;
+
+/// Probes waiting to be read: uv, level, weight and the lane they add to.
+/// Unused entries stay valid lookups (uv 0, level 0, weight 0).
+struct Probes {
+    u: [f32; PROBES],
+    v: [f32; PROBES],
+    level: [i32; PROBES],
+    weight: [f32; PROBES],
+    lane: [u8; PROBES],
+    len: usize,
+}
+
+impl Default for Probes {
+    fn default() -> Self {
+        Probes {
+            u: [0.0; PROBES],
+            v: [0.0; PROBES],
+            level: [0; PROBES],
+            weight: [0.0; PROBES],
+            lane: [0; PROBES],
+            len: 0,
+        }
+    }
+}
+
+/// Footprint ellipses of eight lookups in level-0 texels (`ax`, `ay`) and
+/// (`bx`, `by`), as `texel_ellipse` gives them: the major axis' direction
+/// and length, the level D = log2(minor) and the probe count
+/// ceil(major / minor) in [1, MAX_PROBES]. Lanes whose ellipse overflows
+/// get D = infinity, one probe and a zero axis (the last level, as
+/// `aniso` reads them).
+struct Ellipses {
+    dir_x: __m256,
+    dir_y: __m256,
+    major: __m256,
+    d: __m256,
+    probes: __m256,
+}
+
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn ellipse(ax: __m256, ay: __m256, bx: __m256, by: __m256, max_aniso: f32) -> Ellipses {
+    let zero = _mm256_setzero_ps();
+    let one = _mm256_set1_ps(1.0);
+    let half = _mm256_set1_ps(0.5);
+    let (mul, add, sub) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps);
+    let a = add(mul(ax, ax), mul(bx, bx));
+    let b = add(mul(ax, ay), mul(bx, by));
+    let c = add(mul(ay, ay), mul(by, by));
+    let half_diff = mul(half, sub(a, c));
+    let root = _mm256_sqrt_ps(add(mul(half_diff, half_diff), mul(b, b)));
+    let l1 = add(mul(half, add(a, c)), root);
+    let det = sub(mul(ax, by), mul(ay, bx));
+    let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(l1, zero);
+    let l2 = _mm256_and_ps(positive, _mm256_div_ps(mul(det, det), l1));
+    // An eigenvector of l1 from the larger row, normalised (x axis if none).
+    let rows = _mm256_cmp_ps::<_CMP_GE_OQ>(a, c);
+    let vx = _mm256_blendv_ps(b, sub(l1, c), rows);
+    let vy = _mm256_blendv_ps(sub(l1, a), b, rows);
+    let rcp = _mm256_div_ps(one, _mm256_sqrt_ps(add(mul(vx, vx), mul(vy, vy))));
+    let usable = _mm256_and_ps(finite_mask(rcp), _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, zero));
+    let dir_x = _mm256_blendv_ps(one, mul(vx, rcp), usable);
+    let dir_y = _mm256_and_ps(usable, mul(vy, rcp));
+    let major = _mm256_sqrt_ps(l1);
+    let minor = _mm256_min_ps(_mm256_sqrt_ps(l2), major);
+    let minor = _mm256_max_ps(minor, _mm256_div_ps(major, _mm256_set1_ps(max_aniso)));
+    let ok = _mm256_and_ps(finite_mask(major), finite_mask(minor));
+    // major / minor: infinity for a line, 1 for a point; ceil, in range.
+    let ratio = _mm256_blendv_ps(
+        _mm256_blendv_ps(
+            one,
+            _mm256_set1_ps(f32::INFINITY),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(major, zero),
+        ),
+        _mm256_div_ps(major, minor),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(minor, zero),
+    );
+    let count = _mm256_min_ps(
+        _mm256_max_ps(_mm256_ceil_ps(ratio), one),
+        _mm256_set1_ps(MAX_PROBES as f32),
+    );
+    let probes = _mm256_blendv_ps(one, count, _mm256_and_ps(ok, finite_mask(ratio)));
+    Ellipses {
+        dir_x,
+        dir_y,
+        major: _mm256_and_ps(ok, major),
+        d: _mm256_blendv_ps(_mm256_set1_ps(f32::INFINITY), log2(minor), ok),
+        probes,
+    }
+}
+
+/// One level's taps of eight lookups, the level blend folded into the weights.
+#[derive(Default)]
+struct LevelTaps {
+    level: [i32; 8],
+    idx: [[i32; 8]; 4],
+    weight: [[f32; 8]; 4],
+    border: [f32; 8],
+}
+
+/// The levels' texels, in the format the source had.
+enum Texels<'a> {
+    Unorm16(Vec<&'a [[u16; 4]]>),
+    Float(Vec<&'a [Rgba]>),
+}
+
+impl Texels<'_> {
+    fn scale(&self) -> f32 {
+        match self {
+            Texels::Unorm16(_) => <[u16; 4] as Texel>::SCALE,
+            Texels::Float(_) => <Rgba as Texel>::SCALE,
+        }
+    }
+}
+
+/// The weighted texels of eight lookups' taps on one or two levels.
+#[inline(always)]
+unsafe fn accumulate<T: Texel>(levels: &[&[T]], taps: &[&LevelTaps], out: &mut [Vec4; 8]) {
+    for (lane, o) in out.iter_mut().enumerate() {
+        let mut acc = _mm_setzero_ps();
+        for t in taps {
+            // The taps are wrapped into the level: in bounds.
+            let texels = levels.get_unchecked(t.level[lane] as usize).as_ptr();
+            for j in 0..4 {
+                let texel = T::raw_sse(texels.add(t.idx[j][lane] as usize));
+                acc = _mm_fmadd_ps(texel, _mm_set1_ps(t.weight[j][lane]), acc);
+            }
+        }
+        *o = Vec4::from(acc);
+    }
+}
+
+/// All ones in lanes that are finite.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn finite_mask(x: __m256) -> __m256 {
+    _mm256_cmp_ps::<_CMP_EQ_OQ>(_mm256_sub_ps(x, x), _mm256_setzero_ps())
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn abs(x: __m256) -> __m256 {
+    _mm256_andnot_ps(_mm256_set1_ps(-0.0), x)
+}
+
+/// [`super::filter::log2`] in eight lanes, operation for operation.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn log2(x: __m256) -> __m256 {
+    let zero = _mm256_setzero_ps();
+    let inf = _mm256_set1_ps(f32::INFINITY);
+    let regular = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_GT_OQ>(x, zero),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(x, inf),
+    );
+    let tiny = _mm256_cmp_ps::<_CMP_LT_OQ>(x, _mm256_set1_ps(f32::MIN_POSITIVE));
+    let scaled = _mm256_mul_ps(x, _mm256_set1_ps((1u64 << 32) as f32));
+    let xs = _mm256_blendv_ps(x, scaled, tiny);
+    let bias = _mm256_and_si256(_mm256_castps_si256(tiny), _mm256_set1_epi32(32));
+    let bits = _mm256_castps_si256(xs);
+    let mut e = _mm256_sub_epi32(
+        _mm256_sub_epi32(
+            _mm256_and_si256(_mm256_srli_epi32::<23>(bits), _mm256_set1_epi32(0xff)),
+            _mm256_set1_epi32(127),
+        ),
+        bias,
+    );
+    let mut m = _mm256_castsi256_ps(_mm256_or_si256(
+        _mm256_and_si256(bits, _mm256_set1_epi32(0x007f_ffff)),
+        _mm256_set1_epi32(0x3f80_0000),
+    ));
+    let high = _mm256_cmp_ps::<_CMP_GT_OQ>(m, _mm256_set1_ps(std::f32::consts::SQRT_2));
+    m = _mm256_blendv_ps(m, _mm256_mul_ps(m, _mm256_set1_ps(0.5)), high);
+    e = _mm256_sub_epi32(e, _mm256_castps_si256(high));
+    let one = _mm256_set1_ps(1.0);
+    let s = _mm256_div_ps(_mm256_sub_ps(m, one), _mm256_add_ps(m, one));
+    let s2 = _mm256_mul_ps(s, s);
+    let c = |v: f32| _mm256_set1_ps(v);
+    let term = |acc: __m256, k: f32| _mm256_add_ps(c(k), _mm256_mul_ps(s2, acc));
+    let poly = term(
+        term(term(term(c(2.0 / 9.0), 2.0 / 7.0), 2.0 / 5.0), 2.0 / 3.0),
+        2.0,
+    );
+    let series = _mm256_mul_ps(s, poly);
+    let y = _mm256_add_ps(
+        _mm256_cvtepi32_ps(e),
+        _mm256_mul_ps(series, c(std::f32::consts::LOG2_E)),
+    );
+    // Zero: -infinity; infinity: infinity; NaN and negative input: NaN.
+    let special = _mm256_blendv_ps(
+        _mm256_set1_ps(f32::NAN),
+        _mm256_set1_ps(f32::NEG_INFINITY),
+        _mm256_cmp_ps::<_CMP_EQ_OQ>(x, zero),
+    );
+    let special = _mm256_blendv_ps(special, inf, _mm256_cmp_ps::<_CMP_EQ_OQ>(x, inf));
+    _mm256_blendv_ps(special, y, regular)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::{FilterOptions, MipFilter, MipMap, TexCoord, WrapMode};
+    use crate::{ColorSpace, Image};
+
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    #[test]
+    fn log2_lanes_equal_the_scalar_log2_bit_for_bit() {
+        if !is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut xs: Vec<f32> = vec![0.0, -0.0, 1.0, 2.0, 0.5, f32::INFINITY, f32::NAN, -3.0];
+        xs.extend([
+            1e-44,
+            1e-39,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            std::f32::consts::SQRT_2,
+            f32::from_bits(std::f32::consts::SQRT_2.to_bits() - 1),
+            f32::from_bits(std::f32::consts::SQRT_2.to_bits() + 1),
+        ]);
+        let mut rng = Rng(5);
+        xs.extend((0..1000).map(|_| 2f32.powf(rng.f() * 200.0 - 100.0)));
+        for c in xs.chunks(8) {
+            let mut lanes = [1f32; 8];
+            lanes[..c.len()].copy_from_slice(c);
+            let mut got = [0f32; 8];
+            // SAFETY: AVX2 checked above.
+            unsafe { _mm256_storeu_ps(got.as_mut_ptr(), log2(_mm256_loadu_ps(lanes.as_ptr()))) };
+            for (g, x) in got.iter().zip(lanes) {
+                let want = crate::texture::filter::log2(x);
+                assert!(
+                    g.to_bits() == want.to_bits() || (g.is_nan() && want.is_nan()),
+                    "log2({x:e}): {g} vs {want}"
+                );
+            }
+        }
+    }
+
+    /// Direct lookups equal `sample_many` for every wrap mode, LOD rule and
+    /// filter, with footprints from magnification to the last level, NaN
+    /// and infinite uv, and infinite derivatives.
+    #[test]
+    fn direct_lookups_equal_the_batch_kernel() {
+        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+            return;
+        }
+        let img = Image::from_fn(37, 20, |x, y| {
+            [(x * 7) as u8, (y * 11) as u8, ((x * y) % 256) as u8, 200]
+        })
+        .unwrap();
+        let unorm = MipMap::from_rgba8(&img, ColorSpace::Srgb, MipFilter::Box, Wrap2::default());
+        let float = MipMap::from_image(
+            Image::from_fn(24, 40, |x, y| {
+                Rgba::new(x as f32 / 7.0, y as f32 / 5.0, 2.0, 0.5)
+            })
+            .unwrap(),
+            MipFilter::Box,
+            Wrap2::default(),
+        )
+        .unwrap();
+        let mut rng = Rng(17);
+        for (mip, filter) in [unorm, float].into_iter().flat_map(|m| {
+            [
+                Filter::Bilinear,
+                Filter::Trilinear,
+                Filter::Aniso,
+                Filter::Ewa,
+            ]
+            .map(|f| (m.clone(), f))
+        }) {
+            let base = Texture2D::new(mip).with_border(Rgba::new(0.25, 0.5, 0.75, 1.0));
+            for lod in LodRule::ALL {
+                for u in WrapMode::ALL {
+                    for v in WrapMode::ALL {
+                        let tex = base
+                            .clone()
+                            .with_filter(FilterOptions::new(filter).with_lod(lod))
+                            .with_wrap(Wrap2 { u, v });
+                        let d = DirectSampler::new(&tex).expect("AVX2, 16-bit, bilinear/trilinear");
+                        let mut coords: Vec<TexCoord> = (0..256)
+                            .map(|_| {
+                                let uv = glam::Vec2::new(rng.f() * 6.0 - 3.0, rng.f() * 6.0 - 3.0);
+                                let r = 2f32.powf(rng.f() * 14.0 - 8.0) / 32.0;
+                                let a = rng.f() * 6.3;
+                                TexCoord::new(
+                                    uv,
+                                    glam::Vec2::new(a.cos(), a.sin()) * r,
+                                    glam::Vec2::new(-a.sin(), a.cos()) * r * (0.1 + rng.f()),
+                                )
+                            })
+                            .collect();
+                        coords[3].uv.x = f32::NAN;
+                        coords[12].uv.y = f32::INFINITY;
+                        coords[20].dx.x = f32::INFINITY;
+                        let mut want = vec![Rgba::TRANSPARENT; coords.len()];
+                        tex.sample_many(&coords, &mut want).unwrap();
+                        for (block, want) in coords.chunks(8).zip(want.chunks(8)) {
+                            let lane = |f: fn(&TexCoord) -> f32| {
+                                let a: [f32; 8] = std::array::from_fn(|k| f(&block[k]));
+                                // SAFETY: AVX2 checked above.
+                                unsafe { _mm256_loadu_ps(a.as_ptr()) }
+                            };
+                            let c = Coords8 {
+                                u: lane(|c| c.uv.x),
+                                v: lane(|c| c.uv.y),
+                                dudx: lane(|c| c.dx.x),
+                                dvdx: lane(|c| c.dx.y),
+                                dudy: lane(|c| c.dy.x),
+                                dvdy: lane(|c| c.dy.y),
+                            };
+                            let mut got = [[Vec4::ZERO; 8]];
+                            // SAFETY: AVX2 and FMA checked above.
+                            unsafe { d.sample(&[c], &mut got) };
+                            let got = got[0];
+                            for k in 0..8 {
+                                let want_k = want[k].to_vec4();
+                                let err = (got[k] - want_k).abs().max_element();
+                                // The float texture's values reach 5. Aniso
+                                // places its probes in uv, not texel space:
+                                // they round a little differently.
+                                let tol = if filter == Filter::Aniso { 1e-4 } else { 2e-6 };
+                                assert!(
+                                    err < tol * want_k.abs().max_element().max(1.0),
+                                    "{filter} {lod} {u}/{v} {:?}: {:?} vs {:?}",
+                                    block[k],
+                                    got[k],
+                                    want[k]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
