@@ -73,12 +73,21 @@ impl<'a> Direct<'a> {
             let y = (sy0 + row as i64) as f64 + 0.5;
             for (c, (ids, out)) in ids.chunks(RUN).zip(out.chunks_mut(RUN)).enumerate() {
                 let x = (sx0 + (c * RUN) as i64) as f64 + 0.5;
-                let mut todo: u32 = 0;
-                for (l, &t) in ids.iter().enumerate() {
-                    if t != NONE && self.handles(triangles[t as usize].material) {
-                        todo |= 1 << l;
+                // Most runs see one triangle: one lookup of its material.
+                let handled = |t: u32| t != NONE && self.handles(triangles[t as usize].material);
+                let mut todo: u32 = if ids.iter().all(|&t| t == ids[0]) {
+                    if handled(ids[0]) {
+                        u32::MAX >> (RUN - ids.len())
+                    } else {
+                        0
                     }
-                }
+                } else {
+                    let mut todo = 0;
+                    for (l, &t) in ids.iter().enumerate() {
+                        todo |= u32::from(handled(t)) << l;
+                    }
+                    todo
+                };
                 while todo != 0 {
                     let t = ids[todo.trailing_zeros() as usize];
                     let mut lanes = 0u32;

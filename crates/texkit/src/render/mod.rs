@@ -9,6 +9,7 @@
 //! footprint. Tiles are independent and their triangles are drawn in scene
 //! order, so the image does not depend on the number of threads.
 
+use std::mem::MaybeUninit;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -135,9 +136,11 @@ fn render_with(
     let done = AtomicUsize::new(0);
     let total = bins.len();
     let width = out.width as usize;
-    let mut pixels = vec![Rgba::TRANSPARENT; width * out.height as usize];
-    // A band of tiles a work item, each tile written in place.
-    pixels
+    let count = width * out.height as usize;
+    let mut pixels: Vec<Rgba> = Vec::with_capacity(count);
+    // A band of tiles a work item, each tile written in place; the tiles
+    // cover the image, every one writing each of its pixels.
+    pixels.spare_capacity_mut()[..count]
         .par_chunks_mut(width * TILE as usize)
         .zip(bins.par_chunks(tx as usize))
         .enumerate()
@@ -152,6 +155,8 @@ fn render_with(
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
         });
+    // SAFETY: every pixel was written above (a panic there never gets here).
+    unsafe { pixels.set_len(count) };
     let image = Image::from_vec(out.width, out.height, pixels)?;
     Ok(image)
 }
@@ -497,15 +502,16 @@ struct Fragment {
     object: u32,
 }
 
-/// Where a tile's pixels go: row r of the tile starts at `pixels[r * stride]`.
+/// Where a tile's pixels go: row r of the tile starts at `pixels[r * stride]`
+/// (not yet written: the image's memory is not initialised beforehand).
 struct Target<'p> {
-    pixels: &'p mut [Rgba],
+    pixels: &'p mut [MaybeUninit<Rgba>],
     stride: usize,
 }
 
 impl Target<'_> {
     /// Row `r` of a tile `w` pixels wide.
-    fn row(&mut self, r: usize, w: usize) -> &mut [Rgba] {
+    fn row(&mut self, r: usize, w: usize) -> &mut [MaybeUninit<Rgba>] {
         &mut self.pixels[r * self.stride..r * self.stride + w]
     }
 }
@@ -806,6 +812,19 @@ fn render_tile(
     for (f, c) in frags.iter().zip(colours) {
         samples[f.pixel as usize] += c.to_vec4() * f.weight;
     }
+    if n == 1 && environment.is_none() && stacks.is_empty() {
+        // Nothing more to add: straight into the image.
+        for (r, (src, ids)) in samples
+            .chunks_exact(sw as usize)
+            .zip(id.chunks_exact(sw as usize))
+            .enumerate()
+        {
+            for ((o, c), &t) in target.row(r, w as usize).iter_mut().zip(src).zip(ids) {
+                o.write(if t == NONE { background } else { (*c).into() });
+            }
+        }
+        return;
+    }
     let mut samples: Vec<Rgba> = samples
         .into_iter()
         .zip(&id)
@@ -826,7 +845,9 @@ fn render_tile(
     }
     if n == 1 {
         for (r, src) in samples.chunks_exact(w as usize).enumerate() {
-            target.row(r, w as usize).copy_from_slice(src);
+            for (o, c) in target.row(r, w as usize).iter_mut().zip(src) {
+                o.write(*c);
+            }
         }
         return;
     }
@@ -842,7 +863,7 @@ fn render_tile(
                     acc += samples[row + (px * n + sx) as usize].to_vec4();
                 }
             }
-            *o = (acc * inv).into();
+            o.write((acc * inv).into());
         }
     }
 }
