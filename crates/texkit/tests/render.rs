@@ -563,7 +563,7 @@ transform = {{ translate = [-0.8, 0.5, -3], scale = 0.3 }}
         );
         Scene::from_toml(&text, Path::new(".")).unwrap()
     };
-    for filter in ["bilinear", "trilinear", "aniso", "ewa"] {
+    for filter in ["nearest", "bilinear", "trilinear", "aniso", "ewa"] {
         for (wrap, lod, interp) in [
             ("repeat", "component", "perspective"),
             ("clamp", "axis", "perspective"),
@@ -590,17 +590,23 @@ transform = {{ translate = [-0.8, 0.5, -3], scale = 0.3 }}
             .unwrap();
             // uv in f32 from planes re-based to each run of 32 sub-pixels is
             // a few ulps off the general path's f64 uv rounded once: up to
-            // about 1e-3 texel here, at the test card's sharp edges.
-            let (mut worst, mut total) = (0f32, 0f64);
+            // about 1e-3 texel here, at the test card's sharp edges. Nearest
+            // then picks the neighbouring texel at a few pixels.
+            let (mut worst, mut total, mut flips) = (0f32, 0f64, 0usize);
             for (a, b) in direct.texels().iter().zip(general.texels()) {
                 let d = (a.to_vec4() - b.to_vec4()).abs().max_element();
-                worst = worst.max(d);
+                if d > 2e-3 && filter == "nearest" {
+                    flips += 1;
+                } else {
+                    worst = worst.max(d);
+                }
                 total += f64::from(d);
             }
-            let mean = total / direct.texels().len() as f64;
+            let n = direct.texels().len();
+            let mean = total / n as f64;
             assert!(
-                worst < 2e-3 && mean < 1e-4,
-                "{filter} {wrap} {lod} {interp}: {worst} {mean}"
+                worst < 2e-3 && mean < 1e-4 && flips * 200 < n,
+                "{filter} {wrap} {lod} {interp}: {worst} {mean} {flips}"
             );
             // The scene is not trivially uniform.
             let first = direct.texels()[direct.texels().len() - 1];

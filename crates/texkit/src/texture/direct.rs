@@ -26,7 +26,7 @@ use super::aniso::probe_weights;
 use super::coord::TexCoord;
 use super::filter::{Filter, LodRule, MAX_ANISO_LIMIT};
 use super::kernel_avx2::taps_v;
-use super::lookup::Sampling;
+use super::lookup::{nearest, Sampling};
 use super::mipmap::Levels;
 use super::texel::Texel;
 use super::texture2d::Texture2D;
@@ -64,6 +64,8 @@ enum DirectFilter {
     },
     /// Heckbert's EWA, one lane at a time ([`super::ewa`]).
     Ewa,
+    /// The nearest texel of level 0, one lane at a time.
+    Nearest,
 }
 
 /// Eight lookups: uv and the derivatives (du/dx, dv/dx), (du/dy, dv/dy).
@@ -92,6 +94,7 @@ impl<'a> DirectSampler<'a> {
                 max_aniso: f32::from(options.max_aniso),
             },
             Filter::Ewa => DirectFilter::Ewa,
+            Filter::Nearest => DirectFilter::Nearest,
             _ => return None,
         };
         let mip = tex.mipmap();
@@ -209,9 +212,9 @@ impl<'a> DirectSampler<'a> {
                 }
                 return;
             }
-            DirectFilter::Ewa => {
+            DirectFilter::Ewa | DirectFilter::Nearest => {
                 for (c, out) in c.iter().zip(out.iter_mut()) {
-                    self.ewa(c, out);
+                    self.one_at_a_time(c, out);
                 }
                 return;
             }
@@ -326,8 +329,7 @@ impl DirectSampler<'_> {
             };
             let first = uv + axis * (0.5 / n as f32 - 0.5);
             let step = axis / n as f32;
-            let mut weights = [0f32; MAX_PROBES + 8];
-            weights[..n].copy_from_slice(probe_weights(n));
+            let weights = &padded_weights()[n];
             for (k, share) in levels {
                 if share == 0.0 {
                     continue;
@@ -364,12 +366,12 @@ impl DirectSampler<'_> {
         }
     }
 
-    /// Eight EWA lookups, each as `sample_many` makes it: non-finite uv
-    /// gives the border colour, non-finite derivatives count as zero, uv is
-    /// reduced to one period first.
+    /// Eight EWA or nearest lookups, each as `sample_many` makes it:
+    /// non-finite uv gives the border colour; EWA's non-finite derivatives
+    /// count as zero and its uv is reduced to one period first.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn ewa(&self, c: &Coords8, out: &mut [Vec4; 8]) {
+    unsafe fn one_at_a_time(&self, c: &Coords8, out: &mut [Vec4; 8]) {
         let lanes = |x: __m256| {
             let mut a = [0f32; 8];
             _mm256_storeu_ps(a.as_mut_ptr(), x);
@@ -383,15 +385,21 @@ impl DirectSampler<'_> {
                 Vec2::new(dudx[l], dvdx[l]),
                 Vec2::new(dudy[l], dvdy[l]),
             );
-            out[l] = if c.uv.is_finite() {
-                let (dx, dy) = c.finite_derivatives();
-                let uv = self.sampling.wrap.reduce(c.uv);
+            let s = &self.sampling;
+            out[l] = if !c.uv.is_finite() {
+                self.border
+            } else if self.filter == DirectFilter::Nearest {
                 match self.levels {
-                    Levels::Unorm16(l) => super::ewa::ewa(l, uv, dx, dy, &self.sampling),
-                    Levels::Float(l) => super::ewa::ewa(l, uv, dx, dy, &self.sampling),
+                    Levels::Unorm16(l) => nearest(&l[0], c.uv, s),
+                    Levels::Float(l) => nearest(&l[0], c.uv, s),
                 }
             } else {
-                self.border
+                let (dx, dy) = c.finite_derivatives();
+                let uv = s.wrap.reduce(c.uv);
+                match self.levels {
+                    Levels::Unorm16(l) => super::ewa::ewa(l, uv, dx, dy, s),
+                    Levels::Float(l) => super::ewa::ewa(l, uv, dx, dy, s),
+                }
             };
         }
     }
@@ -421,6 +429,21 @@ impl DirectSampler<'_> {
             }
         }
     }
+}
+
+/// [`probe_weights`] of each probe count, padded with zeros to whole
+/// blocks of eight.
+fn padded_weights() -> &'static [[f32; MAX_PROBES + 8]] {
+    static TABLE: std::sync::OnceLock<Vec<[f32; MAX_PROBES + 8]>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        (0..=MAX_PROBES)
+            .map(|n| {
+                let mut w = [0f32; MAX_PROBES + 8];
+                w[..n].copy_from_slice(probe_weights(n));
+                w
+            })
+            .collect()
+    })
 }
 
 /// Probes a queue holds before they are read (eight of them slack for
@@ -700,6 +723,7 @@ mod tests {
         let mut rng = Rng(17);
         for (mip, filter) in [unorm, float].into_iter().flat_map(|m| {
             [
+                Filter::Nearest,
                 Filter::Bilinear,
                 Filter::Trilinear,
                 Filter::Aniso,
