@@ -652,18 +652,9 @@ unsafe fn log2(x: __m256) -> __m256 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::texture::kernel::tests::Rng;
     use crate::texture::{FilterOptions, MipFilter, MipMap, TexCoord, WrapMode};
     use crate::{ColorSpace, Image};
-
-    struct Rng(u64);
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
 
     #[test]
     fn log2_lanes_equal_the_scalar_log2_bit_for_bit() {

@@ -433,16 +433,17 @@ pub(crate) fn run_portable<T: Texel>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::texture::lookup;
     use crate::texture::mipmap::{Levels, MipFilter, MipMap};
     use crate::texture::wrap::Wrap2;
     use crate::{ColorSpace, LodRule};
 
-    struct Rng(u64);
+    /// xorshift64: reproducible test inputs in [0, 1).
+    pub(crate) struct Rng(pub u64);
     impl Rng {
-        fn f(&mut self) -> f32 {
+        pub(crate) fn f(&mut self) -> f32 {
             self.0 ^= self.0 << 13;
             self.0 ^= self.0 >> 7;
             self.0 ^= self.0 << 17;
