@@ -420,11 +420,29 @@ impl DirectSampler<'_> {
                 Texels::Float(l) => accumulate(l, &[&taps], &mut sums),
             }
             let count = (q.len - start).min(8);
-            for (p, sum) in sums.iter().enumerate().take(count) {
-                let lane = usize::from(q.lane[start + p]);
-                out[lane] += *sum;
-                if with_border {
-                    out[lane] += self.border * taps.border[p];
+            if with_border {
+                for (sum, b) in sums.iter_mut().zip(taps.border) {
+                    *sum += self.border * b;
+                }
+            }
+            // A lane's probes are consecutive: sum each run in registers
+            // (adding to `out` probe by probe chains every add through memory).
+            let lanes = &q.lane[start..start + count];
+            if count == 8 && lanes.iter().all(|&l| l == lanes[0]) {
+                let s = sums;
+                let total = ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
+                out[usize::from(lanes[0])] += total;
+            } else {
+                let mut p = 0;
+                while p < count {
+                    let lane = lanes[p];
+                    let mut run = sums[p];
+                    p += 1;
+                    while p < count && lanes[p] == lane {
+                        run += sums[p];
+                        p += 1;
+                    }
+                    out[usize::from(lane)] += run;
                 }
             }
         }
