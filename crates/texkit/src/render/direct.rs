@@ -13,10 +13,12 @@
 //! `render_tile`; the two agree to about 1e-6 (tests compare them).
 
 use std::arch::x86_64::*;
+use std::mem::MaybeUninit;
 
 use glam::Vec4;
 
 use super::{DrawTriangle, NONE};
+use crate::color::Rgba;
 use crate::scene::{AlphaMode, Lighting, Material, Scene, Source};
 use crate::surface::DetailKind;
 use crate::texture::direct::{Coords8, DirectSampler};
@@ -60,19 +62,32 @@ impl<'a> Direct<'a> {
     }
 
     /// Shades every sub-pixel of the tile whose visible triangle is handled
-    /// here, into `samples` (alpha 1); `id` is the visibility buffer of the
-    /// `sw` x `sh` sub-pixels whose first one is (`sx0`, `sy0`).
-    pub fn shade(
+    /// here, into `rows` (alpha 1), one row of `sw` sub-pixels each; `id` is
+    /// the visibility buffer of the sub-pixels whose first one is (`sx0`,
+    /// `sy0`). With `background`, sub-pixels that see nothing get it.
+    pub fn shade<'o, O: Sink + 'o>(
         &self,
         triangles: &[DrawTriangle],
         id: &[u32],
         (sx0, sy0, sw): (i64, i64, usize),
-        samples: &mut [Vec4],
+        background: Option<Vec4>,
+        rows: impl Iterator<Item = &'o mut [O]>,
     ) {
-        for (row, (ids, out)) in id.chunks(sw).zip(samples.chunks_mut(sw)).enumerate() {
+        for (row, (ids, out)) in id.chunks(sw).zip(rows).enumerate() {
             let y = (sy0 + row as i64) as f64 + 0.5;
-            for (c, (ids, out)) in ids.chunks(RUN).zip(out.chunks_mut(RUN)).enumerate() {
+            for (c, (ids, out)) in ids
+                .chunks(RUN)
+                .zip(out[..ids.len()].chunks_mut(RUN))
+                .enumerate()
+            {
                 let x = (sx0 + (c * RUN) as i64) as f64 + 0.5;
+                if let Some(b) = background {
+                    for (o, &t) in out.iter_mut().zip(ids) {
+                        if t == NONE {
+                            o.set(b);
+                        }
+                    }
+                }
                 // Most runs see one triangle: one lookup of its material.
                 let handled = |t: u32| t != NONE && self.handles(triangles[t as usize].material);
                 let mut todo: u32 = if ids.iter().all(|&t| t == ids[0]) {
@@ -100,7 +115,7 @@ impl<'a> Direct<'a> {
                         Some(DirectMaterial::Constant(colour)) => {
                             for (l, o) in out.iter_mut().enumerate() {
                                 if lanes & (1 << l) != 0 {
-                                    *o = *colour;
+                                    o.set(*colour);
                                 }
                             }
                         }
@@ -118,6 +133,27 @@ impl<'a> Direct<'a> {
                 }
             }
         }
+    }
+}
+
+/// Where [`Direct::shade`] puts a colour: a tile's sample buffer, or
+/// straight into the image.
+pub(super) trait Sink {
+    fn set(&mut self, c: Vec4);
+}
+
+impl Sink for Vec4 {
+    #[inline(always)]
+    fn set(&mut self, c: Vec4) {
+        *self = c;
+    }
+}
+
+impl Sink for MaybeUninit<Rgba> {
+    #[inline(always)]
+    fn set(&mut self, c: Vec4) {
+        // SAFETY: `Rgba` is four f32 in order (repr(C)), as `Vec4`: one store.
+        unsafe { _mm_storeu_ps(self.as_mut_ptr().cast(), c.into()) };
     }
 }
 
@@ -153,14 +189,14 @@ impl RunPlanes {
 
 /// Shades the sub-pixels `lanes` of a run (`out`, up to [`RUN`] long):
 /// a whole run in one four-block call, otherwise block by block.
-fn run(sampler: &DirectSampler, p: &RunPlanes, lanes: u32, factor: Vec4, out: &mut [Vec4]) {
+fn run<O: Sink>(sampler: &DirectSampler, p: &RunPlanes, lanes: u32, factor: Vec4, out: &mut [O]) {
     let finish = |c: Vec4| (c * factor).truncate().extend(1.0);
     if lanes == u32::MAX && out.len() == RUN {
         let mut colours = [[Vec4::ZERO; 8]; 4];
         // SAFETY: samplers exist only with AVX2 and FMA.
         unsafe { blocks(sampler, p, 0, &mut colours) };
         for (o, c) in out.iter_mut().zip(colours.as_flattened()) {
-            *o = finish(*c);
+            o.set(finish(*c));
         }
         return;
     }
@@ -174,7 +210,7 @@ fn run(sampler: &DirectSampler, p: &RunPlanes, lanes: u32, factor: Vec4, out: &m
         unsafe { blocks(sampler, p, 8 * b, &mut colours) };
         for (l, o) in out.iter_mut().enumerate() {
             if mask & (1 << l) != 0 {
-                *o = finish(colours[0][l]);
+                o.set(finish(colours[0][l]));
             }
         }
     }

@@ -587,6 +587,29 @@ fn render_tile(
             }
         }
     }
+    let direct = shading.direct(aov, inner);
+    // Fragment records for what the direct path does not shade.
+    let general = bin
+        .iter()
+        .any(|&t| !direct.is_some_and(|d| d.handles(triangles[t as usize].material)));
+    let environment = scene
+        .output
+        .environment
+        .filter(|_| aov == Aov::Color)
+        .map(|e| &scene.environments[e]);
+    if let Some(d) = direct.filter(|_| !general && n == 1 && environment.is_none()) {
+        // Everything direct at one sample a pixel: straight into the image.
+        let background = opaque(scene.output.background).to_vec4();
+        let rows = target.pixels.chunks_mut(target.stride);
+        d.shade(
+            triangles,
+            &id,
+            (sx0, sy0, sw as usize),
+            Some(background),
+            rows,
+        );
+        return;
+    }
     // Fragments of the visible surfaces.
     // Which materials need the surface position and normal (lighting, AOV).
     let needs_geometry: Vec<bool> = scene
@@ -685,14 +708,10 @@ fn render_tile(
         }
     };
     let mut samples = vec![Vec4::ZERO; (sw * sh) as usize];
-    let direct = shading.direct(aov, inner);
     if let Some(d) = direct {
-        d.shade(triangles, &id, (sx0, sy0, sw as usize), &mut samples);
+        let rows = samples.chunks_mut(sw as usize);
+        d.shade(triangles, &id, (sx0, sy0, sw as usize), None, rows);
     }
-    // Fragment records for what the direct path did not shade.
-    let general = bin
-        .iter()
-        .any(|&t| !direct.is_some_and(|d| d.handles(triangles[t as usize].material)));
     let mut frags = Vec::new();
     for row in (0..sh).filter(|_| general) {
         let y = (sy0 + row) as f64 + 0.5;
@@ -752,11 +771,6 @@ fn render_tile(
         Aov::Color => opaque(scene.output.background),
         _ => Rgba::TRANSPARENT,
     };
-    let environment = scene
-        .output
-        .environment
-        .filter(|_| aov == Aov::Color)
-        .map(|e| &scene.environments[e]);
     // The camera ray through a sub-pixel, with its derivatives.
     let camera_ray = |k: usize| {
         let (col, row) = (k as i64 % sw, k as i64 / sw);

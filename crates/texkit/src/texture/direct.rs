@@ -234,8 +234,8 @@ impl<'a> DirectSampler<'a> {
         };
         let one = _mm256_set1_ps(1.0);
         // Taps written in place: they are large to move.
-        let mut first: [LevelTaps; N] = std::array::from_fn(|_| LevelTaps::default());
-        let mut second: [LevelTaps; N] = std::array::from_fn(|_| LevelTaps::default());
+        let mut first = [LevelTaps::ZERO; N];
+        let mut second = [LevelTaps::ZERO; N];
         for b in 0..N {
             let (k0, _, t) = sel[b];
             self.taps(u[b], v[b], k0, _mm256_sub_ps(one, t), &mut first[b]);
@@ -253,16 +253,16 @@ impl<'a> DirectSampler<'a> {
         for b in 0..N {
             let taps = [&first[b], &second[b]];
             let taps = &taps[..1 + usize::from(blend[b])];
+            out[b] = [Vec4::ZERO; 8];
             match &self.texels {
-                Texels::Unorm16(l) => accumulate(l, taps, &mut out[b]),
-                Texels::Float(l) => accumulate(l, taps, &mut out[b]),
+                Texels::Unorm16(l) => accumulate(l, taps, 0xff, &mut out[b]),
+                Texels::Float(l) => accumulate(l, taps, 0xff, &mut out[b]),
+            }
+            if with_border {
+                add_border(self.border, taps, 0xff, &mut out[b]);
             }
             let finite = _mm256_movemask_ps(ok[b]);
             for (lane, o) in out[b].iter_mut().enumerate() {
-                if with_border {
-                    let w: f32 = taps.iter().map(|t| t.border[lane]).sum();
-                    *o += self.border * w;
-                }
                 if finite & (1 << lane) == 0 {
                     *o = Vec4::from(border);
                 }
@@ -274,95 +274,78 @@ impl<'a> DirectSampler<'a> {
 impl DirectSampler<'_> {
     /// Eight anisotropic lookups, as [`super::aniso::aniso`]: the footprint
     /// ellipses, their levels and probe counts in SIMD (the operations of
-    /// `Ellipse::of` and `texel_ellipse`), each lane's probes queued eight
-    /// at a time, then the probes of all lanes through the SIMD taps, each
-    /// probe's texels added to its lane.
+    /// `Ellipse::of` and `texel_ellipse`); then probe i of every lane at
+    /// once, through the SIMD taps of both levels, each lane adding its
+    /// texels until it has had its own count.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn aniso(&self, c: &Coords8, max_aniso: f32, out: &mut [Vec4; 8]) {
-        let lanes = |x: __m256| {
-            let mut a = [0f32; 8];
-            _mm256_storeu_ps(a.as_mut_ptr(), x);
-            a
-        };
+        let (mul, add, sub, div) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps, _mm256_div_ps);
         let fin = |x: __m256| _mm256_and_ps(x, finite_mask(x));
         let (su, sv) = (_mm256_set1_ps(self.size.0), _mm256_set1_ps(self.size.1));
-        let (ax, ay) = (
-            _mm256_mul_ps(fin(c.dudx), su),
-            _mm256_mul_ps(fin(c.dvdx), sv),
+        let e = ellipse(
+            mul(fin(c.dudx), su),
+            mul(fin(c.dvdx), sv),
+            mul(fin(c.dudy), su),
+            mul(fin(c.dvdy), sv),
+            max_aniso,
         );
-        let (bx, by) = (
-            _mm256_mul_ps(fin(c.dudy), su),
-            _mm256_mul_ps(fin(c.dvdy), sv),
-        );
-        let e = ellipse(ax, ay, bx, by, max_aniso);
-        let (d, n) = (lanes(e.d), lanes(e.probes));
+        let ok = _mm256_and_ps(finite_mask(c.u), finite_mask(c.v));
+        let u = reduce(_mm256_and_ps(c.u, ok), self.wrap.u);
+        let v = reduce(_mm256_and_ps(c.v, ok), self.wrap.v);
+        let (k0, k1, t) = self.levels(e.d);
+        // Probe i at uv + axis (0.5 / n - 0.5) + (axis / n) i, as the filter.
+        let n = e.probes;
         let (axis_u, axis_v) = (
-            lanes(_mm256_div_ps(_mm256_mul_ps(e.dir_x, e.major), su)),
-            lanes(_mm256_div_ps(_mm256_mul_ps(e.dir_y, e.major), sv)),
+            div(mul(e.dir_x, e.major), su),
+            div(mul(e.dir_y, e.major), sv),
         );
-        let (u, v) = (lanes(c.u), lanes(c.v));
-        let last = self.last as usize;
-        let mut q = Probes::default();
-        let step8 = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
-        for l in 0..8 {
-            out[l] = Vec4::ZERO;
-            if !(u[l].is_finite() && v[l].is_finite()) {
-                out[l] = self.border;
-                continue;
-            }
-            let uv = self.wrap.reduce(Vec2::new(u[l], v[l]));
-            let n = n[l] as usize;
-            let axis = Vec2::new(axis_u[l], axis_v[l]);
-            let d = d[l];
-            let levels: [(usize, f32); 2] = if d.is_nan() || d <= 0.0 {
-                [(0, 1.0), (0, 0.0)]
+        let off = sub(div(_mm256_set1_ps(0.5), n), _mm256_set1_ps(0.5));
+        let (first_u, first_v) = (add(u, mul(axis_u, off)), add(v, mul(axis_v, off)));
+        let (step_u, step_v) = (div(axis_u, n), div(axis_v, n));
+        // Each lane's row of the padded weight table; lanes without a
+        // lookup read row 0 (all zero) and take no probes.
+        let live_n = _mm256_and_ps(n, ok);
+        let mut counts = [0f32; 8];
+        _mm256_storeu_ps(counts.as_mut_ptr(), live_n);
+        let count = counts.iter().fold(0f32, |m, &c| m.max(c)) as usize;
+        let table = padded_weights();
+        let row = _mm256_mullo_epi32(
+            _mm256_cvttps_epi32(live_n),
+            _mm256_set1_epi32(MAX_PROBES as i32),
+        );
+        let share0 = sub(_mm256_set1_ps(1.0), t);
+        let blend = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_setzero_ps())) != 0;
+        let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
+        let mut first = LevelTaps::ZERO;
+        let mut second = LevelTaps::ZERO;
+        *out = [Vec4::ZERO; 8];
+        for i in 0..count {
+            let fi = _mm256_set1_ps(i as f32);
+            let (pu, pv) = (add(first_u, mul(step_u, fi)), add(first_v, mul(step_v, fi)));
+            let index = _mm256_add_epi32(row, _mm256_set1_epi32(i as i32));
+            let w = _mm256_i32gather_ps::<4>(table.as_ptr().cast(), index);
+            self.taps(pu, pv, k0, mul(w, share0), &mut first);
+            let taps = if blend {
+                self.taps(pu, pv, k1, mul(w, t), &mut second);
+                &[&first, &second][..]
             } else {
-                let d0 = d.floor();
-                let k = d0 as usize;
-                if k >= last {
-                    [(last, 1.0), (last, 0.0)]
-                } else {
-                    let t = d - d0;
-                    [(k, 1.0 - t), (k + 1, t)]
-                }
+                &[&first][..]
             };
-            let first = uv + axis * (0.5 / n as f32 - 0.5);
-            let step = axis / n as f32;
-            let weights = &padded_weights()[n];
-            for (k, share) in levels {
-                if share == 0.0 {
-                    continue;
-                }
-                if q.len + n + 8 > PROBES {
-                    self.probes(&q, out);
-                    q.len = 0;
-                }
-                // Eight probes a store; those past n are overwritten or unread.
-                for i in (0..n).step_by(8) {
-                    let at = q.len + i;
-                    let k8 = _mm256_add_ps(step8, _mm256_set1_ps(i as f32));
-                    let put = |dst: &mut [f32; PROBES], x: __m256| {
-                        _mm256_storeu_ps(dst.as_mut_ptr().add(at), x);
-                    };
-                    let along = |o: f32, s: f32| {
-                        _mm256_add_ps(_mm256_set1_ps(o), _mm256_mul_ps(_mm256_set1_ps(s), k8))
-                    };
-                    put(&mut q.u, along(first.x, step.x));
-                    put(&mut q.v, along(first.y, step.y));
-                    let w = _mm256_loadu_ps(weights.as_ptr().add(i));
-                    put(&mut q.weight, _mm256_mul_ps(w, _mm256_set1_ps(share)));
-                    _mm256_storeu_si256(
-                        q.level.as_mut_ptr().add(at).cast(),
-                        _mm256_set1_epi32(k as i32),
-                    );
-                    _mm_storel_epi64(q.lane.as_mut_ptr().add(at).cast(), _mm_set1_epi8(l as i8));
-                }
-                q.len += n;
+            let live = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(live_n, fi)) as u32;
+            match &self.texels {
+                Texels::Unorm16(l) => accumulate(l, taps, live, out),
+                Texels::Float(l) => accumulate(l, taps, live, out),
+            }
+            if with_border {
+                add_border(self.border, taps, live, out);
             }
         }
-        if q.len > 0 {
-            self.probes(&q, out);
+        let ok = _mm256_movemask_ps(ok);
+        for (l, o) in out.iter_mut().enumerate() {
+            if ok & (1 << l) == 0 {
+                *o = self.border;
+            }
         }
     }
 
@@ -403,60 +386,16 @@ impl DirectSampler<'_> {
             };
         }
     }
-
-    /// Adds the weighted bilinear lookups of the queued probes to their lanes.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn probes(&self, q: &Probes, out: &mut [Vec4; 8]) {
-        let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
-        let mut taps = LevelTaps::default();
-        for start in (0..q.len).step_by(8) {
-            let load = |a: &[f32; PROBES]| _mm256_loadu_ps(a.as_ptr().add(start));
-            let level = _mm256_loadu_si256(q.level.as_ptr().add(start).cast());
-            self.taps(load(&q.u), load(&q.v), level, load(&q.weight), &mut taps);
-            let mut sums = [Vec4::ZERO; 8];
-            match &self.texels {
-                Texels::Unorm16(l) => accumulate(l, &[&taps], &mut sums),
-                Texels::Float(l) => accumulate(l, &[&taps], &mut sums),
-            }
-            let count = (q.len - start).min(8);
-            if with_border {
-                for (sum, b) in sums.iter_mut().zip(taps.border) {
-                    *sum += self.border * b;
-                }
-            }
-            // A lane's probes are consecutive: sum each run in registers
-            // (adding to `out` probe by probe chains every add through memory).
-            let lanes = &q.lane[start..start + count];
-            if count == 8 && lanes.iter().all(|&l| l == lanes[0]) {
-                let s = sums;
-                let total = ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
-                out[usize::from(lanes[0])] += total;
-            } else {
-                let mut p = 0;
-                while p < count {
-                    let lane = lanes[p];
-                    let mut run = sums[p];
-                    p += 1;
-                    while p < count && lanes[p] == lane {
-                        run += sums[p];
-                        p += 1;
-                    }
-                    out[usize::from(lane)] += run;
-                }
-            }
-        }
-    }
 }
 
-/// [`probe_weights`] of each probe count, padded with zeros to whole
-/// blocks of eight.
-fn padded_weights() -> &'static [[f32; MAX_PROBES + 8]] {
-    static TABLE: std::sync::OnceLock<Vec<[f32; MAX_PROBES + 8]>> = std::sync::OnceLock::new();
+/// [`probe_weights`] of each probe count, zero after the count (row n,
+/// column i: probe i of n).
+fn padded_weights() -> &'static [[f32; MAX_PROBES]] {
+    static TABLE: std::sync::OnceLock<Vec<[f32; MAX_PROBES]>> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
         (0..=MAX_PROBES)
             .map(|n| {
-                let mut w = [0f32; MAX_PROBES + 8];
+                let mut w = [0f32; MAX_PROBES];
                 w[..n].copy_from_slice(probe_weights(n));
                 w
             })
@@ -464,35 +403,8 @@ fn padded_weights() -> &'static [[f32; MAX_PROBES + 8]] {
     })
 }
 
-/// Probes a queue holds before they are read (eight of them slack for
-/// the last store of eight).
-const PROBES: usize = 264;
 /// The most probes of one lookup.
 const MAX_PROBES: usize = MAX_ANISO_LIMIT as usize;
-
-/// Probes waiting to be read: uv, level, weight and the lane they add to.
-/// Unused entries stay valid lookups (uv 0, level 0, weight 0).
-struct Probes {
-    u: [f32; PROBES],
-    v: [f32; PROBES],
-    level: [i32; PROBES],
-    weight: [f32; PROBES],
-    lane: [u8; PROBES],
-    len: usize,
-}
-
-impl Default for Probes {
-    fn default() -> Self {
-        Probes {
-            u: [0.0; PROBES],
-            v: [0.0; PROBES],
-            level: [0; PROBES],
-            weight: [0.0; PROBES],
-            lane: [0; PROBES],
-            len: 0,
-        }
-    }
-}
 
 /// Footprint ellipses of eight lookups in level-0 texels (`ax`, `ay`) and
 /// (`bx`, `by`), as `texel_ellipse` gives them: the major axis' direction
@@ -561,12 +473,21 @@ unsafe fn ellipse(ax: __m256, ay: __m256, bx: __m256, by: __m256, max_aniso: f32
 }
 
 /// One level's taps of eight lookups, the level blend folded into the weights.
-#[derive(Default)]
 struct LevelTaps {
     level: [i32; 8],
     idx: [[i32; 8]; 4],
     weight: [[f32; 8]; 4],
     border: [f32; 8],
+}
+
+impl LevelTaps {
+    /// Built in place (a `Default` array would be built and then copied).
+    const ZERO: LevelTaps = LevelTaps {
+        level: [0; 8],
+        idx: [[0; 8]; 4],
+        weight: [[0.0; 8]; 4],
+        border: [0.0; 8],
+    };
 }
 
 /// The levels' texels, in the format the source had.
@@ -584,11 +505,20 @@ impl Texels<'_> {
     }
 }
 
-/// The weighted texels of eight lookups' taps on one or two levels.
+/// Adds the weighted texels of eight lookups' taps on one or two levels to
+/// the `live` lanes of `out`.
 #[inline(always)]
-unsafe fn accumulate<T: Texel>(levels: &[&[T]], taps: &[&LevelTaps], out: &mut [Vec4; 8]) {
+unsafe fn accumulate<T: Texel>(
+    levels: &[&[T]],
+    taps: &[&LevelTaps],
+    live: u32,
+    out: &mut [Vec4; 8],
+) {
     for (lane, o) in out.iter_mut().enumerate() {
-        let mut acc = _mm_setzero_ps();
+        if live & (1 << lane) == 0 {
+            continue;
+        }
+        let mut acc: __m128 = (*o).into();
         for t in taps {
             // The taps are wrapped into the level: in bounds.
             let texels = levels.get_unchecked(t.level[lane] as usize).as_ptr();
@@ -598,6 +528,35 @@ unsafe fn accumulate<T: Texel>(levels: &[&[T]], taps: &[&LevelTaps], out: &mut [
             }
         }
         *o = Vec4::from(acc);
+    }
+}
+
+/// Adds the border colour to the `live` lanes of `out` by the weight of
+/// their taps that fell outside.
+#[inline(always)]
+fn add_border(border: Vec4, taps: &[&LevelTaps], live: u32, out: &mut [Vec4; 8]) {
+    for (lane, o) in out.iter_mut().enumerate() {
+        if live & (1 << lane) != 0 {
+            let w: f32 = taps.iter().map(|t| t.border[lane]).sum();
+            *o += border * w;
+        }
+    }
+}
+
+/// [`super::wrap::reduce`] in eight lanes.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn reduce(t: __m256, mode: WrapMode) -> __m256 {
+    match mode {
+        WrapMode::Repeat => _mm256_sub_ps(t, _mm256_floor_ps(t)),
+        WrapMode::Mirror => _mm256_sub_ps(
+            t,
+            _mm256_mul_ps(
+                _mm256_set1_ps(2.0),
+                _mm256_floor_ps(_mm256_mul_ps(_mm256_set1_ps(0.5), t)),
+            ),
+        ),
+        WrapMode::Clamp | WrapMode::Border => t,
     }
 }
 
