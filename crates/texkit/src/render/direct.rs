@@ -81,18 +81,19 @@ impl<'a> Direct<'a> {
                 .enumerate()
             {
                 let x = (sx0 + (c * RUN) as i64) as f64 + 0.5;
+                let full = u32::MAX >> (RUN - ids.len());
                 if let Some(b) = background {
-                    for (o, &t) in out.iter_mut().zip(ids) {
-                        if t == NONE {
-                            o.set(b);
-                        }
+                    let mut none = mask_of(ids, NONE);
+                    while none != 0 {
+                        out[none.trailing_zeros() as usize].set(b);
+                        none &= none - 1;
                     }
                 }
                 // Most runs see one triangle: one lookup of its material.
                 let handled = |t: u32| t != NONE && self.handles(triangles[t as usize].material);
-                let mut todo: u32 = if ids.iter().all(|&t| t == ids[0]) {
+                let mut todo: u32 = if mask_of(ids, ids[0]) == full {
                     if handled(ids[0]) {
-                        u32::MAX >> (RUN - ids.len())
+                        full
                     } else {
                         0
                     }
@@ -105,10 +106,7 @@ impl<'a> Direct<'a> {
                 };
                 while todo != 0 {
                     let t = ids[todo.trailing_zeros() as usize];
-                    let mut lanes = 0u32;
-                    for (l, &u) in ids.iter().enumerate() {
-                        lanes |= u32::from(u == t) << l;
-                    }
+                    let lanes = mask_of(ids, t);
                     todo &= !lanes;
                     let tri = &triangles[t as usize];
                     match self.materials[tri.material as usize].as_ref() {
@@ -155,6 +153,30 @@ impl Sink for MaybeUninit<Rgba> {
         // SAFETY: `Rgba` is four f32 in order (repr(C)), as `Vec4`: one store.
         unsafe { _mm_storeu_ps(self.as_mut_ptr().cast(), c.into()) };
     }
+}
+
+/// Bit l set where `ids[l] == t`, for a run (up to [`RUN`] ids).
+#[inline]
+fn mask_of(ids: &[u32], t: u32) -> u32 {
+    if let Ok(run) = <&[u32; RUN]>::try_from(ids) {
+        // SAFETY: the direct path exists only with AVX2 (`DirectSampler::new`).
+        return unsafe { mask_of_run(run, t) };
+    }
+    ids.iter()
+        .enumerate()
+        .fold(0, |m, (l, &u)| m | (u32::from(u == t) << l))
+}
+
+#[target_feature(enable = "avx2")]
+unsafe fn mask_of_run(ids: &[u32; RUN], t: u32) -> u32 {
+    let t = _mm256_set1_epi32(t as i32);
+    let mut mask = 0;
+    for (b, block) in ids.chunks_exact(8).enumerate() {
+        let v = _mm256_loadu_si256(block.as_ptr().cast());
+        let eq = _mm256_castsi256_ps(_mm256_cmpeq_epi32(v, t));
+        mask |= (_mm256_movemask_ps(eq) as u32) << (8 * b);
+    }
+    mask
 }
 
 /// Sub-pixels a run: four blocks of eight.

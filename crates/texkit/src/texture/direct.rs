@@ -19,6 +19,7 @@
 //! them [`DirectSampler::new`] gives `None` and callers use the batch API.
 
 use std::arch::x86_64::*;
+use std::mem::MaybeUninit;
 
 use glam::{Vec2, Vec4};
 
@@ -175,25 +176,36 @@ impl<'a> DirectSampler<'a> {
         (k0, k1, _mm256_and_ps(blends, _mm256_sub_ps(dc, d0)))
     }
 
-    /// The taps of eight lookups on levels `k`, weighted by `share`.
+    /// The taps of eight lookups on levels `k`, weighted by `share`, into
+    /// `out`, every field written (it may start uninitialised: zeroing
+    /// taps that are then overwritten was 7% of the instructions).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn taps(&self, u: __m256, v: __m256, k: __m256i, share: __m256, out: &mut LevelTaps) {
+    unsafe fn taps<'t>(
+        &self,
+        u: __m256,
+        v: __m256,
+        k: __m256i,
+        share: __m256,
+        out: &'t mut MaybeUninit<LevelTaps>,
+    ) -> &'t LevelTaps {
+        let p = out.as_mut_ptr();
         // Level sizes by shifts: gathers are slow on many CPUs.
         let ione = _mm256_set1_epi32(1);
         let w = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.width), k), ione);
         let h = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.height), k), ione);
         let t = taps_v(u, v, w, h, self.wrap.u, self.wrap.v, self.texels.scale());
-        _mm256_storeu_si256(out.level.as_mut_ptr().cast(), k);
+        _mm256_storeu_si256((&raw mut (*p).level).cast(), k);
         for j in 0..4 {
-            _mm256_storeu_si256(out.idx[j].as_mut_ptr().cast(), t.idx[j]);
+            _mm256_storeu_si256((&raw mut (*p).idx[j]).cast(), t.idx[j]);
             _mm256_storeu_ps(
-                out.weight[j].as_mut_ptr(),
+                (&raw mut (*p).weight[j]).cast(),
                 _mm256_mul_ps(t.weight[j], share),
             );
         }
         let border = t.border.unwrap_or(_mm256_setzero_ps());
-        _mm256_storeu_ps(out.border.as_mut_ptr(), _mm256_mul_ps(border, share));
+        _mm256_storeu_ps((&raw mut (*p).border).cast(), _mm256_mul_ps(border, share));
+        out.assume_init_ref()
     }
 
     /// `N` blocks of eight lookups into `out`, in linear light; non-finite
@@ -234,8 +246,8 @@ impl<'a> DirectSampler<'a> {
         };
         let one = _mm256_set1_ps(1.0);
         // Taps written in place: they are large to move.
-        let mut first = [LevelTaps::ZERO; N];
-        let mut second = [LevelTaps::ZERO; N];
+        let mut first = [const { MaybeUninit::<LevelTaps>::uninit() }; N];
+        let mut second = [const { MaybeUninit::<LevelTaps>::uninit() }; N];
         for b in 0..N {
             let (k0, _, t) = sel[b];
             self.taps(u[b], v[b], k0, _mm256_sub_ps(one, t), &mut first[b]);
@@ -251,8 +263,15 @@ impl<'a> DirectSampler<'a> {
         let border = _mm_loadu_ps(self.border.as_ref().as_ptr());
         let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
         for b in 0..N {
-            let taps = [&first[b], &second[b]];
-            let taps = &taps[..1 + usize::from(blend[b])];
+            // Written above: every first level, the second where it blends.
+            let one_level = [first[b].assume_init_ref()];
+            let two_levels;
+            let taps: &[&LevelTaps] = if blend[b] {
+                two_levels = [one_level[0], second[b].assume_init_ref()];
+                &two_levels
+            } else {
+                &one_level
+            };
             out[b] = [Vec4::ZERO; 8];
             match &self.texels {
                 Texels::Unorm16(l) => accumulate(l, taps, 0xff, &mut out[b]),
@@ -317,20 +336,21 @@ impl DirectSampler<'_> {
         let share0 = sub(_mm256_set1_ps(1.0), t);
         let blend = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_setzero_ps())) != 0;
         let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
-        let mut first = LevelTaps::ZERO;
-        let mut second = LevelTaps::ZERO;
+        let mut first = MaybeUninit::uninit();
+        let mut second = MaybeUninit::uninit();
         *out = [Vec4::ZERO; 8];
         for i in 0..count {
             let fi = _mm256_set1_ps(i as f32);
             let (pu, pv) = (add(first_u, mul(step_u, fi)), add(first_v, mul(step_v, fi)));
             let index = _mm256_add_epi32(row, _mm256_set1_epi32(i as i32));
             let w = _mm256_i32gather_ps::<4>(table.as_ptr().cast(), index);
-            self.taps(pu, pv, k0, mul(w, share0), &mut first);
-            let taps = if blend {
-                self.taps(pu, pv, k1, mul(w, t), &mut second);
-                &[&first, &second][..]
+            let a = self.taps(pu, pv, k0, mul(w, share0), &mut first);
+            let both;
+            let taps: &[&LevelTaps] = if blend {
+                both = [a, self.taps(pu, pv, k1, mul(w, t), &mut second)];
+                &both
             } else {
-                &[&first][..]
+                &[a]
             };
             let live = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(live_n, fi)) as u32;
             match &self.texels {
@@ -478,16 +498,6 @@ struct LevelTaps {
     idx: [[i32; 8]; 4],
     weight: [[f32; 8]; 4],
     border: [f32; 8],
-}
-
-impl LevelTaps {
-    /// Built in place (a `Default` array would be built and then copied).
-    const ZERO: LevelTaps = LevelTaps {
-        level: [0; 8],
-        idx: [[0; 8]; 4],
-        weight: [[0.0; 8]; 4],
-        border: [0.0; 8],
-    };
 }
 
 /// The levels' texels, in the format the source had.
