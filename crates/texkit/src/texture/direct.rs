@@ -195,7 +195,6 @@ impl<'a> DirectSampler<'a> {
         let w = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.width), k), ione);
         let h = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.height), k), ione);
         let t = taps_v(u, v, w, h, self.wrap.u, self.wrap.v, self.texels.scale());
-        _mm256_storeu_si256((&raw mut (*p).level).cast(), k);
         for j in 0..4 {
             _mm256_storeu_si256((&raw mut (*p).idx[j]).cast(), t.idx[j]);
             _mm256_storeu_ps(
@@ -273,9 +272,14 @@ impl<'a> DirectSampler<'a> {
                 &one_level
             };
             out[b] = [Vec4::ZERO; 8];
+            let (k0, k1, _) = sel[b];
             match &self.texels {
-                Texels::Unorm16(l) => accumulate(l, taps, 0xff, &mut out[b]),
-                Texels::Float(l) => accumulate(l, taps, 0xff, &mut out[b]),
+                Texels::Unorm16(l) => {
+                    accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
+                }
+                Texels::Float(l) => {
+                    accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
+                }
             }
             if with_border {
                 add_border(self.border, taps, 0xff, &mut out[b]);
@@ -338,6 +342,11 @@ impl DirectSampler<'_> {
         let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
         let mut first = MaybeUninit::uninit();
         let mut second = MaybeUninit::uninit();
+        // Each lane's two levels are the same for all its probes.
+        let (bases16, bases32) = match &self.texels {
+            Texels::Unorm16(l) => ([bases(l, k0), bases(l, k1)], [[std::ptr::null(); 8]; 2]),
+            Texels::Float(l) => ([[std::ptr::null(); 8]; 2], [bases(l, k0), bases(l, k1)]),
+        };
         *out = [Vec4::ZERO; 8];
         for i in 0..count {
             let fi = _mm256_set1_ps(i as f32);
@@ -354,8 +363,8 @@ impl DirectSampler<'_> {
             };
             let live = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(live_n, fi)) as u32;
             match &self.texels {
-                Texels::Unorm16(l) => accumulate(l, taps, live, out),
-                Texels::Float(l) => accumulate(l, taps, live, out),
+                Texels::Unorm16(_) => accumulate(&bases16, taps, live, out),
+                Texels::Float(_) => accumulate(&bases32, taps, live, out),
             }
             if with_border {
                 add_border(self.border, taps, live, out);
@@ -494,7 +503,6 @@ unsafe fn ellipse(ax: __m256, ay: __m256, bx: __m256, by: __m256, max_aniso: f32
 
 /// One level's taps of eight lookups, the level blend folded into the weights.
 struct LevelTaps {
-    level: [i32; 8],
     idx: [[i32; 8]; 4],
     weight: [[f32; 8]; 4],
     border: [f32; 8],
@@ -515,11 +523,21 @@ impl Texels<'_> {
     }
 }
 
-/// Adds the weighted texels of eight lookups' taps on one or two levels to
-/// the `live` lanes of `out`.
+/// Each lane's level `k`: where its texels start.
+#[inline(always)]
+unsafe fn bases<T>(levels: &[&[T]], k: __m256i) -> [*const T; 8] {
+    let mut ks = [0i32; 8];
+    _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
+    // The levels come from `levels()`: in range.
+    ks.map(|k| levels.get_unchecked(k as usize).as_ptr())
+}
+
+/// Adds the weighted texels of eight lookups' taps on one or two levels
+/// (`taps[i]` on the levels whose texels start at `bases[i]`, a pointer a
+/// lane) to the `live` lanes of `out`.
 #[inline(always)]
 unsafe fn accumulate<T: Texel>(
-    levels: &[&[T]],
+    bases: &[[*const T; 8]; 2],
     taps: &[&LevelTaps],
     live: u32,
     out: &mut [Vec4; 8],
@@ -529,9 +547,9 @@ unsafe fn accumulate<T: Texel>(
             continue;
         }
         let mut acc: __m128 = (*o).into();
-        for t in taps {
+        for (t, base) in taps.iter().zip(bases) {
             // The taps are wrapped into the level: in bounds.
-            let texels = levels.get_unchecked(t.level[lane] as usize).as_ptr();
+            let texels = base[lane];
             for j in 0..4 {
                 let texel = T::raw_sse(texels.add(t.idx[j][lane] as usize));
                 acc = _mm_fmadd_ps(texel, _mm_set1_ps(t.weight[j][lane]), acc);
