@@ -1,7 +1,7 @@
 //! The direct path: visible sub-pixels of unlit, opaque surfaces whose
-//! colour is one raster texture (bilinear or trilinear) or a constant are
-//! shaded straight from the visibility buffer, eight at a time, without
-//! fragment records.
+//! colour is one raster texture (nearest, bilinear, trilinear, aniso or
+//! EWA) or a constant are shaded straight from the visibility buffer,
+//! eight at a time, without fragment records.
 //!
 //! For each run of 32 sub-pixels of a row, each triangle seen in it
 //! has its interpolation planes re-based to the run's first sub-pixel
@@ -278,7 +278,7 @@ unsafe fn blocks<const N: usize>(
 }
 
 /// The direct form of `m`, when it is unlit and opaque with nothing but a
-/// constant or a bilinear or trilinear raster base colour.
+/// constant or a raster base colour through a filter `DirectSampler` runs.
 fn direct_material<'a>(scene: &'a Scene, m: &Material) -> Option<DirectMaterial<'a>> {
     let plain = m.lighting == Lighting::Unlit
         && m.alpha_mode == AlphaMode::Opaque

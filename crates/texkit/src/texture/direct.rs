@@ -1,22 +1,29 @@
 //! Lookups straight from registers, for the renderer's direct path
-//! (`render/direct.rs`): the bilinear and trilinear filters of
-//! [`super::lookup`] over eight lanes whose uv and exact derivatives are
-//! already in AVX2 registers, on 16-bit (8-bit sources) or float texels.
+//! (`render/direct.rs`): the nearest, bilinear, trilinear, aniso and EWA
+//! filters of [`super::lookup`], [`super::aniso`] and [`super::ewa`] over
+//! eight lanes whose uv and exact derivatives are already in AVX2
+//! registers, on 16-bit (8-bit sources) or float texels.
 //!
-//! Per block of eight: the level of detail of each lane (the same rules,
-//! operations and rounding as [`super::filter::level_of_detail`]), its two
-//! levels and their sizes gathered from small tables, the taps of both
-//! levels in SIMD (`kernel_avx2::taps_v`, shared with the batch kernel),
-//! and the level blend folded into the tap weights. The texels are then
-//! read a lane at a time, each texel one load widened to four floats and
-//! accumulated with a fused multiply-add; the second level's reads are
-//! skipped when no lane of the block blends. Several blocks go through each
-//! step together, so their long dependency chains (a division, a logarithm,
-//! the wrap arithmetic) overlap.
+//! - Trilinear and bilinear, per block of eight: the level of detail of
+//!   each lane (the same rules, operations and rounding as
+//!   [`super::filter::level_of_detail`]), its two levels (sizes by shifts),
+//!   the taps of both levels in SIMD (`kernel_avx2::taps_v`, shared with
+//!   the batch kernel) with the level blend folded into the tap weights.
+//!   The texels are then read a lane at a time, each one load widened to
+//!   four floats and accumulated with a fused multiply-add; the second
+//!   level's reads are skipped when no lane of the block blends. Several
+//!   blocks go through each step together, so their long dependency chains
+//!   (a division, a logarithm, the wrap arithmetic) overlap.
+//! - Aniso: the footprint ellipses in SIMD, then probe i of all eight lanes
+//!   at once through the same taps (a lane past its probe count adds
+//!   nothing).
+//! - Nearest: the texel indices and wrap rules of `remap` in SIMD.
+//! - EWA: a lane at a time through [`super::ewa::ewa`].
 //!
-//! Results equal the batch kernel's up to the rounding of the fused blend
-//! (about 1e-6 relative); tests compare them. Needs AVX2 and FMA; without
-//! them [`DirectSampler::new`] gives `None` and callers use the batch API.
+//! Results equal the batch kernel's up to rounding (about 1e-6 relative;
+//! 1e-4 for aniso, whose probes are placed in uv); tests compare them.
+//! Needs AVX2 and FMA; without them [`DirectSampler::new`] gives `None` and
+//! callers use the batch API.
 
 use std::arch::x86_64::*;
 use std::mem::MaybeUninit;
@@ -27,7 +34,7 @@ use super::aniso::probe_weights;
 use super::coord::TexCoord;
 use super::filter::{Filter, LodRule, MAX_ANISO_LIMIT};
 use super::kernel_avx2::taps_v;
-use super::lookup::{nearest, Sampling};
+use super::lookup::{Sampling, COORD_LIMIT};
 use super::mipmap::Levels;
 use super::texel::Texel;
 use super::texture2d::Texture2D;
@@ -65,7 +72,7 @@ enum DirectFilter {
     },
     /// Heckbert's EWA, one lane at a time ([`super::ewa`]).
     Ewa,
-    /// The nearest texel of level 0, one lane at a time.
+    /// The nearest texel of level 0.
     Nearest,
 }
 
@@ -81,8 +88,8 @@ pub(crate) struct Coords8 {
 }
 
 impl<'a> DirectSampler<'a> {
-    /// `tex` prepared for direct lookups, when its filter is bilinear or
-    /// trilinear and the CPU has AVX2 and FMA.
+    /// `tex` prepared for direct lookups, when its filter is nearest,
+    /// bilinear, trilinear, aniso or EWA and the CPU has AVX2 and FMA.
     pub(crate) fn new(tex: &'a Texture2D) -> Option<Self> {
         if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
             return None;
@@ -223,7 +230,13 @@ impl<'a> DirectSampler<'a> {
                 }
                 return;
             }
-            DirectFilter::Ewa | DirectFilter::Nearest => {
+            DirectFilter::Nearest => {
+                for (c, out) in c.iter().zip(out.iter_mut()) {
+                    self.nearest(c, out);
+                }
+                return;
+            }
+            DirectFilter::Ewa => {
                 for (c, out) in c.iter().zip(out.iter_mut()) {
                     self.one_at_a_time(c, out);
                 }
@@ -378,9 +391,29 @@ impl DirectSampler<'_> {
         }
     }
 
-    /// Eight EWA or nearest lookups, each as `sample_many` makes it:
-    /// non-finite uv gives the border colour; EWA's non-finite derivatives
-    /// count as zero and its uv is reduced to one period first.
+    /// Eight nearest lookups, as [`super::lookup::nearest`]: the level-0
+    /// texel containing uv, its indices wrapped by `remap`'s rules
+    /// (non-finite uv, or an index outside a border axis: the border).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn nearest(&self, c: &Coords8, out: &mut [Vec4; 8]) {
+        let ok = _mm256_and_ps(finite_mask(c.u), finite_mask(c.v));
+        let (x, in_x) = nearest_axis(_mm256_and_ps(c.u, ok), self.width, self.wrap.u);
+        let (y, in_y) = nearest_axis(_mm256_and_ps(c.v, ok), self.height, self.wrap.v);
+        let idx = _mm256_add_epi32(_mm256_mullo_epi32(y, _mm256_set1_epi32(self.width)), x);
+        let hit = _mm256_and_si256(_mm256_castps_si256(ok), _mm256_and_si256(in_x, in_y));
+        let hit = _mm256_movemask_ps(_mm256_castsi256_ps(hit));
+        let mut at = [0i32; 8];
+        _mm256_storeu_si256(at.as_mut_ptr().cast(), idx);
+        match &self.texels {
+            Texels::Unorm16(l) => read(l[0], &at, hit, self.border, out),
+            Texels::Float(l) => read(l[0], &at, hit, self.border, out),
+        }
+    }
+
+    /// Eight EWA lookups, each as `sample_many` makes it: non-finite uv
+    /// gives the border colour, non-finite derivatives count as zero and uv
+    /// is reduced to one period first.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn one_at_a_time(&self, c: &Coords8, out: &mut [Vec4; 8]) {
@@ -400,11 +433,6 @@ impl DirectSampler<'_> {
             let s = &self.sampling;
             out[l] = if !c.uv.is_finite() {
                 self.border
-            } else if self.filter == DirectFilter::Nearest {
-                match self.levels {
-                    Levels::Unorm16(l) => nearest(&l[0], c.uv, s),
-                    Levels::Float(l) => nearest(&l[0], c.uv, s),
-                }
             } else {
                 let (dx, dy) = c.finite_derivatives();
                 let uv = s.wrap.reduce(c.uv);
@@ -588,6 +616,78 @@ unsafe fn reduce(t: __m256, mode: WrapMode) -> __m256 {
     }
 }
 
+/// Level-0 texels `at` of the `hit` lanes, in linear light; the border
+/// elsewhere.
+#[inline(always)]
+unsafe fn read<T: Texel>(texels: &[T], at: &[i32; 8], hit: i32, border: Vec4, out: &mut [Vec4; 8]) {
+    let scale = _mm_set1_ps(T::SCALE);
+    for (lane, o) in out.iter_mut().enumerate() {
+        *o = if hit & (1 << lane) != 0 {
+            // The indices are wrapped into level 0: in bounds.
+            let texel = T::raw_sse(texels.as_ptr().add(at[lane] as usize));
+            Vec4::from(_mm_mul_ps(texel, scale))
+        } else {
+            border
+        };
+    }
+}
+
+/// The nearest texel's index on an axis of `n` texels, as `lookup::nearest`
+/// and `remap` compute it, and whether the lookup reads it (false only
+/// outside a border axis). `t` finite.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn nearest_axis(t: __m256, n: i32, mode: WrapMode) -> (__m256i, __m256i) {
+    let lim = _mm256_set1_ps(COORD_LIMIT);
+    let x = _mm256_mul_ps(t, _mm256_set1_ps(n as f32));
+    let x = _mm256_min_ps(
+        _mm256_max_ps(x, _mm256_sub_ps(_mm256_setzero_ps(), lim)),
+        lim,
+    );
+    let i = _mm256_cvttps_epi32(_mm256_floor_ps(x));
+    let nv = _mm256_set1_epi32(n);
+    let all = _mm256_set1_epi32(-1);
+    let inside = _mm256_andnot_si256(
+        _mm256_cmpgt_epi32(_mm256_setzero_si256(), i),
+        _mm256_cmpgt_epi32(nv, i),
+    );
+    match mode {
+        WrapMode::Repeat => (rem_euclid(i, n), all),
+        WrapMode::Clamp => (
+            _mm256_min_epi32(
+                _mm256_max_epi32(i, _mm256_setzero_si256()),
+                _mm256_set1_epi32(n - 1),
+            ),
+            all,
+        ),
+        WrapMode::Mirror => {
+            // Period 2n: 0..n forwards, then n..2n backwards.
+            let m = rem_euclid(i, 2 * n);
+            let back = _mm256_sub_epi32(_mm256_set1_epi32(2 * n - 1), m);
+            (
+                _mm256_blendv_epi8(m, back, _mm256_cmpgt_epi32(m, _mm256_set1_epi32(n - 1))),
+                all,
+            )
+        }
+        WrapMode::Border => (_mm256_and_si256(i, inside), inside),
+    }
+}
+
+/// `i.rem_euclid(n)` in eight lanes (|i| <= 2^31 / 2, n > 0): the quotient
+/// in f64, where it is exact for these magnitudes, then i - q n.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn rem_euclid(i: __m256i, n: i32) -> __m256i {
+    let nd = _mm256_set1_pd(f64::from(n));
+    let q =
+        |x: __m128i| _mm256_cvtpd_epi32(_mm256_floor_pd(_mm256_div_pd(_mm256_cvtepi32_pd(x), nd)));
+    let q = _mm256_set_m128i(
+        q(_mm256_extracti128_si256::<1>(i)),
+        q(_mm256_castsi256_si128(i)),
+    );
+    _mm256_sub_epi32(i, _mm256_mullo_epi32(q, _mm256_set1_epi32(n)))
+}
+
 /// All ones in lanes that are finite.
 #[inline]
 #[target_feature(enable = "avx2")]
@@ -735,7 +835,7 @@ mod tests {
                             .clone()
                             .with_filter(FilterOptions::new(filter).with_lod(lod))
                             .with_wrap(Wrap2 { u, v });
-                        let d = DirectSampler::new(&tex).expect("AVX2, 16-bit, bilinear/trilinear");
+                        let d = DirectSampler::new(&tex).expect("AVX2 and a direct filter");
                         let mut coords: Vec<TexCoord> = (0..256)
                             .map(|_| {
                                 let uv = glam::Vec2::new(rng.f() * 6.0 - 3.0, rng.f() * 6.0 - 3.0);
@@ -751,6 +851,10 @@ mod tests {
                         coords[3].uv.x = f32::NAN;
                         coords[12].uv.y = f32::INFINITY;
                         coords[20].dx.x = f32::INFINITY;
+                        // Far from the texture: whole periods away, and
+                        // beyond the texel-space limit.
+                        coords[27].uv = glam::Vec2::new(-12345.6, 98765.4);
+                        coords[35].uv = glam::Vec2::new(3.0e9, -7.5e8);
                         let mut want = vec![Rgba::TRANSPARENT; coords.len()];
                         tex.sample_many(&coords, &mut want).unwrap();
                         for (block, want) in coords.chunks(8).zip(want.chunks(8)) {
