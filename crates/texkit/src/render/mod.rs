@@ -713,7 +713,9 @@ fn render_tile(
         d.shade(triangles, &id, (sx0, sy0, sw as usize), None, rows);
     }
     let mut frags = Vec::new();
-    for row in (0..sh).filter(|_| general) {
+    // Fragment records only in tiles where some triangle is not direct.
+    let fragment_rows = if general { 0..sh } else { 0..0 };
+    for row in fragment_rows {
         let y = (sy0 + row) as f64 + 0.5;
         for col in 0..sw {
             let k = (row * sw + col) as usize;
