@@ -238,7 +238,7 @@ impl<'a> DirectSampler<'a> {
             }
             DirectFilter::Ewa => {
                 for (c, out) in c.iter().zip(out.iter_mut()) {
-                    self.one_at_a_time(c, out);
+                    self.ewa(c, out);
                 }
                 return;
             }
@@ -416,7 +416,7 @@ impl DirectSampler<'_> {
     /// is reduced to one period first.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn one_at_a_time(&self, c: &Coords8, out: &mut [Vec4; 8]) {
+    unsafe fn ewa(&self, c: &Coords8, out: &mut [Vec4; 8]) {
         let lanes = |x: __m256| {
             let mut a = [0f32; 8];
             _mm256_storeu_ps(a.as_mut_ptr(), x);
