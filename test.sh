@@ -2,8 +2,8 @@
 # Runs every test of texkit on a fresh machine: formatting, lints, unit,
 # property, integration (CLI, HTTP) and documentation tests, then the
 # Python package (built by maturin into a virtual environment under
-# target/) and its pytest suite, then the playground in headless chromium
-# driven by Selenium. Needs a Rust toolchain (cargo) and Python 3.9+ with
+# target/, reusing cargo test's artifacts) and its pytest suite, then the
+# playground in headless chromium driven by Selenium. Needs a Rust toolchain (cargo) and Python 3.9+ with
 # venv; crates and Python packages come from their registries on the first
 # run, and chromium and chromium-driver from apt-get when missing (as root).
 set -euo pipefail
@@ -42,7 +42,7 @@ fi
 VENV=target/py-venv
 [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7"
-VIRTUAL_ENV="$PWD/$VENV" "$VENV/bin/maturin" develop --quiet --release --locked -m crates/texkit-py/Cargo.toml
+VIRTUAL_ENV="$PWD/$VENV" "$VENV/bin/maturin" develop --quiet --locked -m crates/texkit-py/Cargo.toml
 TEXKIT_BIN="$PWD/target/debug/texkit" "$VENV/bin/python" -m pytest -q crates/texkit-py/tests
 
 step "Playground in headless chromium (Selenium)"
