@@ -18,10 +18,12 @@
 //!   at once through the same taps (a lane past its probe count adds
 //!   nothing).
 //! - Nearest: the texel indices and wrap rules of `remap` in SIMD.
-//! - EWA: a lane at a time through [`super::ewa::ewa`].
+//! - EWA: each lane's plan from [`super::ewa::plan`], then the ellipse
+//!   walks of all eight lanes together ([`super::direct_ewa`]).
 //!
 //! Results equal the batch kernel's up to rounding (about 1e-6 relative;
-//! 1e-4 for aniso, whose probes are placed in uv); tests compare them.
+//! 1e-4 for aniso, whose probes are placed in uv; EWA adds its sums in
+//! another order); tests compare them.
 //! Needs AVX2 and FMA; without them [`DirectSampler::new`] gives `None` and
 //! callers use the batch API.
 
@@ -32,6 +34,8 @@ use glam::{Vec2, Vec4};
 
 use super::aniso::probe_weights;
 use super::coord::TexCoord;
+use super::direct_ewa::Walk;
+use super::ewa::{level_result, Pass, Plan};
 use super::filter::{Filter, LodRule, MAX_ANISO_LIMIT};
 use super::kernel_avx2::taps_v;
 use super::lookup::{Sampling, COORD_LIMIT};
@@ -40,6 +44,7 @@ use super::texel::Texel;
 use super::texture2d::Texture2D;
 use super::wrap::{Wrap2, WrapMode};
 use crate::color::Rgba;
+use crate::image::Image;
 
 /// The most levels a pyramid has (sides below 2^32).
 const MAX_LEVELS: usize = 33;
@@ -411,12 +416,30 @@ impl DirectSampler<'_> {
         }
     }
 
-    /// Eight EWA lookups, each as `sample_many` makes it: non-finite uv
-    /// gives the border colour, non-finite derivatives count as zero and uv
-    /// is reduced to one period first.
+    /// Eight EWA lookups, as `sample_many` makes them: non-finite uv gives
+    /// the border colour, non-finite derivatives count as zero and uv is
+    /// reduced to one period first. Each lane's plan is made a lane at a
+    /// time; the walks of all lanes' first levels, then second levels, run
+    /// together ([`super::direct_ewa`]).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn ewa(&self, c: &Coords8, out: &mut [Vec4; 8]) {
+        match (&self.levels, &self.texels) {
+            (Levels::Unorm16(l), Texels::Unorm16(t)) => self.ewa_in(l, t, c, out),
+            (Levels::Float(l), Texels::Float(t)) => self.ewa_in(l, t, c, out),
+            _ => unreachable!("texels are made from the levels"),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn ewa_in<T: Texel>(
+        &self,
+        levels: &[Image<T>],
+        texels: &[&[T]],
+        c: &Coords8,
+        out: &mut [Vec4; 8],
+    ) {
         let lanes = |x: __m256| {
             let mut a = [0f32; 8];
             _mm256_storeu_ps(a.as_mut_ptr(), x);
@@ -424,23 +447,49 @@ impl DirectSampler<'_> {
         };
         let (u, v) = (lanes(c.u), lanes(c.v));
         let (dudx, dvdx, dudy, dvdy) = (lanes(c.dudx), lanes(c.dvdx), lanes(c.dudy), lanes(c.dvdy));
+        let s = &self.sampling;
+        let mut passes = [[None; 2]; 8];
+        let mut uvs = [Vec2::ZERO; 8];
         for l in 0..8 {
             let c = TexCoord::new(
                 Vec2::new(u[l], v[l]),
                 Vec2::new(dudx[l], dvdx[l]),
                 Vec2::new(dudy[l], dvdy[l]),
             );
-            let s = &self.sampling;
-            out[l] = if !c.uv.is_finite() {
-                self.border
-            } else {
+            out[l] = if c.uv.is_finite() {
                 let (dx, dy) = c.finite_derivatives();
-                let uv = s.wrap.reduce(c.uv);
-                match self.levels {
-                    Levels::Unorm16(l) => super::ewa::ewa(l, uv, dx, dy, s),
-                    Levels::Float(l) => super::ewa::ewa(l, uv, dx, dy, s),
+                uvs[l] = s.wrap.reduce(c.uv);
+                match super::ewa::plan(levels, uvs[l], dx, dy, s) {
+                    Plan::Done(colour) => colour,
+                    Plan::Levels(p) => {
+                        passes[l] = p;
+                        Vec4::ZERO
+                    }
                 }
+            } else {
+                self.border
             };
+        }
+        for p in 0..2 {
+            if passes.iter().all(|lane| lane[p].is_none()) {
+                continue;
+            }
+            let level = |l: usize| passes[l][p].map_or(0, |q: Pass| q.level);
+            let walk = Walk {
+                texels: std::array::from_fn(|l| texels[level(l)]),
+                width: std::array::from_fn(|l| (self.width >> level(l)).max(1)),
+                height: std::array::from_fn(|l| (self.height >> level(l)).max(1)),
+                ellipse: std::array::from_fn(|l| passes[l][p].map(|q| q.ellipse)),
+            };
+            let sums = super::direct_ewa::walk(&walk, s.wrap);
+            for (l, lane) in passes.iter().enumerate() {
+                if let Some(q) = lane[p] {
+                    let sum = sums.raw[l] * T::SCALE;
+                    let level = &levels[q.level];
+                    let r = level_result(level, uvs[l], sum, sums.total[l], sums.border[l], s);
+                    out[l] += r * q.share;
+                }
+            }
         }
     }
 }

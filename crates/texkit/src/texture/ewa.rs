@@ -16,6 +16,10 @@
 //!   form (1 on its boundary), read from [`WEIGHTS`].
 //! - At most [`MAX_TEXELS`] texels a lookup: a footprint larger than that on
 //!   its level is read from a coarser level.
+//!
+//! `plan` makes the choices above for one lookup (its levels, their
+//! shares, the ellipse on each as chords, `LevelEllipse`); the scalar
+//! walk here and the eight-lane walk of `direct_ewa` both start from it.
 
 use glam::{Vec2, Vec4};
 
@@ -71,36 +75,79 @@ pub(crate) fn ewa<T: Texel>(
     dy: Vec2,
     s: &Sampling,
 ) -> Vec4 {
+    match plan(levels, uv, dx, dy, s) {
+        Plan::Done(c) => c,
+        Plan::Levels(passes) => passes.iter().flatten().fold(Vec4::ZERO, |acc, p| {
+            acc + ewa_level(&levels[p.level], uv, &p.ellipse, s) * p.share
+        }),
+    }
+}
+
+/// What one EWA lookup reads.
+pub(crate) enum Plan {
+    /// A footprint EWA does not walk (degenerate, or too wide for even the
+    /// last level): its trilinear lookup.
+    Done(Vec4),
+    /// One or two levels, each with its share of the result.
+    Levels([Option<Pass>; 2]),
+}
+
+/// One level of a lookup: the ellipse on it and its blend share.
+#[derive(Clone, Copy)]
+pub(crate) struct Pass {
+    pub level: usize,
+    pub share: f32,
+    pub ellipse: LevelEllipse,
+}
+
+/// The levels of the lookup of `uv` with derivatives `dx`, `dy` (finite,
+/// uv units), each with the ellipse to walk on it.
+pub(crate) fn plan<T: Texel>(
+    levels: &[Image<T>],
+    uv: Vec2,
+    dx: Vec2,
+    dy: Vec2,
+    s: &Sampling,
+) -> Plan {
     let base = &levels[0];
     let size = Vec2::new(base.width() as f32, base.height() as f32);
     let Some(e) = texel_ellipse(dx, dy, size, ELLIPSE_SCALE, s.max_aniso) else {
-        return trilinear_at(levels, uv, f32::INFINITY, s);
+        return Plan::Done(trilinear_at(levels, uv, f32::INFINITY, s));
     };
     let last = levels.len() - 1;
     let d = super::filter::log2(e.minor).max(0.0);
     let mut k = (d as usize).min(last);
     let mut t = if k == last { 0.0 } else { d - k as f32 };
     // Coarser levels until the footprint's bounding box fits the cap.
-    while k < last && bounding_box_texels(&e, 2f32.powi(-(k as i32))) > MAX_TEXELS {
+    while k < last && bounding_box_texels(&e, exp2_neg(k)) > MAX_TEXELS {
         k += 1;
         t = 0.0;
     }
-    if bounding_box_texels(&e, 2f32.powi(-(k as i32))) > MAX_TEXELS {
+    if bounding_box_texels(&e, exp2_neg(k)) > MAX_TEXELS {
         // Wider than the whole texture even on the last level.
-        return trilinear_at(levels, uv, f32::INFINITY, s);
+        return Plan::Done(trilinear_at(levels, uv, f32::INFINITY, s));
     }
     let a1 = e.major_dir * e.major;
     let a2 = e.minor_dir() * e.minor;
-    let on = |k: usize| {
+    let on = |k: usize, share: f32| {
         let l = &levels[k];
         let scale = Vec2::new(l.width() as f32, l.height() as f32) / size;
-        ewa_level(l, uv, a1 * scale, a2 * scale, s)
+        Pass {
+            level: k,
+            share,
+            ellipse: LevelEllipse::new(l.width(), l.height(), uv, a1 * scale, a2 * scale),
+        }
     };
     if t <= 0.0 || k == last {
-        on(k)
+        Plan::Levels([Some(on(k, 1.0)), None])
     } else {
-        on(k) * (1.0 - t) + on(k + 1) * t
+        Plan::Levels([Some(on(k, 1.0 - t)), Some(on(k + 1, t))])
     }
+}
+
+/// 2^-k, exactly (k is a level: at most 32), without `powi`'s libm call.
+fn exp2_neg(k: usize) -> f32 {
+    f32::from_bits((127 - k as u32) << 23)
 }
 
 /// Texels in the bounding box of the supported ellipse on a level `scale`
@@ -110,62 +157,111 @@ fn bounding_box_texels(e: &Ellipse, scale: f32) -> f32 {
     4.0 * (a * a + 1.0).sqrt() * (b * b + 1.0).sqrt()
 }
 
-/// The weighted average over one level of the ellipse with semi-axis
-/// vectors `a1`, `a2` (texels of that level) around `uv`.
-fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, a1: Vec2, a2: Vec2, s: &Sampling) -> Vec4 {
+/// The ellipse with semi-axis vectors `a1`, `a2` (texels of a level)
+/// around uv, plus one texel squared of support, as chords: along rows
+/// when it is wider than tall, along columns otherwise. In (inner, outer)
+/// texel coordinates its quadratic form is r2 = A x^2 + B x y + C y^2 (1 on
+/// the boundary), centred on (`ci`, `co`).
+#[derive(Clone, Copy)]
+pub(crate) struct LevelEllipse {
+    /// Chords along rows (inner = x); else along columns (inner = y).
+    pub rows: bool,
+    pub a: f32,
+    pub b: f32,
+    pub c: f32,
+    pub ci: f32,
+    pub co: f32,
+    /// Half the ellipse's extent along the outer axis.
+    pub extent: f32,
+    /// 0.5 / A.
+    pub inv_2a: f32,
+    /// 4 A C - B^2.
+    pub k: f32,
+}
+
+impl LevelEllipse {
+    fn new(w: u32, h: u32, uv: Vec2, a1: Vec2, a2: Vec2) -> Self {
+        // Covariance of the ellipse plus one texel squared of support.
+        let p = a1.x * a1.x + a2.x * a2.x + 1.0;
+        let q = a1.x * a1.y + a2.x * a2.y;
+        let r = a1.y * a1.y + a2.y * a2.y + 1.0;
+        let det = p * r - q * q;
+        let cx = texel_space(uv.x, w) - 0.5;
+        let cy = texel_space(uv.y, h) - 0.5;
+        let rows = p >= r;
+        let (a, b, c) = if rows {
+            (r / det, -2.0 * q / det, p / det)
+        } else {
+            (p / det, -2.0 * q / det, r / det)
+        };
+        let (ci, co) = if rows { (cx, cy) } else { (cy, cx) };
+        LevelEllipse {
+            rows,
+            a,
+            b,
+            c,
+            ci,
+            co,
+            extent: if rows { r.sqrt() } else { p.sqrt() },
+            inv_2a: 0.5 / a,
+            k: 4.0 * a * c - b * b,
+        }
+    }
+
+    /// The outer indices of the chords.
+    pub(crate) fn outer_range(&self) -> std::ops::RangeInclusive<i32> {
+        ceil_i32(self.co - self.extent)..=floor_i32(self.co + self.extent)
+    }
+
+    /// The chord at outer index `j`: its first and last inner index (an
+    /// empty chord has last < first) and its form. The SIMD walk in
+    /// `direct_ewa` repeats these operations.
+    #[inline(always)]
+    fn chord(&self, j: i32) -> (i32, i32, Chord) {
+        let y = j as f32 - self.co;
+        // The chord: A x^2 + (B y) x + (C y^2 - 1) < 0.
+        let disc = 4.0 * self.a - self.k * y * y;
+        let chord = Chord {
+            a: self.a,
+            by: self.b * y,
+            cyy: self.c * y * y,
+            ci: self.ci,
+        };
+        if disc <= 0.0 {
+            return (0, -1, chord);
+        }
+        let (mid, half) = (-self.b * y * self.inv_2a, disc.sqrt() * self.inv_2a);
+        let (i0, i1) = (
+            ceil_i32(self.ci + mid - half),
+            floor_i32(self.ci + mid + half),
+        );
+        (i0, i1, chord)
+    }
+}
+
+/// The weighted average over one level of the ellipse `e` around `uv`.
+fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, e: &LevelEllipse, s: &Sampling) -> Vec4 {
     let (w, h) = (level.width(), level.height());
-    // Covariance of the ellipse plus one texel squared of support.
-    let p = a1.x * a1.x + a2.x * a2.x + 1.0;
-    let q = a1.x * a1.y + a2.x * a2.y;
-    let r = a1.y * a1.y + a2.y * a2.y + 1.0;
-    let det = p * r - q * q;
-    let cx = texel_space(uv.x, w) - 0.5;
-    let cy = texel_space(uv.y, h) - 0.5;
-    // Walk chords along the ellipse's longer extent: rows when it is wider
-    // than tall, columns otherwise. In (inner, outer) coordinates the
-    // quadratic form is r2 = A x^2 + B x y + C y^2, from the inverse
-    // covariance, and (`stride`, `step`) are the texel index steps.
-    let rows = p >= r;
-    let (a, b, c) = if rows {
-        (r / det, -2.0 * q / det, p / det)
+    let (ni, no, mode_i, mode_o) = if e.rows {
+        (w, h, s.wrap.u, s.wrap.v)
     } else {
-        (p / det, -2.0 * q / det, r / det)
+        (h, w, s.wrap.v, s.wrap.u)
     };
-    let (ci, co, ni, no, mode_i, mode_o) = if rows {
-        (cx, cy, w, h, s.wrap.u, s.wrap.v)
-    } else {
-        (cy, cx, h, w, s.wrap.v, s.wrap.u)
-    };
-    let (inner_step, outer_step) = if rows {
+    // The texel index steps along a chord and from one chord to the next.
+    let (inner_step, outer_step) = if e.rows {
         (1, w as usize)
     } else {
         (w as usize, 1)
     };
-    let extent = if rows { r.sqrt() } else { p.sqrt() };
-    let inv_2a = 0.5 / a;
-    let k = 4.0 * a * c - b * b;
     let texels = level.texels();
     let mut raw = Vec4::ZERO;
     let mut total = 0f32;
     let mut border_weight = 0f32;
-    for j in ceil_i32(co - extent)..=floor_i32(co + extent) {
-        let y = j as f32 - co;
-        // The chord: A x^2 + (B y) x + (C y^2 - 1) < 0.
-        let disc = 4.0 * a - k * y * y;
-        if disc <= 0.0 {
-            continue;
-        }
-        let (mid, half) = (-b * y * inv_2a, disc.sqrt() * inv_2a);
-        let (i0, i1) = (ceil_i32(ci + mid - half), floor_i32(ci + mid + half));
+    for j in e.outer_range() {
+        let (i0, i1, chord) = e.chord(j);
         if i1 < i0 {
             continue;
         }
-        let chord = Chord {
-            a,
-            by: b * y,
-            cyy: c * y * y,
-            ci,
-        };
         let outer = remap(j, no, mode_o).map(|o| o as usize * outer_step);
         match outer {
             Some(o) if i0 >= 0 && i1 < ni as i32 => {
@@ -201,8 +297,22 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, a1: Vec2, a2: Vec2, s: &Sampl
             }
         }
     }
+    level_result(level, uv, raw * T::SCALE, total, border_weight, s)
+}
+
+/// A level's average from its weighted texel sum (linear light), total
+/// weight and the weight that fell on the border; bilinear when no texel
+/// centre was inside the ellipse.
+pub(crate) fn level_result<T: Texel>(
+    level: &Image<T>,
+    uv: Vec2,
+    sum: Vec4,
+    total: f32,
+    border_weight: f32,
+    s: &Sampling,
+) -> Vec4 {
     if total > 0.0 {
-        (raw * T::SCALE + s.border * border_weight) / total
+        (sum + s.border * border_weight) / total
     } else {
         super::lookup::bilinear(level, uv, s)
     }
@@ -329,5 +439,12 @@ mod tests {
             assert!((f64::from(w) - exact).abs() <= 1e-7, "entry {i}");
         }
         assert_eq!(WEIGHTS[TABLE_SIZE - 1], 0.0);
+    }
+
+    #[test]
+    fn exp2_neg_is_exact() {
+        for k in 0..=32 {
+            assert_eq!(exp2_neg(k), 2f32.powi(-(k as i32)), "2^-{k}");
+        }
     }
 }

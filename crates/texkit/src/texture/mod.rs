@@ -5,6 +5,7 @@ pub mod aniso;
 pub mod convolve;
 pub mod coord;
 pub(crate) mod direct;
+pub(crate) mod direct_ewa;
 pub mod ewa;
 pub mod filter;
 pub mod footprint;
