@@ -34,8 +34,8 @@ use glam::{Vec2, Vec4};
 
 use super::aniso::probe_weights;
 use super::coord::TexCoord;
-use super::direct_ewa::Walk;
-use super::ewa::{level_result, Pass, Plan};
+use super::direct_ewa::Footprints;
+use super::ewa::level_result;
 use super::filter::{Filter, LodRule, MAX_ANISO_LIMIT};
 use super::kernel_avx2::taps_v;
 use super::lookup::{Sampling, COORD_LIMIT};
@@ -418,9 +418,10 @@ impl DirectSampler<'_> {
 
     /// Eight EWA lookups, as `sample_many` makes them: non-finite uv gives
     /// the border colour, non-finite derivatives count as zero and uv is
-    /// reduced to one period first. Each lane's plan is made a lane at a
-    /// time; the walks of all lanes' first levels, then second levels, run
-    /// together ([`super::direct_ewa`]).
+    /// reduced to one period first. The ellipses and levels in SIMD, then
+    /// the walks of all lanes' first levels, then second levels, together
+    /// ([`super::direct_ewa`]); lanes with a footprint EWA does not walk go
+    /// through the scalar filter.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn ewa(&self, c: &Coords8, out: &mut [Vec4; 8]) {
@@ -440,56 +441,87 @@ impl DirectSampler<'_> {
         c: &Coords8,
         out: &mut [Vec4; 8],
     ) {
+        let mul = _mm256_mul_ps;
+        let s = &self.sampling;
+        let fin = |x: __m256| _mm256_and_ps(x, finite_mask(x));
+        let scale = _mm256_set1_ps(super::ewa::ELLIPSE_SCALE);
+        let (su, sv) = (_mm256_set1_ps(self.size.0), _mm256_set1_ps(self.size.1));
+        // `texel_ellipse`: dx * size * scale.
+        let e = ellipse(
+            mul(mul(fin(c.dudx), su), scale),
+            mul(mul(fin(c.dvdx), sv), scale),
+            mul(mul(fin(c.dudy), su), scale),
+            mul(mul(fin(c.dvdy), sv), scale),
+            s.max_aniso,
+        );
+        let uv_ok = _mm256_and_ps(finite_mask(c.u), finite_mask(c.v));
+        let f = Footprints {
+            u: reduce(_mm256_and_ps(c.u, uv_ok), self.wrap.u),
+            v: reduce(_mm256_and_ps(c.v, uv_ok), self.wrap.v),
+            dir_x: e.dir_x,
+            dir_y: e.dir_y,
+            major: e.major,
+            minor: _mm256_and_ps(e.minor, e.ok),
+        };
+        let (k, t, fits) = super::direct_ewa::levels(&f, self.last);
+        let ok = _mm256_castps_si256(_mm256_and_ps(_mm256_and_ps(uv_ok, e.ok), fits));
+        let k = _mm256_and_si256(k, ok);
+        let two = _mm256_and_si256(
+            ok,
+            _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_setzero_ps())),
+        );
         let lanes = |x: __m256| {
             let mut a = [0f32; 8];
             _mm256_storeu_ps(a.as_mut_ptr(), x);
             a
         };
-        let (u, v) = (lanes(c.u), lanes(c.v));
+        let (u, v, tl) = (lanes(f.u), lanes(f.v), lanes(t));
+        let ok_bits = _mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32;
+        let two_bits = _mm256_movemask_ps(_mm256_castsi256_ps(two)) as u32;
+        let mut ks = [0i32; 8];
+        _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
+        *out = [Vec4::ZERO; 8];
+        let size = (self.width, self.height);
+        for (pass, level, active, bits) in [
+            (0, k, ok, ok_bits),
+            (
+                1,
+                _mm256_add_epi32(k, _mm256_and_si256(two, _mm256_set1_epi32(1))),
+                two,
+                two_bits,
+            ),
+        ] {
+            if bits == 0 {
+                continue;
+            }
+            let sums = super::direct_ewa::walk(texels, size, &f, level, active, s.wrap);
+            for l in (0..8).filter(|l| bits & (1 << l) != 0) {
+                let k = ks[l] as usize + pass;
+                let share = match (pass, two_bits & (1 << l) != 0) {
+                    (0, false) => 1.0,
+                    (0, true) => 1.0 - tl[l],
+                    _ => tl[l],
+                };
+                let sum = sums.raw[l] * T::SCALE;
+                let uv = Vec2::new(u[l], v[l]);
+                let r = level_result(&levels[k], uv, sum, sums.total[l], sums.border[l], s);
+                out[l] += r * share;
+            }
+        }
+        let (du, dv) = (lanes(c.u), lanes(c.v));
         let (dudx, dvdx, dudy, dvdy) = (lanes(c.dudx), lanes(c.dvdx), lanes(c.dudy), lanes(c.dvdy));
-        let s = &self.sampling;
-        let mut passes = [[None; 2]; 8];
-        let mut uvs = [Vec2::ZERO; 8];
-        for l in 0..8 {
+        for l in (0..8).filter(|l| ok_bits & (1 << l) == 0) {
             let c = TexCoord::new(
-                Vec2::new(u[l], v[l]),
+                Vec2::new(du[l], dv[l]),
                 Vec2::new(dudx[l], dvdx[l]),
                 Vec2::new(dudy[l], dvdy[l]),
             );
             out[l] = if c.uv.is_finite() {
                 let (dx, dy) = c.finite_derivatives();
-                uvs[l] = s.wrap.reduce(c.uv);
-                match super::ewa::plan(levels, uvs[l], dx, dy, s) {
-                    Plan::Done(colour) => colour,
-                    Plan::Levels(p) => {
-                        passes[l] = p;
-                        Vec4::ZERO
-                    }
-                }
+                super::ewa::ewa(levels, s.wrap.reduce(c.uv), dx, dy, s)
             } else {
                 self.border
             };
-        }
-        for p in 0..2 {
-            if passes.iter().all(|lane| lane[p].is_none()) {
-                continue;
-            }
-            let level = |l: usize| passes[l][p].map_or(0, |q: Pass| q.level);
-            let walk = Walk {
-                texels: std::array::from_fn(|l| texels[level(l)]),
-                width: std::array::from_fn(|l| (self.width >> level(l)).max(1)),
-                height: std::array::from_fn(|l| (self.height >> level(l)).max(1)),
-                ellipse: std::array::from_fn(|l| passes[l][p].map(|q| q.ellipse)),
-            };
-            let sums = super::direct_ewa::walk(&walk, s.wrap);
-            for (l, lane) in passes.iter().enumerate() {
-                if let Some(q) = lane[p] {
-                    let sum = sums.raw[l] * T::SCALE;
-                    let level = &levels[q.level];
-                    let r = level_result(level, uvs[l], sum, sums.total[l], sums.border[l], s);
-                    out[l] += r * q.share;
-                }
-            }
         }
     }
 }
@@ -521,7 +553,11 @@ const MAX_PROBES: usize = MAX_ANISO_LIMIT as usize;
 struct Ellipses {
     dir_x: __m256,
     dir_y: __m256,
+    /// Zero where not `ok`.
     major: __m256,
+    minor: __m256,
+    /// All ones where major and minor are finite.
+    ok: __m256,
     d: __m256,
     probes: __m256,
 }
@@ -573,6 +609,8 @@ unsafe fn ellipse(ax: __m256, ay: __m256, bx: __m256, by: __m256, max_aniso: f32
         dir_x,
         dir_y,
         major: _mm256_and_ps(ok, major),
+        minor,
+        ok,
         d: _mm256_blendv_ps(_mm256_set1_ps(f32::INFINITY), log2(minor), ok),
         probes,
     }
@@ -753,7 +791,7 @@ unsafe fn abs(x: __m256) -> __m256 {
 /// [`super::filter::log2`] in eight lanes, operation for operation.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn log2(x: __m256) -> __m256 {
+pub(super) unsafe fn log2(x: __m256) -> __m256 {
     let zero = _mm256_setzero_ps();
     let inf = _mm256_set1_ps(f32::INFINITY);
     let regular = _mm256_and_ps(
@@ -904,6 +942,10 @@ mod tests {
                         // beyond the texel-space limit.
                         coords[27].uv = glam::Vec2::new(-12345.6, 98765.4);
                         coords[35].uv = glam::Vec2::new(3.0e9, -7.5e8);
+                        // Far wider than the texture, beyond EWA's cap on
+                        // texels even on the last level.
+                        coords[44].dx = glam::Vec2::new(3000.0, 100.0);
+                        coords[44].dy = glam::Vec2::new(-50.0, 2000.0);
                         let mut want = vec![Rgba::TRANSPARENT; coords.len()];
                         tex.sample_many(&coords, &mut want).unwrap();
                         for (block, want) in coords.chunks(8).zip(want.chunks(8)) {

@@ -1,27 +1,91 @@
 //! Heckbert's EWA ([`super::ewa`]) for eight lookups at once, for the
 //! renderer's direct path ([`super::direct`]).
 //!
-//! Each lane's plan (its levels, their shares and ellipses) comes from
-//! [`super::ewa::plan`], a lane at a time. Then the ellipses of all lanes
-//! on their first level, and then on their second, are walked together:
-//! chord j of every lane at once (its extent by the operations of
-//! `LevelEllipse::chord`), and within it texel m of every lane at once,
-//! the weights, the wrap of the indices and the texel offsets in SIMD and
-//! only the texel reads a lane at a time. A lane past its chords or its
-//! chord's texels adds nothing. Walking one lane at a time spent most of
-//! its time on the set-up of short chords (W1's average 6.6 texels).
+//! - [`levels`]: each lane's levels and blend, `ewa::plan`'s choices (the
+//!   level of the minor axis, the cap on texels a lookup) in SIMD, from the
+//!   footprint ellipses `direct` computes for aniso. Lanes it cannot take
+//!   (a degenerate footprint, one too wide for the last level) go to the
+//!   scalar filter.
+//! - [`walk`]: on one level a lane, each lane's ellipse as chords
+//!   (`LevelEllipse::new`'s operations), then chord j of every lane at
+//!   once and within it texel m of every lane at once: the chord bounds,
+//!   weights and wrapped indices in SIMD, only the texel reads a lane at a
+//!   time. A lane past its chords or its chord's texels adds nothing.
+//!   Walking one lane at a time spent most of its time on the set-up of
+//!   short chords (W1's average is 6.6 texels).
 //!
-//! The weights and the texels a lane reads are those of the scalar walk;
-//! the sums are added in another order, so results agree to rounding
-//! (about 1e-6 relative). Needs AVX2 and FMA.
+//! The operations are the scalar filter's, without FMA, so the same texels
+//! get the same weights; the sums are added in another order, so results
+//! agree to rounding (about 1e-6 relative). Needs AVX2 and FMA.
 
 use std::arch::x86_64::*;
 
 use glam::Vec4;
 
-use super::ewa::{LevelEllipse, TABLE_SIZE, WEIGHTS};
+use super::ewa::{MAX_TEXELS, TABLE_SIZE, WEIGHTS};
+use super::lookup::COORD_LIMIT;
 use super::texel::Texel;
 use super::wrap::{Wrap2, WrapMode};
+
+/// Eight footprint ellipses in level-0 texels (already scaled by
+/// `ELLIPSE_SCALE` and clamped to `max_aniso`), and the lookups' uv
+/// reduced to one period.
+pub(crate) struct Footprints {
+    pub u: __m256,
+    pub v: __m256,
+    pub dir_x: __m256,
+    pub dir_y: __m256,
+    pub major: __m256,
+    pub minor: __m256,
+}
+
+/// Each lane's first level, the second level's share (0: one level) and
+/// whether the lane can be walked here, as `ewa::plan` chooses.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn levels(f: &Footprints, last: i32) -> (__m256i, __m256, __m256) {
+    let zero = _mm256_setzero_ps();
+    let one = _mm256_set1_ps(1.0);
+    let lastv = _mm256_set1_epi32(last);
+    let d = _mm256_max_ps(super::direct::log2(f.minor), zero);
+    let mut k = _mm256_min_epi32(_mm256_cvttps_epi32(d), lastv);
+    let at_last = _mm256_castsi256_ps(_mm256_cmpeq_epi32(k, lastv));
+    let mut t = _mm256_andnot_ps(at_last, _mm256_sub_ps(d, _mm256_cvtepi32_ps(k)));
+    let cap = _mm256_set1_ps(MAX_TEXELS);
+    // `bounding_box_texels` on level k: scale 2^-k from its bits.
+    let too_wide = |k: __m256i| {
+        let scale = _mm256_castsi256_ps(_mm256_slli_epi32::<23>(_mm256_sub_epi32(
+            _mm256_set1_epi32(127),
+            k,
+        )));
+        let (a, b) = (_mm256_mul_ps(f.major, scale), _mm256_mul_ps(f.minor, scale));
+        let ra = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(a, a), one));
+        let rb = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(b, b), one));
+        let texels = _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(4.0), ra), rb);
+        _mm256_cmp_ps::<_CMP_GT_OQ>(texels, cap)
+    };
+    // Coarser levels until the bounding box fits the cap.
+    loop {
+        let below_last = _mm256_castsi256_ps(_mm256_cmpgt_epi32(lastv, k));
+        let grow = _mm256_and_ps(too_wide(k), below_last);
+        if _mm256_movemask_ps(grow) == 0 {
+            break;
+        }
+        k = _mm256_sub_epi32(k, _mm256_castps_si256(grow));
+        t = _mm256_andnot_ps(grow, t);
+    }
+    let below_last = _mm256_castsi256_ps(_mm256_cmpgt_epi32(lastv, k));
+    let t = _mm256_and_ps(t, below_last);
+    let t = _mm256_and_ps(t, _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero));
+    (
+        k,
+        t,
+        _mm256_andnot_ps(too_wide(k), _mm256_castsi256_ps(_mm256_set1_epi32(-1))),
+    )
+}
 
 /// The weighted texel sums (raw texel units), total weights and border
 /// weights of eight lanes' walks on one level each.
@@ -31,49 +95,72 @@ pub(crate) struct Sums {
     pub border: [f32; 8],
 }
 
-/// One level of each of eight lanes: its texels, its size and its ellipse
-/// (`None`: the lane walks nothing).
-pub(crate) struct Walk<'a, T> {
-    pub texels: [&'a [T]; 8],
-    pub width: [i32; 8],
-    pub height: [i32; 8],
-    pub ellipse: [Option<LevelEllipse>; 8],
-}
-
-/// Walks the eight lanes' ellipses of `walk` with wrap modes `wrap`.
+/// Walks the ellipses of the `active` lanes of `f` on their levels `k`,
+/// the pyramid's levels being `texels`, level 0 `width` x `height`.
 ///
 /// # Safety
-/// The CPU must support AVX2 and FMA.
+/// The CPU must support AVX2 and FMA; `k` must index `texels`, and each
+/// level must be max(1, size >> k) on each axis.
+#[inline]
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn walk<T: Texel>(walk: &Walk<'_, T>, wrap: Wrap2) -> Sums {
+pub(crate) unsafe fn walk<T: Texel>(
+    texels: &[&[T]],
+    (width, height): (i32, i32),
+    f: &Footprints,
+    k: __m256i,
+    active: __m256i,
+    wrap: Wrap2,
+) -> Sums {
+    let (mul, add, sub, div) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps, _mm256_div_ps);
     let zero = _mm256_setzero_ps();
-    let field = |f: fn(&LevelEllipse) -> f32| {
-        let a: [f32; 8] = std::array::from_fn(|l| walk.ellipse[l].as_ref().map_or(0.0, f));
-        _mm256_loadu_ps(a.as_ptr())
+    let ione = _mm256_set1_epi32(1);
+    let w = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(width), k), ione);
+    let h = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(height), k), ione);
+    let (wf, hf) = (_mm256_cvtepi32_ps(w), _mm256_cvtepi32_ps(h));
+    // `ewa::plan` and `LevelEllipse::new`, operation for operation.
+    let (sx, sy) = (
+        div(wf, _mm256_set1_ps(width as f32)),
+        div(hf, _mm256_set1_ps(height as f32)),
+    );
+    let a1x = mul(mul(f.dir_x, f.major), sx);
+    let a1y = mul(mul(f.dir_y, f.major), sy);
+    let a2x = mul(mul(sub(zero, f.dir_y), f.minor), sx);
+    let a2y = mul(mul(f.dir_x, f.minor), sy);
+    let onef = _mm256_set1_ps(1.0);
+    let p = add(add(mul(a1x, a1x), mul(a2x, a2x)), onef);
+    let q = add(mul(a1x, a1y), mul(a2x, a2y));
+    let r = add(add(mul(a1y, a1y), mul(a2y, a2y)), onef);
+    let det = sub(mul(p, r), mul(q, q));
+    let lim = _mm256_set1_ps(COORD_LIMIT);
+    let texel_space = |t: __m256, n: __m256| {
+        let x = _mm256_min_ps(_mm256_max_ps(mul(t, n), sub(zero, lim)), lim);
+        sub(x, _mm256_set1_ps(0.5))
     };
-    let (a, b, c) = (field(|e| e.a), field(|e| e.b), field(|e| e.c));
-    let (ci, co) = (field(|e| e.ci), field(|e| e.co));
-    let (extent, inv_2a, k) = (field(|e| e.extent), field(|e| e.inv_2a), field(|e| e.k));
-    let flags: [i32; 8] =
-        std::array::from_fn(|l| walk.ellipse[l].map_or(0, |e| -i32::from(e.rows)));
-    let active: [i32; 8] = std::array::from_fn(|l| -i32::from(walk.ellipse[l].is_some()));
-    let rows = _mm256_loadu_si256(flags.as_ptr().cast());
-    let active = _mm256_loadu_si256(active.as_ptr().cast());
-    let w = _mm256_loadu_si256(walk.width.as_ptr().cast());
-    let h = _mm256_loadu_si256(walk.height.as_ptr().cast());
+    let (cx, cy) = (texel_space(f.u, wf), texel_space(f.v, hf));
+    let rows_f = _mm256_cmp_ps::<_CMP_GE_OQ>(p, r);
+    let rows = _mm256_castps_si256(rows_f);
+    let pick = |on_rows: __m256, on_columns: __m256| _mm256_blendv_ps(on_columns, on_rows, rows_f);
+    let a = div(pick(r, p), det);
+    let b = div(mul(_mm256_set1_ps(-2.0), q), det);
+    let c = div(pick(p, r), det);
+    let (ci, co) = (pick(cx, cy), pick(cy, cx));
+    let extent = _mm256_sqrt_ps(pick(r, p));
+    let inv_2a = div(_mm256_set1_ps(0.5), a);
+    let kq = sub(mul(mul(_mm256_set1_ps(4.0), a), c), mul(b, b));
     let (n_inner, n_outer) = (
         _mm256_blendv_epi8(h, w, rows),
         _mm256_blendv_epi8(w, h, rows),
     );
-    let bases: [*const T; 8] = std::array::from_fn(|l| walk.texels[l].as_ptr());
+    let mut ks = [0i32; 8];
+    _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
+    let bases: [*const T; 8] = ks.map(|k| texels.get_unchecked(k as usize).as_ptr());
     let ceil = |x: __m256| _mm256_cvttps_epi32(_mm256_ceil_ps(x));
     let floor = |x: __m256| _mm256_cvttps_epi32(_mm256_floor_ps(x));
-    let j_lo = ceil(_mm256_sub_ps(co, extent));
-    let j_hi = floor(_mm256_add_ps(co, extent));
-    let one = _mm256_set1_epi32(1);
-    let chords = _mm256_and_si256(active, _mm256_add_epi32(_mm256_sub_epi32(j_hi, j_lo), one));
-    let four_a = _mm256_mul_ps(_mm256_set1_ps(4.0), a);
-    let neg_b = _mm256_sub_ps(zero, b);
+    let j_lo = ceil(sub(co, extent));
+    let j_hi = floor(add(co, extent));
+    let chords = _mm256_and_si256(active, _mm256_add_epi32(_mm256_sub_epi32(j_hi, j_lo), ione));
+    let four_a = mul(_mm256_set1_ps(4.0), a);
+    let neg_b = sub(zero, b);
     let lut = _mm256_set1_ps((TABLE_SIZE - 1) as f32);
     let mut sums = Sums {
         raw: [Vec4::ZERO; 8],
@@ -88,7 +175,7 @@ pub(crate) unsafe fn walk<T: Texel>(walk: &Walk<'_, T>, wrap: Wrap2) -> Sums {
         let live = _mm256_cmpgt_epi32(chords, jv);
         // The chord, as `LevelEllipse::chord`: the same operations, no FMA.
         let y = _mm256_sub_ps(_mm256_cvtepi32_ps(j), co);
-        let disc = _mm256_sub_ps(four_a, _mm256_mul_ps(_mm256_mul_ps(k, y), y));
+        let disc = _mm256_sub_ps(four_a, _mm256_mul_ps(_mm256_mul_ps(kq, y), y));
         let live = _mm256_and_si256(
             live,
             _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(disc, zero)),
@@ -98,7 +185,7 @@ pub(crate) unsafe fn walk<T: Texel>(walk: &Walk<'_, T>, wrap: Wrap2) -> Sums {
         let centre = _mm256_add_ps(ci, mid);
         let i0 = ceil(_mm256_sub_ps(centre, half));
         let i1 = floor(_mm256_add_ps(centre, half));
-        let len = _mm256_and_si256(live, _mm256_add_epi32(_mm256_sub_epi32(i1, i0), one));
+        let len = _mm256_and_si256(live, _mm256_add_epi32(_mm256_sub_epi32(i1, i0), ione));
         let longest = hmax(len);
         if longest <= 0 {
             continue;
