@@ -18,6 +18,7 @@
 //! get the same weights; the sums are added in another order, so results
 //! agree to rounding (about 1e-6 relative). Needs AVX2 and FMA.
 
+use std::any::TypeId;
 use std::arch::x86_64::*;
 
 use glam::Vec4;
@@ -154,6 +155,17 @@ pub(crate) unsafe fn walk<T: Texel>(
     let mut ks = [0i32; 8];
     _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
     let bases: [*const T; 8] = ks.map(|k| texels.get_unchecked(k as usize).as_ptr());
+    // 16-bit texels (8 bytes) are read eight lanes at once by two 64-bit
+    // gathers, at byte offsets from lane 0's level.
+    let gathered = TypeId::of::<T>() == TypeId::of::<[u16; 4]>();
+    let origin = bases[0].cast::<i64>();
+    // Addresses, not pointer offsets: the levels are separate allocations.
+    let offsets: [i64; 8] = bases.map(|b| (b as usize).wrapping_sub(origin as usize) as i64);
+    let level_offsets = [
+        _mm256_loadu_si256(offsets.as_ptr().cast()),
+        _mm256_loadu_si256(offsets.as_ptr().add(4).cast()),
+    ];
+    let mut gathered_sums = [_mm256_setzero_ps(); 4];
     let ceil = |x: __m256| _mm256_cvttps_epi32(_mm256_ceil_ps(x));
     let floor = |x: __m256| _mm256_cvttps_epi32(_mm256_floor_ps(x));
     let j_lo = ceil(sub(co, extent));
@@ -219,6 +231,11 @@ pub(crate) unsafe fn walk<T: Texel>(
             let ty = _mm256_blendv_epi8(ii, o, rows);
             let at = _mm256_add_epi32(_mm256_mullo_epi32(ty, w), tx);
             let reads = _mm256_and_si256(live, _mm256_castps_si256(inside));
+            if gathered {
+                let wt = _mm256_and_ps(wt, _mm256_castsi256_ps(reads));
+                gather_add(origin, level_offsets, at, reads, wt, &mut gathered_sums);
+                continue;
+            }
             let mut reads = _mm256_movemask_ps(_mm256_castsi256_ps(reads)) as u32;
             let mut ats = [0i32; 8];
             let mut wts = [0f32; 8];
@@ -234,9 +251,59 @@ pub(crate) unsafe fn walk<T: Texel>(
             }
         }
     }
+    if gathered {
+        for (pair, acc) in gathered_sums.iter().enumerate() {
+            sums.raw[2 * pair] = _mm256_castps256_ps128(*acc).into();
+            sums.raw[2 * pair + 1] = _mm256_extractf128_ps::<1>(*acc).into();
+        }
+    }
     _mm256_storeu_ps(sums.total.as_mut_ptr(), total);
     _mm256_storeu_ps(sums.border.as_mut_ptr(), border);
     sums
+}
+
+/// Adds the 16-bit texels `at` (texel indices) of the `reads` lanes, each
+/// lane's level `level_offsets` bytes from `origin`, times `wt` (zero in
+/// the other lanes) to `sums`: lanes 2i and 2i + 1 in `sums[i]`.
+#[inline(always)]
+unsafe fn gather_add(
+    origin: *const i64,
+    level_offsets: [__m256i; 2],
+    at: __m256i,
+    reads: __m256i,
+    wt: __m256,
+    sums: &mut [__m256; 4],
+) {
+    let half = |x: __m256i, h: usize| {
+        if h == 0 {
+            _mm256_castsi256_si128(x)
+        } else {
+            _mm256_extracti128_si256::<1>(x)
+        }
+    };
+    for (h, &level) in level_offsets.iter().enumerate() {
+        let bytes = _mm256_slli_epi64::<3>(_mm256_cvtepi32_epi64(half(at, h)));
+        let offsets = _mm256_add_epi64(level, bytes);
+        let mask = _mm256_cvtepi32_epi64(half(reads, h));
+        let texels =
+            _mm256_mask_i64gather_epi64::<1>(_mm256_setzero_si256(), origin, offsets, mask);
+        for q in 0..2 {
+            let pair = 2 * h + q;
+            let rgba = _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(half(texels, q)));
+            let spread = _mm256_setr_epi32(
+                2 * pair as i32,
+                2 * pair as i32,
+                2 * pair as i32,
+                2 * pair as i32,
+                2 * pair as i32 + 1,
+                2 * pair as i32 + 1,
+                2 * pair as i32 + 1,
+                2 * pair as i32 + 1,
+            );
+            let w = _mm256_permutevar8x32_ps(wt, spread);
+            sums[pair] = _mm256_fmadd_ps(rgba, w, sums[pair]);
+        }
+    }
 }
 
 /// The largest lane.
