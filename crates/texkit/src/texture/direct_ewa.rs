@@ -174,6 +174,10 @@ pub(crate) unsafe fn walk<T: Texel>(
     let four_a = mul(_mm256_set1_ps(4.0), a);
     let neg_b = sub(zero, b);
     let lut = _mm256_set1_ps((TABLE_SIZE - 1) as f32);
+    let all = _mm256_set1_epi32(-1);
+    // The texel index step along a chord.
+    let stride = _mm256_blendv_epi8(w, ione, rows);
+    let with_border = wrap.u == WrapMode::Border || wrap.v == WrapMode::Border;
     let mut sums = Sums {
         raw: [Vec4::ZERO; 8],
         total: [0.0; 8],
@@ -205,6 +209,18 @@ pub(crate) unsafe fn walk<T: Texel>(
         let by = _mm256_mul_ps(b, y);
         let cyy = _mm256_mul_ps(_mm256_mul_ps(c, y), y);
         let (o, o_in) = wrap_axes(j, n_outer, rows, live, wrap.v, wrap.u);
+        // A chord inside the level in every live lane (the common case)
+        // needs no wrapping: its texels are `stride` apart from the first.
+        let off_level = _mm256_or_si256(
+            _mm256_cmpgt_epi32(_mm256_setzero_si256(), i0),
+            _mm256_cmpgt_epi32(i1, _mm256_sub_epi32(n_inner, ione)),
+        );
+        let off_level = _mm256_or_si256(off_level, _mm256_xor_si256(o_in, all));
+        let inside_chord = _mm256_testz_si256(off_level, live) != 0;
+        let mut next = _mm256_add_epi32(
+            _mm256_mullo_epi32(_mm256_blendv_epi8(i0, o, rows), w),
+            _mm256_blendv_epi8(o, i0, rows),
+        );
         for m in 0..longest {
             let mv = _mm256_set1_epi32(m);
             let i = _mm256_add_epi32(i0, mv);
@@ -223,14 +239,23 @@ pub(crate) unsafe fn walk<T: Texel>(
                 _mm256_cvttps_epi32(t),
                 _mm256_castsi256_ps(live),
             );
-            let (ii, i_in) = wrap_axes(i, n_inner, rows, live, wrap.u, wrap.v);
-            let inside = _mm256_castsi256_ps(_mm256_and_si256(o_in, i_in));
             total = _mm256_add_ps(total, wt);
-            border = _mm256_add_ps(border, _mm256_andnot_ps(inside, wt));
-            let tx = _mm256_blendv_epi8(o, ii, rows);
-            let ty = _mm256_blendv_epi8(ii, o, rows);
-            let at = _mm256_add_epi32(_mm256_mullo_epi32(ty, w), tx);
-            let reads = _mm256_and_si256(live, _mm256_castps_si256(inside));
+            let (at, inside) = if inside_chord {
+                let at = next;
+                next = _mm256_add_epi32(next, stride);
+                (at, all)
+            } else {
+                let (ii, i_in) = wrap_axes(i, n_inner, rows, live, wrap.u, wrap.v);
+                let inside = _mm256_and_si256(o_in, i_in);
+                if with_border {
+                    let off = _mm256_andnot_ps(_mm256_castsi256_ps(inside), wt);
+                    border = _mm256_add_ps(border, off);
+                }
+                let tx = _mm256_blendv_epi8(o, ii, rows);
+                let ty = _mm256_blendv_epi8(ii, o, rows);
+                (_mm256_add_epi32(_mm256_mullo_epi32(ty, w), tx), inside)
+            };
+            let reads = _mm256_and_si256(live, inside);
             if gathered {
                 let wt = _mm256_and_ps(wt, _mm256_castsi256_ps(reads));
                 gather_add(origin, level_offsets, at, reads, wt, &mut gathered_sums);
