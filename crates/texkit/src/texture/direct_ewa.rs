@@ -9,10 +9,13 @@
 //! - [`walk`]: on one level a lane, each lane's ellipse as chords
 //!   (`LevelEllipse::new`'s operations), then chord j of every lane at
 //!   once and within it texel m of every lane at once: the chord bounds,
-//!   weights and wrapped indices in SIMD, only the texel reads a lane at a
-//!   time. A lane past its chords or its chord's texels adds nothing.
-//!   Walking one lane at a time spent most of its time on the set-up of
-//!   short chords (W1's average is 6.6 texels).
+//!   weights and wrapped indices in SIMD. A lane past its chords or its
+//!   chord's texels adds nothing. A chord inside the level in every lane
+//!   steps its texel index by a stride instead of wrapping each texel.
+//!   16-bit texels are read by two 64-bit gathers a step (eight lanes);
+//!   float texels a lane at a time. Walking one lane at a time spent most
+//!   of its time on the set-up of short chords (W1's average is 6.6
+//!   texels).
 //!
 //! The operations are the scalar filter's, without FMA, so the same texels
 //! get the same weights; the sums are added in another order, so results
