@@ -190,9 +190,12 @@ impl<'a> DirectSampler<'a> {
 
     /// The taps of eight lookups on levels `k`, weighted by `share`, into
     /// `out`, every field written (it may start uninitialised: zeroing
-    /// taps that are then overwritten was 7% of the instructions).
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
+    /// taps that are then overwritten was 7% of the instructions). Only for
+    /// callers compiled with AVX2 and FMA, into which it is inlined (a
+    /// `target_feature` function cannot be forced inline, and aniso's
+    /// calls to it were not inlined: 364M against 340M instructions a W1
+    /// frame).
+    #[inline(always)]
     unsafe fn taps<'t>(
         &self,
         u: __m256,
