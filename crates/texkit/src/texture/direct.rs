@@ -18,8 +18,8 @@
 //!   at once through the same taps (a lane past its probe count adds
 //!   nothing).
 //! - Nearest: the texel indices and wrap rules of `remap` in SIMD.
-//! - EWA: each lane's plan from [`super::ewa::plan`], then the ellipse
-//!   walks of all eight lanes together ([`super::direct_ewa`]).
+//! - EWA: the ellipses and levels in SIMD, then the ellipse walks of all
+//!   eight lanes together ([`super::direct_ewa`]).
 //!
 //! Results equal the batch kernel's up to rounding (about 1e-6 relative;
 //! 1e-4 for aniso, whose probes are placed in uv; EWA adds its sums in
@@ -75,7 +75,7 @@ enum DirectFilter {
     Aniso {
         max_aniso: f32,
     },
-    /// Heckbert's EWA, one lane at a time ([`super::ewa`]).
+    /// Heckbert's EWA, eight lanes at once ([`super::direct_ewa`]).
     Ewa,
     /// The nearest texel of level 0.
     Nearest,
@@ -736,46 +736,61 @@ unsafe fn nearest_axis(t: __m256, n: i32, mode: WrapMode) -> (__m256i, __m256i) 
     );
     let i = _mm256_cvttps_epi32(_mm256_floor_ps(x));
     let nv = _mm256_set1_epi32(n);
-    let all = _mm256_set1_epi32(-1);
     let inside = _mm256_andnot_si256(
         _mm256_cmpgt_epi32(_mm256_setzero_si256(), i),
         _mm256_cmpgt_epi32(nv, i),
     );
+    wrap(i, nv, mode, inside)
+}
+
+/// [`super::wrap::remap`] in eight lanes, for AVX2 callers: the indices
+/// wrapped, and all ones where the lookup reads the texel (zero only off a
+/// border axis, whose index is then clamped into the level); `inside` is
+/// 0 <= i < n.
+#[inline(always)]
+pub(super) unsafe fn wrap(
+    i: __m256i,
+    n: __m256i,
+    mode: WrapMode,
+    inside: __m256i,
+) -> (__m256i, __m256i) {
+    let all = _mm256_set1_epi32(-1);
+    let last = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
+    let clamped = _mm256_min_epi32(_mm256_max_epi32(i, _mm256_setzero_si256()), last);
     match mode {
         WrapMode::Repeat => (rem_euclid(i, n), all),
-        WrapMode::Clamp => (
-            _mm256_min_epi32(
-                _mm256_max_epi32(i, _mm256_setzero_si256()),
-                _mm256_set1_epi32(n - 1),
-            ),
-            all,
-        ),
         WrapMode::Mirror => {
-            // Period 2n: 0..n forwards, then n..2n backwards.
-            let m = rem_euclid(i, 2 * n);
-            let back = _mm256_sub_epi32(_mm256_set1_epi32(2 * n - 1), m);
+            let period = _mm256_add_epi32(n, n);
+            let m = rem_euclid(i, period);
+            let back = _mm256_sub_epi32(_mm256_sub_epi32(period, _mm256_set1_epi32(1)), m);
             (
-                _mm256_blendv_epi8(m, back, _mm256_cmpgt_epi32(m, _mm256_set1_epi32(n - 1))),
+                _mm256_blendv_epi8(m, back, _mm256_cmpgt_epi32(m, last)),
                 all,
             )
         }
-        WrapMode::Border => (_mm256_and_si256(i, inside), inside),
+        WrapMode::Clamp => (clamped, all),
+        // Outside: any index in the level (its weight goes to the border).
+        WrapMode::Border => (clamped, inside),
     }
 }
 
-/// `i.rem_euclid(n)` in eight lanes (|i| <= 2^31 / 2, n > 0): the quotient
-/// in f64, where it is exact for these magnitudes, then i - q n.
-#[inline]
-#[target_feature(enable = "avx2")]
-unsafe fn rem_euclid(i: __m256i, n: i32) -> __m256i {
-    let nd = _mm256_set1_pd(f64::from(n));
-    let q =
-        |x: __m128i| _mm256_cvtpd_epi32(_mm256_floor_pd(_mm256_div_pd(_mm256_cvtepi32_pd(x), nd)));
-    let q = _mm256_set_m128i(
-        q(_mm256_extracti128_si256::<1>(i)),
-        q(_mm256_castsi256_si128(i)),
+/// i mod n in [0, n) for n > 0: the quotient floor(i / n) in f64, where it
+/// is exact for these magnitudes, then i - q n.
+#[inline(always)]
+unsafe fn rem_euclid(i: __m256i, n: __m256i) -> __m256i {
+    let q = |x: __m128i, n: __m128i| {
+        _mm256_cvtpd_epi32(_mm256_floor_pd(_mm256_div_pd(
+            _mm256_cvtepi32_pd(x),
+            _mm256_cvtepi32_pd(n),
+        )))
+    };
+    let lo = q(_mm256_castsi256_si128(i), _mm256_castsi256_si128(n));
+    let hi = q(
+        _mm256_extracti128_si256::<1>(i),
+        _mm256_extracti128_si256::<1>(n),
     );
-    _mm256_sub_epi32(i, _mm256_mullo_epi32(q, _mm256_set1_epi32(n)))
+    let q = _mm256_set_m128i(hi, lo);
+    _mm256_sub_epi32(i, _mm256_mullo_epi32(q, n))
 }
 
 /// All ones in lanes that are finite.

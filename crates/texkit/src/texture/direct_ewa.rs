@@ -26,6 +26,7 @@ use std::arch::x86_64::*;
 
 use glam::Vec4;
 
+use super::direct::wrap;
 use super::ewa::{MAX_TEXELS, TABLE_SIZE, WEIGHTS};
 use super::lookup::COORD_LIMIT;
 use super::texel::Texel;
@@ -373,46 +374,4 @@ unsafe fn wrap_axes(
         _mm256_blendv_epi8(b, a, rows),
         _mm256_blendv_epi8(b_in, a_in, rows),
     )
-}
-
-/// [`super::wrap::remap`] in eight lanes; `inside` is 0 <= i < n.
-#[inline(always)]
-unsafe fn wrap(i: __m256i, n: __m256i, mode: WrapMode, inside: __m256i) -> (__m256i, __m256i) {
-    let all = _mm256_set1_epi32(-1);
-    let last = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
-    let clamped = _mm256_min_epi32(_mm256_max_epi32(i, _mm256_setzero_si256()), last);
-    match mode {
-        WrapMode::Repeat => (rem_euclid(i, n), all),
-        WrapMode::Mirror => {
-            let period = _mm256_add_epi32(n, n);
-            let m = rem_euclid(i, period);
-            let back = _mm256_sub_epi32(_mm256_sub_epi32(period, _mm256_set1_epi32(1)), m);
-            (
-                _mm256_blendv_epi8(m, back, _mm256_cmpgt_epi32(m, last)),
-                all,
-            )
-        }
-        WrapMode::Clamp => (clamped, all),
-        // Outside: any index in the level (its weight goes to the border).
-        WrapMode::Border => (clamped, inside),
-    }
-}
-
-/// i mod n in [0, n) for n > 0: the quotient floor(i / n) in f64, where it
-/// is exact for these magnitudes, then i - q n.
-#[inline(always)]
-unsafe fn rem_euclid(i: __m256i, n: __m256i) -> __m256i {
-    let q = |x: __m128i, n: __m128i| {
-        _mm256_cvtpd_epi32(_mm256_floor_pd(_mm256_div_pd(
-            _mm256_cvtepi32_pd(x),
-            _mm256_cvtepi32_pd(n),
-        )))
-    };
-    let lo = q(_mm256_castsi256_si128(i), _mm256_castsi256_si128(n));
-    let hi = q(
-        _mm256_extracti128_si256::<1>(i),
-        _mm256_extracti128_si256::<1>(n),
-    );
-    let q = _mm256_set_m128i(hi, lo);
-    _mm256_sub_epi32(i, _mm256_mullo_epi32(q, n))
 }

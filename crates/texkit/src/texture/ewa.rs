@@ -18,8 +18,8 @@
 //!   its level is read from a coarser level.
 //!
 //! `plan` makes the choices above for one lookup (its levels, their
-//! shares, the ellipse on each as chords, `LevelEllipse`); the scalar
-//! walk here and the eight-lane walk of `direct_ewa` both start from it.
+//! shares, the ellipse on each as chords, `LevelEllipse`), then each level
+//! is walked. `direct_ewa` repeats these operations in eight lanes.
 
 use glam::{Vec2, Vec4};
 
@@ -84,7 +84,7 @@ pub(crate) fn ewa<T: Texel>(
 }
 
 /// What one EWA lookup reads.
-pub(crate) enum Plan {
+enum Plan {
     /// A footprint EWA does not walk (degenerate, or too wide for even the
     /// last level): its trilinear lookup.
     Done(Vec4),
@@ -94,21 +94,15 @@ pub(crate) enum Plan {
 
 /// One level of a lookup: the ellipse on it and its blend share.
 #[derive(Clone, Copy)]
-pub(crate) struct Pass {
-    pub level: usize,
-    pub share: f32,
-    pub ellipse: LevelEllipse,
+struct Pass {
+    level: usize,
+    share: f32,
+    ellipse: LevelEllipse,
 }
 
 /// The levels of the lookup of `uv` with derivatives `dx`, `dy` (finite,
 /// uv units), each with the ellipse to walk on it.
-pub(crate) fn plan<T: Texel>(
-    levels: &[Image<T>],
-    uv: Vec2,
-    dx: Vec2,
-    dy: Vec2,
-    s: &Sampling,
-) -> Plan {
+fn plan<T: Texel>(levels: &[Image<T>], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Plan {
     let base = &levels[0];
     let size = Vec2::new(base.width() as f32, base.height() as f32);
     let Some(e) = texel_ellipse(dx, dy, size, ELLIPSE_SCALE, s.max_aniso) else {
@@ -163,20 +157,20 @@ fn bounding_box_texels(e: &Ellipse, scale: f32) -> f32 {
 /// texel coordinates its quadratic form is r2 = A x^2 + B x y + C y^2 (1 on
 /// the boundary), centred on (`ci`, `co`).
 #[derive(Clone, Copy)]
-pub(crate) struct LevelEllipse {
+struct LevelEllipse {
     /// Chords along rows (inner = x); else along columns (inner = y).
-    pub rows: bool,
-    pub a: f32,
-    pub b: f32,
-    pub c: f32,
-    pub ci: f32,
-    pub co: f32,
+    rows: bool,
+    a: f32,
+    b: f32,
+    c: f32,
+    ci: f32,
+    co: f32,
     /// Half the ellipse's extent along the outer axis.
-    pub extent: f32,
+    extent: f32,
     /// 0.5 / A.
-    pub inv_2a: f32,
+    inv_2a: f32,
     /// 4 A C - B^2.
-    pub k: f32,
+    k: f32,
 }
 
 impl LevelEllipse {
@@ -209,7 +203,7 @@ impl LevelEllipse {
     }
 
     /// The outer indices of the chords.
-    pub(crate) fn outer_range(&self) -> std::ops::RangeInclusive<i32> {
+    fn outer_range(&self) -> std::ops::RangeInclusive<i32> {
         ceil_i32(self.co - self.extent)..=floor_i32(self.co + self.extent)
     }
 
