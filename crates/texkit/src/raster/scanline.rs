@@ -4,9 +4,10 @@
 //!
 //! A pixel centre on an edge belongs to the triangle only when the edge is a
 //! top edge (horizontal, the triangle below it) or a left edge, so triangles
-//! that share an edge cover each pixel along it exactly once. Spans are
-//! found per row from the three edge functions by exact integer division
-//! (edge walking without accumulated error).
+//! that share an edge cover each pixel along it exactly once. Spans come
+//! from the three edge functions by exact integer arithmetic: one division
+//! per edge for a run of rows, then each row's bounds by carrying quotient
+//! and remainder (edge walking without accumulated error).
 
 /// Fractional bits of vertex positions (1/256 pixel).
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -53,6 +54,92 @@ fn ceil_div(n: i64, d: i64) -> i64 {
     -(-n).div_euclid(d)
 }
 
+/// floor(n / d) for n = n0 + t step, d > 0, at t = 0, 1, 2, ...: exact,
+/// by carrying the quotient and remainder from row to row, so a triangle's
+/// rows cost one division per edge instead of one per row.
+#[derive(Clone, Copy, Debug)]
+struct FloorWalk {
+    q: i64,
+    r: i64,
+    dq: i64,
+    dr: i64,
+    d: i64,
+}
+
+impl FloorWalk {
+    fn new(n0: i64, step: i64, d: i64) -> Self {
+        FloorWalk {
+            q: n0.div_euclid(d),
+            r: n0.rem_euclid(d),
+            dq: step.div_euclid(d),
+            dr: step.rem_euclid(d),
+            d,
+        }
+    }
+
+    fn advance(&mut self) {
+        self.q += self.dq;
+        self.r += self.dr;
+        if self.r >= self.d {
+            self.r -= self.d;
+            self.q += 1;
+        }
+    }
+}
+
+/// How one edge bounds a row's span.
+#[derive(Clone, Copy, Debug)]
+enum EdgeWalk {
+    /// The first covered column is -q.
+    First(FloorWalk),
+    /// The last covered column is q.
+    Last(FloorWalk),
+    /// A horizontal edge: rows where m < 0 are outside; m grows by `step`.
+    Flat { m: i64, step: i64 },
+}
+
+/// The spans of consecutive rows of a triangle: (row, first, last), empty
+/// when first > last. From [`ScanTriangle::spans`].
+#[derive(Clone, Debug)]
+pub struct Spans {
+    row: i64,
+    last_row: i64,
+    cols: (i64, i64),
+    edges: [EdgeWalk; 3],
+}
+
+impl Iterator for Spans {
+    type Item = (i64, i64, i64);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.row > self.last_row {
+            return None;
+        }
+        let (mut lo, mut hi) = self.cols;
+        for e in &mut self.edges {
+            match e {
+                EdgeWalk::First(w) => {
+                    lo = lo.max(-w.q);
+                    w.advance();
+                }
+                EdgeWalk::Last(w) => {
+                    hi = hi.min(w.q);
+                    w.advance();
+                }
+                EdgeWalk::Flat { m, step } => {
+                    if *m < 0 {
+                        (lo, hi) = (1, 0);
+                    }
+                    *m += *step;
+                }
+            }
+        }
+        let j = self.row;
+        self.row += 1;
+        Some((j, lo, hi))
+    }
+}
+
 impl ScanTriangle {
     /// Sets up the triangle with vertices at continuous pixel coordinates
     /// (x right, y down); `None` when it has no area in fixed point.
@@ -97,22 +184,33 @@ impl ScanTriangle {
     /// (empty when first > last).
     #[must_use]
     pub fn span(&self, j: i64) -> (i64, i64) {
-        let py = j * ONE + HALF;
-        let (mut lo, mut hi) = (self.cols.0, self.cols.1);
-        for e in &self.edges {
-            // E(x) = a (x ONE + HALF) + b py + c = (a ONE) x + k >= threshold.
-            let k = e.a * HALF + e.b * py + e.c;
-            let need = e.threshold - k;
-            let slope = e.a * ONE;
-            if slope > 0 {
-                lo = lo.max(ceil_div(need, slope));
-            } else if slope < 0 {
-                hi = hi.min(floor_div(-need, -slope));
-            } else if k < e.threshold {
-                return (1, 0);
+        self.spans(j, j).next().map_or((1, 0), |(_, a, b)| (a, b))
+    }
+
+    /// The spans of rows `first..=last`, as [`ScanTriangle::span`] gives
+    /// them, walked edge by edge without a division per row.
+    #[must_use]
+    pub fn spans(&self, first: i64, last: i64) -> Spans {
+        let py = first * ONE + HALF;
+        let edges = self.edges.map(|e| {
+            // E(x) = a (x ONE + HALF) + b py + c = (a ONE) x + k >= threshold,
+            // so with m = k - threshold: x >= ceil(-m / slope) = -floor(m /
+            // slope) for slope > 0, and x <= floor(m / -slope) for slope < 0.
+            // m grows by b ONE a row.
+            let m = e.a * HALF + e.b * py + e.c - e.threshold;
+            let (slope, step) = (e.a * ONE, e.b * ONE);
+            match slope.signum() {
+                1 => EdgeWalk::First(FloorWalk::new(m, step, slope)),
+                -1 => EdgeWalk::Last(FloorWalk::new(m, step, -slope)),
+                _ => EdgeWalk::Flat { m, step },
             }
+        });
+        Spans {
+            row: first,
+            last_row: last,
+            cols: self.cols,
+            edges,
         }
-        (lo, hi)
     }
 }
 
@@ -122,8 +220,9 @@ mod tests {
 
     fn covered(t: &ScanTriangle, w: i64, h: i64) -> Vec<(i64, i64)> {
         let mut out = Vec::new();
-        for j in t.rows.0.max(0)..=t.rows.1.min(h - 1) {
-            let (a, b) = t.span(j);
+        let rows = (t.rows.0.max(0), t.rows.1.min(h - 1));
+        for (j, a, b) in t.spans(rows.0, rows.1) {
+            assert_eq!(t.span(j), (a, b), "row {j} walked and alone");
             for i in a.max(0)..=b.min(w - 1) {
                 out.push((i, j));
             }
@@ -162,6 +261,42 @@ mod tests {
             let p = [(r(), r()), (r(), r()), (r(), r())];
             if let Some(t) = ScanTriangle::new(p) {
                 assert_eq!(covered(&t, 32, 32), brute(p, 32, 32), "{p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn walked_spans_equal_exact_division_on_large_triangles() {
+        // Long edges at the guard band's size: quotients and remainders
+        // carried over thousands of rows, against the division per row.
+        let mut s = 99u64;
+        let mut r = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            ((s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * MAX_COORD
+        };
+        for _ in 0..50 {
+            let p = [(r(), r()), (r(), r()), (r(), r())];
+            let Some(t) = ScanTriangle::new(p) else {
+                continue;
+            };
+            let first = t.rows.0.max(-3000);
+            for (j, a, b) in t.spans(first, first + 4000) {
+                let py = j * ONE + HALF;
+                let (mut lo, mut hi) = t.cols;
+                for e in &t.edges {
+                    let k = e.a * HALF + e.b * py + e.c;
+                    let slope = e.a * ONE;
+                    if slope > 0 {
+                        lo = lo.max(ceil_div(e.threshold - k, slope));
+                    } else if slope < 0 {
+                        hi = hi.min(floor_div(k - e.threshold, -slope));
+                    } else if k < e.threshold {
+                        (lo, hi) = (1, 0);
+                    }
+                }
+                assert_eq!((a, b), (lo, hi), "row {j} of {p:?}");
             }
         }
     }

@@ -84,6 +84,13 @@ impl<'a> Direct<'a> {
                 let full = u32::MAX >> (RUN - ids.len());
                 if let Some(b) = background {
                     let mut none = mask_of(ids, NONE);
+                    if none == full {
+                        // Runs of sky: no triangle to look up.
+                        for o in out.iter_mut() {
+                            o.set(b);
+                        }
+                        continue;
+                    }
                     while none != 0 {
                         out[none.trailing_zeros() as usize].set(b);
                         none &= none - 1;

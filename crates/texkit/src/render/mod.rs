@@ -562,8 +562,7 @@ fn render_tile(
         let tri = &triangles[t as usize];
         let mut layers = abuf.as_mut().filter(|_| layered[tri.material as usize]);
         let rows = (tri.scan.rows.0.max(sy0), tri.scan.rows.1.min(sy0 + sh - 1));
-        for j in rows.0..=rows.1 {
-            let (a, b) = tri.scan.span(j);
+        for (j, a, b) in tri.scan.spans(rows.0, rows.1) {
             let (a, b) = (a.max(sx0), b.min(sx0 + sw - 1));
             if a > b {
                 continue;
