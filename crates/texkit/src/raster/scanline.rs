@@ -111,6 +111,7 @@ pub struct Spans {
 impl Iterator for Spans {
     type Item = (i64, i64, i64);
 
+    #[inline]
     fn next(&mut self) -> Option<Self::Item> {
         if self.row > self.last_row {
             return None;

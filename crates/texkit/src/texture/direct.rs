@@ -305,11 +305,10 @@ impl<'a> DirectSampler<'a> {
             if with_border {
                 add_border(self.border, taps, 0xff, &mut out[b]);
             }
-            let finite = _mm256_movemask_ps(ok[b]);
-            for (lane, o) in out[b].iter_mut().enumerate() {
-                if finite & (1 << lane) == 0 {
-                    *o = Vec4::from(border);
-                }
+            let mut outside = !_mm256_movemask_ps(ok[b]) & 0xff;
+            while outside != 0 {
+                out[b][outside.trailing_zeros() as usize] = Vec4::from(border);
+                outside &= outside - 1;
             }
         }
     }
