@@ -377,6 +377,16 @@ fn render_errors_leave_the_output_alone() {
     let o = texkit(&["render", s(&bad), "-o", s(&out), "--spp", "0"]);
     assert!(!o.status.success());
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep");
+    // An output folder that does not exist: the error names the file asked
+    // for (not the temporary one) and says the reason once.
+    let good = dir.join("good.toml");
+    std::fs::write(&good, SMALL_SCENE).unwrap();
+    let nowhere = dir.join("no_such_folder").join("out.png");
+    let o = texkit(&["render", s(&good), "-o", s(&nowhere)]);
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert!(e.contains(s(&nowhere)) && !e.contains(".tmp-"), "{e}");
+    assert_eq!(e.matches("os error").count(), 1, "{e}");
 }
 
 #[test]
