@@ -119,6 +119,9 @@ def test_errors_have_classes_and_say_what_is_valid(tmp_path):
         texkit.Texture.from_array(np.zeros((0, 4, 3), np.float32))
     with pytest.raises(errors.InvalidArgumentError, match="NaN or infinite"):
         texkit.Texture.from_array(np.full((2, 2, 3), np.nan, np.float32))
+    # An array handed to the constructor: pointed at from_array, not kept.
+    with pytest.raises(errors.InvalidArgumentError, match=r"Texture.from_array\(a\)"):
+        texkit.Texture(np.zeros((4, 4, 3), np.float32))
     # NaN coordinates are defined: the border colour.
     out = t.sample(np.array([[np.nan, 0.5]]), border=(1, 0, 0, 1))
     np.testing.assert_array_equal(out, [[1, 0, 0, 1]])

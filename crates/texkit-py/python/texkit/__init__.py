@@ -25,7 +25,7 @@ from . import _native
 from ._arrays import expand, optional_rows, rgba_image, rows
 from ._nv import texture
 from .errors import *  # noqa: F401,F403
-from .errors import NATIVE_KINDS, SceneError, ShapeError, TexkitError
+from .errors import NATIVE_KINDS, InvalidArgumentError, SceneError, ShapeError, TexkitError
 from . import envmap, noise  # noqa: E402
 
 _native._set_errors(NATIVE_KINDS)
@@ -60,6 +60,12 @@ class Texture:
     __slots__ = ("_native",)
 
     def __init__(self, native: "_native.Texture"):
+        if not isinstance(native, _native.Texture):
+            # The first thing a numpy user tries; say what to call instead.
+            raise InvalidArgumentError(
+                f"Texture() takes no {type(native).__name__}; build one with "
+                "Texture.from_array(a) for an array or Texture.load(path) for a file"
+            )
         self._native = native
 
     @classmethod
