@@ -249,15 +249,21 @@ mod tests {
         out
     }
 
-    #[test]
-    fn spans_equal_per_pixel_edge_tests() {
-        let mut s = 12345u64;
-        let mut r = || {
+    /// Uniform numbers in [0, 1) from a xorshift generator.
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
             s ^= s << 13;
             s ^= s >> 7;
             s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 40.0 - 4.0
-        };
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn spans_equal_per_pixel_edge_tests() {
+        let mut u = uniform(12345);
+        let mut r = || u() * 40.0 - 4.0;
         for _ in 0..300 {
             let p = [(r(), r()), (r(), r()), (r(), r())];
             if let Some(t) = ScanTriangle::new(p) {
@@ -270,13 +276,8 @@ mod tests {
     fn walked_spans_equal_exact_division_on_large_triangles() {
         // Long edges at the guard band's size: quotients and remainders
         // carried over thousands of rows, against the division per row.
-        let mut s = 99u64;
-        let mut r = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            ((s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * MAX_COORD
-        };
+        let mut u = uniform(99);
+        let mut r = || (u() * 2.0 - 1.0) * MAX_COORD;
         for _ in 0..50 {
             let p = [(r(), r()), (r(), r()), (r(), r())];
             let Some(t) = ScanTriangle::new(p) else {
