@@ -643,9 +643,14 @@ impl Texels<'_> {
 /// Each lane's level `k`: where its texels start.
 #[inline(always)]
 unsafe fn bases<T>(levels: &[&[T]], k: __m256i) -> [*const T; 8] {
+    let first = _mm256_cvtsi256_si32(k);
+    // The levels come from `levels()`: in range.
+    if _mm256_movemask_epi8(_mm256_cmpeq_epi32(k, _mm256_set1_epi32(first))) == -1 {
+        // Neighbouring pixels mostly share their level: one lookup.
+        return [levels.get_unchecked(first as usize).as_ptr(); 8];
+    }
     let mut ks = [0i32; 8];
     _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
-    // The levels come from `levels()`: in range.
     ks.map(|k| levels.get_unchecked(k as usize).as_ptr())
 }
 
