@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Runs every test of texkit on a fresh machine: formatting, lints, unit,
-# property, integration (CLI, HTTP) and documentation tests, then the
+# Runs every test of texkit on a fresh machine: formatting, lints, a check
+# that the workspace builds for aarch64, unit, property, integration (CLI,
+# HTTP) and documentation tests (the library's again on the portable
+# lookup path, TEXKIT_SIMD=off), then the
 # Python package (built by maturin into a virtual environment under
 # target/, reusing cargo test's artifacts) and its pytest suite, then the
 # playground in headless chromium driven by Selenium. Needs a Rust toolchain (cargo) and Python 3.9+ with
@@ -30,8 +32,24 @@ else
   echo "test.sh: clippy is not installed; skipping the lint check" >&2
 fi
 
+step "cargo check for aarch64 (the library and its front ends build off x86)"
+ARM=aarch64-unknown-linux-gnu
+if command -v rustup >/dev/null 2>&1 && ! rustup target list --installed | grep -qx "$ARM"; then
+  rustup target add "$ARM" || echo "test.sh: rustup could not add $ARM" >&2
+fi
+if [ -d "$(rustc --print sysroot)/lib/rustlib/$ARM" ]; then
+  cargo check --workspace --locked --target "$ARM"
+else
+  echo "test.sh: the $ARM standard library is missing (rustup target add $ARM); skipping" >&2
+fi
+
 step "cargo test (unit, property, CLI and doc tests)"
 cargo test --workspace --locked
+
+step "cargo test of the library on the portable path (TEXKIT_SIMD=off)"
+# Every filter, wrap mode and LOD rule on the scalar definitions, the
+# renderer's goldens included: the path every CPU without AVX2 takes.
+TEXKIT_SIMD=off cargo test -p texkit --locked --lib --tests
 
 step "Python package: maturin develop into target/py-venv, then pytest"
 PYTHON="${PYTHON:-python3}"

@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 
 /// texkit: texture mapping, filtering and mip-mapping on the CPU.
 #[derive(Parser)]
-#[command(name = "texkit", version, about, long_about = None, propagate_version = true)]
+#[command(name = "texkit", version = version(), about, long_about = None, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -34,8 +34,25 @@ enum Command {
     Warp(cmd::warp::Args),
 }
 
+/// The version and the lookup path in use (`simd: avx2+fma`, or `simd:
+/// portable (TEXKIT_SIMD=off)`): bug reports need both.
+fn version() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| {
+        format!(
+            "{} (simd: {})",
+            env!("CARGO_PKG_VERSION"),
+            texkit::texture::simd_path()
+        )
+    })
+}
+
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = texkit::texture::simd::simd_disabled_by_env() {
+        eprintln!("texkit: error: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))

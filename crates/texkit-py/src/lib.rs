@@ -9,7 +9,8 @@ use std::path::Path;
 
 use numpy::ndarray::Array2;
 use numpy::{
-    IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods,
+    IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyReadonlyArray3,
+    PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -24,7 +25,7 @@ use texkit::procedural::solid::Solid;
 use texkit::texture::{LevelBlend, SummedAreaTable as Sat};
 use texkit::{
     render_reference, Aov, ColorSpace, FilterOptions, Image, MipFilter, MipMap, Rgba, Scene,
-    TexCoord, Texture2D, Wrap2, WrapMode,
+    Texture2D, Wrap2, WrapMode,
 };
 
 /// The exception classes of `texkit`, by kind, set once by the Python layer.
@@ -156,28 +157,20 @@ impl Texture {
     #[staticmethod]
     fn from_rgba8(py: Python<'_>, data: PyReadonlyArray3<'_, u8>, srgb: bool) -> PyResult<Self> {
         let shape = data.shape().to_vec();
-        let s = data
-            .as_slice()
-            .map_err(|e| value_error(e.to_string()))?
-            .to_vec();
+        let bytes = data.as_slice().map_err(|e| value_error(e.to_string()))?;
         let space = if srgb {
             ColorSpace::Srgb
         } else {
             ColorSpace::Linear
         };
+        let (w, h) = (
+            u32::try_from(shape[1]).map_err(|_| value_error("width beyond 2^32"))?,
+            u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
+        );
+        // Decoded straight from numpy's buffer, with the GIL released.
         let mip = py
             .detach(|| {
-                let texels = s
-                    .chunks_exact(4)
-                    .map(|c| [c[0], c[1], c[2], c[3]])
-                    .collect();
-                let img = Image::from_vec(shape[1] as u32, shape[0] as u32, texels)?;
-                Ok(MipMap::from_rgba8(
-                    &img,
-                    space,
-                    MipFilter::Box,
-                    Wrap2::default(),
-                ))
+                MipMap::from_rgba8_bytes(w, h, bytes, space, MipFilter::Box, Wrap2::default())
             })
             .map_err(err)?;
         Ok(Texture {
@@ -232,9 +225,10 @@ impl Texture {
         image_array(py, &self.inner.mipmap().level(k))
     }
 
-    /// Filtered lookups: uv (n, 2), derivatives (n, 2) each or None.
+    /// Filtered lookups: uv (n, 2), derivatives (n, 2) each or None; into
+    /// `out` (n, 4) float32 when given, else into a new array.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (uv, dx, dy, filter, wrap, border))]
+    #[pyo3(signature = (uv, dx, dy, filter, wrap, border, out=None))]
     fn sample<'py>(
         &self,
         py: Python<'py>,
@@ -244,25 +238,38 @@ impl Texture {
         filter: &str,
         wrap: &str,
         border: [f32; 4],
+        out: Option<Bound<'py, PyArray2<f32>>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let options: FilterOptions = parse(filter)?;
         let wrap = Wrap2::both(parse::<WrapMode>(wrap)?);
         let uvs = rows::<f32, 2>(&uv)?;
         let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
         let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;
-        let coords: Vec<TexCoord> = (0..uvs.len() / 2)
-            .map(|i| {
-                let d = |a: Option<&[f32]>| a.map_or(Vec2::ZERO, |a| Vec2::from_array(row(a, i)));
-                TexCoord::new(Vec2::from_array(row(uvs, i)), d(dxs), d(dys))
-            })
-            .collect();
+        let n = uvs.len() / 2;
         let tex = self
             .inner
             .clone()
             .with_filter(options)
             .with_wrap(wrap)
             .with_border(Rgba::new(border[0], border[1], border[2], border[3]));
-        rgba_array(py, coords.len(), move |out| tex.sample_many(&coords, out))
+        let Some(out) = out else {
+            return rgba_array(py, n, move |o| tex.sample_arrays(uvs, dxs, dys, o));
+        };
+        {
+            let mut view = out.readwrite();
+            if view.shape() != [n, 4] {
+                return Err(value_error(format!(
+                    "out must have shape ({n}, 4) for {n} lookups; got {:?}",
+                    view.shape()
+                )));
+            }
+            let o = view
+                .as_slice_mut()
+                .map_err(|_| value_error("out must be C-contiguous float32"))?;
+            py.detach(|| tex.sample_arrays(uvs, dxs, dys, as_rgba(o)))
+                .map_err(err)?;
+        }
+        Ok(out)
     }
 
     /// Lookups at explicit mip levels (n,), blended ("linear") or the level
@@ -601,6 +608,18 @@ fn load_image<'py>(py: Python<'py>, path: &str, srgb: bool) -> PyResult<Bound<'p
     image_array(py, &img)
 }
 
+/// The library's version, the lookup path in use and the worker threads.
+#[pyfunction]
+fn build_info() -> PyResult<std::collections::HashMap<&'static str, String>> {
+    texkit::texture::simd::simd_disabled_by_env().map_err(err)?;
+    Ok([
+        ("version", env!("CARGO_PKG_VERSION").to_string()),
+        ("simd", texkit::simd_path().to_string()),
+        ("threads", rayon::current_num_threads().to_string()),
+    ]
+    .into())
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Texture>()?;
@@ -616,5 +635,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(env_irradiance, m)?)?;
     m.add_function(wrap_pyfunction!(env_sh9, m)?)?;
     m.add_function(wrap_pyfunction!(env_sample, m)?)?;
+    m.add_function(wrap_pyfunction!(build_info, m)?)?;
     Ok(())
 }

@@ -98,22 +98,46 @@ pub fn linear_to_srgb(l: f32) -> f32 {
 ///
 /// Exact and fast: the code is the number of decision thresholds (the
 /// linear values of the midpoints between neighbouring codes, computed in
-/// f64) at or below `l`, found by binary search, so no `powf` is evaluated.
+/// f64) at or below `l`, so no `powf` is evaluated. The float's top bits
+/// (exponent and 8 mantissa bits) pick a bucket so fine that it holds at
+/// most one threshold; the bucket's first code plus one comparison with
+/// that threshold is the answer (a binary search over the thresholds was a
+/// fifth of a W1 render's process time).
 #[inline]
 #[must_use]
 pub fn linear_to_srgb8(l: f32) -> u8 {
-    let t = srgb8_thresholds();
-    if l.is_nan() {
+    let e = srgb8_encoder();
+    // Below the first threshold, and NaN: 0.
+    if l.is_nan() || l < e.thresholds[0] {
         return 0;
     }
-    t.partition_point(|&x| x <= l) as u8
+    if l >= e.thresholds[254] {
+        return 255;
+    }
+    let c = e.bucket[((l.to_bits() - BUCKET_BASE) >> BUCKET_SHIFT) as usize];
+    c + u8::from(l >= e.thresholds[c as usize])
 }
 
-/// `t[k]` is the linear value of sRGB code k + 1/2 (k = 0..255), as f32.
-fn srgb8_thresholds() -> &'static [f32; 255] {
-    static T: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
-    T.get_or_init(|| {
-        std::array::from_fn(|k| {
+/// Bits of the smallest bucket's first value, 2^-13, below the first
+/// threshold (1.5e-4).
+const BUCKET_BASE: u32 = 0x3900_0000;
+/// Buckets keep the exponent and 8 mantissa bits.
+const BUCKET_SHIFT: u32 = 15;
+/// Buckets from 2^-13 up to 1.0.
+const BUCKETS: usize = ((0x3f80_0000 - BUCKET_BASE) >> BUCKET_SHIFT) as usize;
+
+/// The encoder's tables: `thresholds[k]` is the linear value of sRGB code
+/// k + 1/2 (k = 0..255), as f32; `bucket[b]` the code of the first value
+/// of bucket b.
+struct Srgb8Encoder {
+    thresholds: [f32; 255],
+    bucket: [u8; BUCKETS],
+}
+
+fn srgb8_encoder() -> &'static Srgb8Encoder {
+    static E: std::sync::OnceLock<Srgb8Encoder> = std::sync::OnceLock::new();
+    E.get_or_init(|| {
+        let thresholds: [f32; 255] = std::array::from_fn(|k| {
             let c = (k as f64 + 0.5) / 255.0;
             let l = if c <= 0.04045 {
                 c / 12.92
@@ -121,7 +145,15 @@ fn srgb8_thresholds() -> &'static [f32; 255] {
                 ((c + 0.055) / 1.055).powf(2.4)
             };
             l as f32
-        })
+        });
+        let code = |l: f32| thresholds.partition_point(|&x| x <= l) as u8;
+        let bucket = std::array::from_fn(|b| {
+            let first = f32::from_bits(BUCKET_BASE + ((b as u32) << BUCKET_SHIFT));
+            let last = f32::from_bits(BUCKET_BASE + (((b as u32 + 1) << BUCKET_SHIFT) - 1));
+            debug_assert!(code(last) - code(first) <= 1, "one threshold a bucket");
+            code(first)
+        });
+        Srgb8Encoder { thresholds, bucket }
     })
 }
 
@@ -468,6 +500,28 @@ mod tests {
             };
             let code = f64::from(linear_to_srgb8(l));
             assert!((code - exact).abs() <= 0.5 + 1e-6, "{l}: {code} vs {exact}");
+        }
+    }
+
+    /// The bucketed encoder equals counting the thresholds: at each
+    /// threshold and its two neighbours in f32, and at every 64th float
+    /// from 2^-14 to 2.
+    #[test]
+    fn the_bucketed_encoder_counts_thresholds() {
+        let e = srgb8_encoder();
+        let count = |l: f32| e.thresholds.partition_point(|&x| x <= l) as u8;
+        for &t in &e.thresholds {
+            for l in [
+                f32::from_bits(t.to_bits() - 1),
+                t,
+                f32::from_bits(t.to_bits() + 1),
+            ] {
+                assert_eq!(linear_to_srgb8(l), count(l), "{l:e}");
+            }
+        }
+        for bits in (0x3880_0000u32..0x4000_0000).step_by(64) {
+            let l = f32::from_bits(bits);
+            assert_eq!(linear_to_srgb8(l), count(l), "{l:e}");
         }
     }
 

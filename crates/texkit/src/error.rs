@@ -64,6 +64,28 @@ pub enum Error {
     },
 }
 
+/// The most characters of user input an error message repeats.
+pub const ECHO_LIMIT: usize = 200;
+
+/// `s` as an error message may repeat it: control characters escaped
+/// (`\x00`, `\n`), at most [`ECHO_LIMIT`] characters, then `...`.
+#[must_use]
+pub fn printable(s: &str) -> String {
+    let mut out = String::new();
+    for (n, c) in s.chars().enumerate() {
+        if n == ECHO_LIMIT {
+            out.push_str("...");
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_debug());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 impl Error {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
@@ -82,7 +104,7 @@ impl Error {
     pub(crate) fn unknown(kind: &'static str, value: &str, expected: &[&str]) -> Self {
         Error::UnknownValue {
             kind,
-            value: value.to_string(),
+            value: printable(value),
             expected: expected.join(", "),
         }
     }

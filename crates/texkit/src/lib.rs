@@ -46,6 +46,7 @@ pub use crate::raster::Interp;
 pub use crate::render::{render, render_reference, Aov};
 pub use crate::scene::{Camera, Light, Lighting, Material, Scene};
 pub use crate::texture::{
-    Filter, FilterOptions, LodRule, MipFilter, MipMap, TexCoord, Texture2D, Wrap2, WrapMode,
+    simd_path, Filter, FilterOptions, LodRule, MipFilter, MipMap, SimdPath, TexCoord, Texture2D,
+    Wrap2, WrapMode,
 };
 pub use glam;

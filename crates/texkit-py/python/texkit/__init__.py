@@ -32,6 +32,7 @@ _native._set_errors(NATIVE_KINDS)
 
 __version__ = "0.1.0"
 __all__ = [
+    "build_info",
     "load_image",
     "save_image",
     "Texture",
@@ -43,6 +44,20 @@ __all__ = [
     "envmap",
     "TexkitError",
 ]
+
+def build_info() -> dict:
+    """The native library's version, the lookup path in use (``simd``:
+    ``avx2+fma``, or ``portable (TEXKIT_SIMD=off)``) and its worker
+    threads. Bug reports need it.
+
+    Raises:
+        InvalidArgumentError: ``TEXKIT_SIMD`` holds a value other than
+            ``auto`` or ``off``.
+    """
+    info = dict(_native.build_info())
+    info["threads"] = int(info["threads"])
+    return info
+
 
 FILTERS = ("nearest", "bilinear", "trilinear", "aniso", "ewa", "sat", "convolve")
 WRAPS = ("repeat", "clamp", "mirror", "border")
@@ -133,6 +148,7 @@ class Texture:
         lod: str = "component",
         max_aniso: int = 16,
         border: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+        out: Optional[np.ndarray] = None,
     ) -> np.ndarray:
         """Filtered lookups, in one parallel batch with the GIL released.
 
@@ -148,6 +164,9 @@ class Texture:
             max_aniso: Largest axis ratio aniso and ewa follow (1 to 64).
             border: The border colour (linear RGBA) for wrap="border" and
                 non-finite uv.
+            out: A C-contiguous float32 array of shape (..., 4) to write the
+                results into (numpy's convention: it spares a new array, and
+                its page faults, on every call). It is returned.
 
         Returns:
             Linear RGBA, shape (..., 4), float32.
@@ -156,8 +175,17 @@ class Texture:
         dx = optional_rows(duv_dx, 2, np.float32, "duv_dx", lead)
         dy = optional_rows(duv_dy, 2, np.float32, "duv_dy", lead)
         options = f"{filter},lod={lod},max_aniso={int(max_aniso)}"
-        out = self._native.sample(uv2, dx, dy, options, wrap, [float(c) for c in border])
-        return out.reshape(tuple(lead) + (4,))
+        colours = [float(c) for c in border]
+        if out is None:
+            res = self._native.sample(uv2, dx, dy, options, wrap, colours)
+            return res.reshape(tuple(lead) + (4,))
+        want = tuple(lead) + (4,)
+        if not isinstance(out, np.ndarray) or out.dtype != np.float32 or out.shape != want \
+                or not out.flags.c_contiguous or not out.flags.writeable:
+            got = f"{out.dtype} {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
+            raise ShapeError(f"out must be a writeable C-contiguous float32 array of shape {want}; got {got}")
+        self._native.sample(uv2, dx, dy, options, wrap, colours, out.reshape(-1, 4))
+        return out
 
     def __repr__(self) -> str:
         return f"Texture({self.width} x {self.height}, {self._native.level_count()} levels)"

@@ -14,6 +14,7 @@ pub(super) const LANES: usize = 8;
 pub(super) struct Batch<'a> {
     perm: &'a [u8; 512],
     /// The permutation widened to i32 (the AVX2 path gathers from it).
+    #[cfg(target_arch = "x86_64")]
     perm32: Box<[i32; 512]>,
     gx: Vec<f32>,
     gy: Vec<f32>,
@@ -26,6 +27,7 @@ impl<'a> Batch<'a> {
     pub(super) fn new(n: &'a Noise) -> Self {
         Batch {
             perm: &n.perm,
+            #[cfg(target_arch = "x86_64")]
             perm32: Box::new(n.perm.map(i32::from)),
             gx: n.gradients.iter().map(|g| g.x as f32).collect(),
             gy: n.gradients.iter().map(|g| g.y as f32).collect(),
@@ -38,8 +40,8 @@ impl<'a> Batch<'a> {
     /// `out[i]` = noise at `points[i]`.
     pub(super) fn run(&self, points: &[[f32; 3]], out: &mut [f32]) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
+        if crate::texture::simd::avx2_allowed() {
+            // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
             unsafe { self.run_avx2(points, out) };
             return;
         }

@@ -11,8 +11,8 @@ use super::interp::Plane;
 pub fn depth_span(plane: &Plane, first: i64, y: f64, depth: &mut [f64], id: &mut [u32], t: u32) {
     assert_eq!(depth.len(), id.len(), "one id a depth");
     #[cfg(target_arch = "x86_64")]
-    if is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
+    if crate::texture::simd::avx2_allowed() {
+        // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
         unsafe { depth_span_avx2(plane, first, y, depth, id, t) };
         return;
     }

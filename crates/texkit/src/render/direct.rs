@@ -8,10 +8,11 @@
 //! (f64) with the channel's uv transform folded in (u' Q = m00 U + m01 V +
 //! o_u Q, a plane again); then, in f32 lanes, 1/w, uv and the exact
 //! derivatives (du/dx = (U_x - u Q_x) / Q, as `raster::interp`) go straight
-//! into [`DirectSampler::sample`], four blocks of eight at a time. Everything else (lighting, detail,
+//! into [`Sampler::sample_row`], four blocks of eight at a time. Everything else (lighting, detail,
 //! reflections, layers, procedural sources) takes the general path of
 //! `render_tile`; the two agree to about 1e-6 (tests compare them).
 
+#[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 use std::mem::MaybeUninit;
 
@@ -21,7 +22,8 @@ use super::{DrawTriangle, NONE};
 use crate::color::Rgba;
 use crate::scene::{AlphaMode, Lighting, Material, Scene, Source};
 use crate::surface::DetailKind;
-use crate::texture::direct::{Coords8, DirectSampler};
+use crate::texture::simd::{RowPlanes, Sampler};
+use crate::texture::Filter;
 
 /// How one material is shaded on the direct path.
 enum DirectMaterial<'a> {
@@ -29,7 +31,7 @@ enum DirectMaterial<'a> {
     Constant(Vec4),
     /// A raster texture through uv' = M uv + o, times `factor` (alpha 1).
     Texture {
-        sampler: DirectSampler<'a>,
+        sampler: Box<Sampler<'a>>,
         m: [f64; 4],
         offset: [f64; 2],
         factor: Vec4,
@@ -42,7 +44,7 @@ pub(super) struct Direct<'a> {
 }
 
 impl<'a> Direct<'a> {
-    /// `None` when no material qualifies (or the CPU lacks AVX2 and FMA).
+    /// `None` when no material qualifies.
     pub fn new(scene: &'a Scene) -> Option<Self> {
         let materials: Vec<_> = scene
             .materials
@@ -157,23 +159,26 @@ impl Sink for Vec4 {
 impl Sink for MaybeUninit<Rgba> {
     #[inline(always)]
     fn set(&mut self, c: Vec4) {
-        // SAFETY: `Rgba` is four f32 in order (repr(C)), as `Vec4`: one store.
-        unsafe { _mm_storeu_ps(self.as_mut_ptr().cast(), c.into()) };
+        self.write(Rgba::from(c));
     }
 }
 
 /// Bit l set where `ids[l] == t`, for a run (up to [`RUN`] ids).
 #[inline]
 fn mask_of(ids: &[u32], t: u32) -> u32 {
+    #[cfg(target_arch = "x86_64")]
     if let Ok(run) = <&[u32; RUN]>::try_from(ids) {
-        // SAFETY: the direct path exists only with AVX2 (`DirectSampler::new`).
-        return unsafe { mask_of_run(run, t) };
+        if crate::texture::simd::avx2_allowed() {
+            // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
+            return unsafe { mask_of_run(run, t) };
+        }
     }
     ids.iter()
         .enumerate()
         .fold(0, |m, (l, &u)| m | (u32::from(u == t) << l))
 }
 
+#[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn mask_of_run(ids: &[u32; RUN], t: u32) -> u32 {
     let t = _mm256_set1_epi32(t as i32);
@@ -191,11 +196,7 @@ const RUN: usize = 32;
 
 /// A triangle's 1/w, u' and v' planes at a run's first sub-pixel: (value
 /// there, d/dx, d/dy), with u' Q = m00 U + m01 V + o_u Q (v' likewise).
-struct RunPlanes {
-    q: [f32; 3],
-    u: [f32; 3],
-    v: [f32; 3],
-}
+struct RunPlanes(RowPlanes);
 
 impl RunPlanes {
     fn new(tri: &DrawTriangle, m: &[f64; 4], offset: &[f64; 2], x: f64, y: f64) -> Self {
@@ -208,22 +209,21 @@ impl RunPlanes {
                 (a * u.b + b * v.b + o * q.b) as f32,
             ]
         };
-        RunPlanes {
+        RunPlanes(RowPlanes {
             q: [q.at(x, y) as f32, q.a as f32, q.b as f32],
             u: plane(m[0], m[1], offset[0]),
             v: plane(m[2], m[3], offset[1]),
-        }
+        })
     }
 }
 
 /// Shades the sub-pixels `lanes` of a run (`out`, up to [`RUN`] long):
 /// a whole run in one four-block call, otherwise block by block.
-fn run<O: Sink>(sampler: &DirectSampler, p: &RunPlanes, lanes: u32, factor: Vec4, out: &mut [O]) {
+fn run<O: Sink>(sampler: &Sampler, p: &RunPlanes, lanes: u32, factor: Vec4, out: &mut [O]) {
     let finish = |c: Vec4| (c * factor).truncate().extend(1.0);
     if lanes == u32::MAX && out.len() == RUN {
         let mut colours = [[Vec4::ZERO; 8]; 4];
-        // SAFETY: samplers exist only with AVX2 and FMA.
-        unsafe { blocks(sampler, p, 0, &mut colours) };
+        sampler.sample_row(&p.0, 0, &mut colours);
         for (o, c) in out.iter_mut().zip(colours.as_flattened()) {
             o.set(finish(*c));
         }
@@ -235,8 +235,7 @@ fn run<O: Sink>(sampler: &DirectSampler, p: &RunPlanes, lanes: u32, factor: Vec4
             continue;
         }
         let mut colours = [[Vec4::ZERO; 8]];
-        // SAFETY: as above.
-        unsafe { blocks(sampler, p, 8 * b, &mut colours) };
+        sampler.sample_row(&p.0, 8 * b, &mut colours);
         for (l, o) in out.iter_mut().enumerate() {
             if mask & (1 << l) != 0 {
                 o.set(finish(colours[0][l]));
@@ -245,47 +244,8 @@ fn run<O: Sink>(sampler: &DirectSampler, p: &RunPlanes, lanes: u32, factor: Vec4
     }
 }
 
-/// uv and derivatives of `N` blocks of eight sub-pixels along a row, the
-/// first one `first` sub-pixels after the run's start; then the lookups.
-#[target_feature(enable = "avx2,fma")]
-unsafe fn blocks<const N: usize>(
-    sampler: &DirectSampler,
-    p: &RunPlanes,
-    first: usize,
-    out: &mut [[Vec4; 8]; N],
-) {
-    let step = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
-    let coords: [Coords8; N] = std::array::from_fn(|b| {
-        let dx = _mm256_add_ps(step, _mm256_set1_ps((first + 8 * b) as f32));
-        let along = |f: [f32; 3]| {
-            _mm256_add_ps(
-                _mm256_set1_ps(f[0]),
-                _mm256_mul_ps(dx, _mm256_set1_ps(f[1])),
-            )
-        };
-        let r = _mm256_div_ps(_mm256_set1_ps(1.0), along(p.q));
-        let (u, v) = (_mm256_mul_ps(along(p.u), r), _mm256_mul_ps(along(p.v), r));
-        // d(F / Q) = (dF - (F / Q) dQ) / Q
-        let d = |f: __m256, fd: f32, qd: f32| {
-            _mm256_mul_ps(
-                _mm256_sub_ps(_mm256_set1_ps(fd), _mm256_mul_ps(f, _mm256_set1_ps(qd))),
-                r,
-            )
-        };
-        Coords8 {
-            u,
-            v,
-            dudx: d(u, p.u[1], p.q[1]),
-            dvdx: d(v, p.v[1], p.q[1]),
-            dudy: d(u, p.u[2], p.q[2]),
-            dvdy: d(v, p.v[2], p.q[2]),
-        }
-    });
-    sampler.sample(&coords, out);
-}
-
 /// The direct form of `m`, when it is unlit and opaque with nothing but a
-/// constant or a raster base colour through a filter `DirectSampler` runs.
+/// constant or a raster base colour through a filter `Sampler` runs.
 fn direct_material<'a>(scene: &'a Scene, m: &Material) -> Option<DirectMaterial<'a>> {
     let plain = m.lighting == Lighting::Unlit
         && m.alpha_mode == AlphaMode::Opaque
@@ -302,7 +262,13 @@ fn direct_material<'a>(scene: &'a Scene, m: &Material) -> Option<DirectMaterial<
             (c * base.factor).truncate().extend(1.0),
         )),
         Source::Texture(t) => {
-            let sampler = DirectSampler::new(&scene.textures[t])?;
+            let texture = &scene.textures[t];
+            // Sat and convolve stay on the general path: they have no lane
+            // form to gain from, and were validated on its f64 set-up.
+            if matches!(texture.filter().filter, Filter::Sat | Filter::Convolve) {
+                return None;
+            }
+            let sampler = Box::new(Sampler::new(texture));
             let tr = &base.transform;
             let (c0, c1) = (tr.linear(glam::Vec2::X), tr.linear(glam::Vec2::Y));
             Some(DirectMaterial::Texture {

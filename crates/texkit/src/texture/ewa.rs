@@ -19,7 +19,7 @@
 //!
 //! `plan` makes the choices above for one lookup (its levels, their
 //! shares, the ellipse on each as chords, `LevelEllipse`), then each level
-//! is walked. `direct_ewa` repeats these operations in eight lanes.
+//! is walked. `simd/ewa.rs` repeats these operations in eight lanes.
 
 use glam::{Vec2, Vec4};
 
@@ -209,7 +209,7 @@ impl LevelEllipse {
 
     /// The chord at outer index `j`: its first and last inner index (an
     /// empty chord has last < first) and its form. The SIMD walk in
-    /// `direct_ewa` repeats these operations.
+    /// `simd/ewa.rs` repeats these operations.
     #[inline(always)]
     fn chord(&self, j: i32) -> (i32, i32, Chord) {
         let y = j as f32 - self.co;
@@ -337,11 +337,6 @@ impl Chord {
             (n - 1) * stride < texels.len(),
             "the chord is inside the level"
         );
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 checked just above; the texels are in bounds (assert).
-            return unsafe { self.inside_avx2(texels, stride, i0, n) };
-        }
         let (mut raw, mut total) = (Vec4::ZERO, 0f32);
         for k in 0..n {
             let wt = self.weight(i0 + k as i32);
@@ -349,61 +344,6 @@ impl Chord {
             total += wt;
         }
         (raw, total)
-    }
-
-    /// [`Chord::inside`] eight texels at a time: r2 and the table indices
-    /// in SIMD (the same operations, so the same weights), the texels
-    /// accumulated in two chains.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn inside_avx2<T: Texel>(
-        &self,
-        texels: &[T],
-        stride: usize,
-        i0: i32,
-        n: usize,
-    ) -> (Vec4, f32) {
-        use std::arch::x86_64::*;
-        let lut = _mm256_set1_ps((TABLE_SIZE - 1) as f32);
-        let (a, by, cyy, ci) = (
-            _mm256_set1_ps(self.a),
-            _mm256_set1_ps(self.by),
-            _mm256_set1_ps(self.cyy),
-            _mm256_set1_ps(self.ci),
-        );
-        let mut acc = [_mm_setzero_ps(); 2];
-        let mut total = _mm256_setzero_ps();
-        let p = texels.as_ptr();
-        for start in (0..n).step_by(8) {
-            let i = _mm256_add_epi32(
-                _mm256_set1_epi32(i0 + start as i32),
-                _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-            );
-            let x = _mm256_sub_ps(_mm256_cvtepi32_ps(i), ci);
-            let r2 = _mm256_add_ps(
-                _mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(a, x), by), x),
-                cyy,
-            );
-            // (r2 * lut + 0.5).clamp(0, lut), truncated, as `weight_index`.
-            let t = _mm256_add_ps(_mm256_mul_ps(r2, lut), _mm256_set1_ps(0.5));
-            let t = _mm256_min_ps(_mm256_max_ps(t, _mm256_setzero_ps()), lut);
-            let mut idx = [0i32; 8];
-            _mm256_storeu_si256(idx.as_mut_ptr().cast(), _mm256_cvttps_epi32(t));
-            let count = (n - start).min(8);
-            let mut wts = [0f32; 8];
-            for k in 0..count {
-                wts[k] = *WEIGHTS.get_unchecked(idx[k] as usize);
-            }
-            total = _mm256_add_ps(total, _mm256_loadu_ps(wts.as_ptr()));
-            for k in 0..count {
-                let texel = T::raw_sse(p.add((start + k) * stride));
-                acc[k & 1] = _mm_add_ps(acc[k & 1], _mm_mul_ps(texel, _mm_set1_ps(wts[k])));
-            }
-        }
-        let mut t = [0f32; 8];
-        _mm256_storeu_ps(t.as_mut_ptr(), total);
-        let raw = Vec4::from(_mm_add_ps(acc[0], acc[1]));
-        (raw, t.iter().sum())
     }
 }
 

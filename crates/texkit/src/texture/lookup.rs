@@ -11,15 +11,12 @@
 //!   derivatives count as zero.
 //!
 //! Every texel index goes through [`remap`]. These scalar functions are the
-//! definitions; the batch kernels in [`super::kernel`] compute the same
-//! results eight lookups at a time and are tested against them.
+//! definitions, and the portable path of the texture core
+//! ([`super::simd`]); its lane forms compute the same results eight
+//! lookups at a time and are tested against them.
 
 use glam::{Vec2, Vec4};
 
-#[cfg(test)]
-use super::coord::TexCoord;
-#[cfg(test)]
-use super::filter::level_of_detail;
 use super::filter::{Footprint, LodRule};
 use super::texel::Texel;
 use super::wrap::{remap, Wrap2};
@@ -171,18 +168,6 @@ pub(crate) fn bilinear_line<T: Texel>(
         }
     }
     raw * T::SCALE + slow
-}
-
-/// Trilinear: Williams' two-level blend, with the seed's upsampling case.
-#[cfg(test)]
-pub(crate) fn trilinear<T: Texel>(levels: &[Image<T>], c: &TexCoord, s: &Sampling) -> Vec4 {
-    if !c.uv.is_finite() {
-        return s.border;
-    }
-    let base = &levels[0];
-    let (dx, dy) = c.finite_derivatives();
-    let size = Vec2::new(base.width() as f32, base.height() as f32);
-    trilinear_at(levels, c.uv, level_of_detail(dx, dy, size, s.lod), s)
 }
 
 /// Trilinear at a given level of detail `d` (in levels of the pyramid; a

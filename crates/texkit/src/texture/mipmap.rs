@@ -136,33 +136,64 @@ impl MipMap {
         filter: MipFilter,
         wrap: Wrap2,
     ) -> Self {
+        Self::from_rgba8_bytes(
+            base.width(),
+            base.height(),
+            base.texels().as_flattened(),
+            space,
+            filter,
+            wrap,
+        )
+        .expect("an image's texels fill its size")
+    }
+
+    /// [`MipMap::from_rgba8`] from RGBA bytes in rows (numpy's (H, W, 4)
+    /// uint8 layout), decoded in place: no copy into an [`Image`] first.
+    pub fn from_rgba8_bytes(
+        width: u32,
+        height: u32,
+        bytes: &[u8],
+        space: ColorSpace,
+        filter: MipFilter,
+        wrap: Wrap2,
+    ) -> Result<Self> {
+        let n = width as usize * height as usize;
+        if bytes.len() != 4 * n {
+            return Err(Error::invalid(
+                "texels",
+                format!(
+                    "{width} x {height} RGBA texels are {} bytes, not {}",
+                    4 * n,
+                    bytes.len()
+                ),
+            ));
+        }
         // One table per channel: colour channels decode sRGB (or not), alpha never.
         let lin: [u16; 256] = std::array::from_fn(|c| c as u16 * 257);
         let colour = match space {
             ColorSpace::Srgb => srgb8_to_unorm16_table(),
             ColorSpace::Linear => lin,
         };
-        let mut texels = vec![[0u16; 4]; base.texels().len()];
+        let mut texels = vec![[0u16; 4]; n];
         texels
             .par_chunks_mut(1 << 14)
-            .zip(base.texels().par_chunks(1 << 14))
+            .zip(bytes.par_chunks(4 << 14))
             .for_each(|(out, inp)| {
-                for (o, &[r, g, b, a]) in out.iter_mut().zip(inp) {
+                for (o, c) in out.iter_mut().zip(inp.chunks_exact(4)) {
                     *o = [
-                        colour[r as usize],
-                        colour[g as usize],
-                        colour[b as usize],
-                        lin[a as usize],
+                        colour[c[0] as usize],
+                        colour[c[1] as usize],
+                        colour[c[2] as usize],
+                        lin[c[3] as usize],
                     ];
                 }
             });
-        let base = Image::from_vec(base.width(), base.height(), texels)
-            .expect("same size as the source image");
-        MipMap {
+        let base = Image::from_vec(width, height, texels)?;
+        Ok(MipMap {
             levels: Levels::Unorm16(build(base, filter, wrap)),
             filter,
             sat: OnceLock::new(),
-        }
+        })
     }
 
     /// The build filter used.
@@ -421,12 +452,12 @@ fn box_down<T: Texel>(src: &Image<T>) -> Image<T> {
 /// [`Texel::box_row`] on the widest SIMD the CPU has.
 fn box_row<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if crate::texture::simd::avx2_allowed() {
         #[target_feature(enable = "avx2")]
         unsafe fn avx2<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
             T::box_row(out, r0, r1);
         }
-        // SAFETY: the CPU has AVX2, checked just above.
+        // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
         return unsafe { avx2(out, r0, r1) };
     }
     T::box_row(out, r0, r1);

@@ -4,18 +4,14 @@
 pub mod aniso;
 pub mod convolve;
 pub mod coord;
-pub(crate) mod direct;
-pub(crate) mod direct_ewa;
 pub mod ewa;
 pub mod filter;
 pub mod footprint;
-mod kernel;
-#[cfg(target_arch = "x86_64")]
-mod kernel_avx2;
 mod lookup;
 pub mod mipmap;
 pub mod ramp;
 pub mod sat;
+pub mod simd;
 mod texel;
 pub mod texture2d;
 pub mod volume;
@@ -27,5 +23,6 @@ pub use footprint::Ellipse;
 pub use mipmap::{level_count, MipFilter, MipMap, PACKED_STORAGE_OVERHEAD};
 pub use ramp::Texture1D;
 pub use sat::SummedAreaTable;
+pub use simd::{simd_path, PortableReason, SimdPath};
 pub use texture2d::{texel_centre, LevelBlend, Texture2D};
 pub use wrap::{remap, Wrap2, WrapMode};

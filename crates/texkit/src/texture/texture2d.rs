@@ -4,17 +4,16 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use glam::{Vec2, Vec4};
+use glam::Vec2;
 use rayon::prelude::*;
 
 use super::coord::TexCoord;
-use super::filter::{Filter, FilterOptions};
-use super::kernel::{self, Kernel};
+use super::filter::FilterOptions;
 use super::lookup::{self, Sampling};
 use super::mipmap::{Levels, MipFilter, MipMap};
+use super::simd::Sampler;
 use super::texel::Texel;
 use super::wrap::Wrap2;
-use super::{aniso, convolve, ewa, sat};
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::{decode_file, ColorSpace, Decoded, Image, Limits};
@@ -172,7 +171,7 @@ impl Texture2D {
     #[must_use]
     pub fn sample(&self, coord: TexCoord) -> Rgba {
         let mut out = [Rgba::TRANSPARENT];
-        self.run(std::slice::from_ref(&coord), &mut out);
+        self.run(|_| coord, &mut out);
         out[0]
     }
 
@@ -189,7 +188,43 @@ impl Texture2D {
                 ),
             ));
         }
-        self.run(coords, out);
+        self.run(|i| coords[i], out);
+        Ok(())
+    }
+
+    /// [`sample_many`](Self::sample_many) from flat arrays, as numpy holds
+    /// them: `uv` is (u, v) pairs, `dx` and `dy` (du, dv) pairs for each
+    /// lookup, or `None` for point lookups; `out` has one colour a lookup.
+    /// Nothing is copied into [`TexCoord`]s first.
+    pub fn sample_arrays(
+        &self,
+        uv: &[f32],
+        dx: Option<&[f32]>,
+        dy: Option<&[f32]>,
+        out: &mut [Rgba],
+    ) -> Result<()> {
+        let n = out.len();
+        for (name, len) in [
+            ("uv", Some(uv.len())),
+            ("dx", dx.map(<[f32]>::len)),
+            ("dy", dy.map(<[f32]>::len)),
+        ] {
+            if let Some(len) = len.filter(|&l| l != 2 * n) {
+                return Err(Error::invalid(
+                    "output",
+                    format!("{n} lookups need {} values of {name}, not {len}", 2 * n),
+                ));
+            }
+        }
+        let pair = |a: &[f32], i: usize| Vec2::new(a[2 * i], a[2 * i + 1]);
+        let get = |i: usize| {
+            TexCoord::new(
+                pair(uv, i),
+                dx.map_or(Vec2::ZERO, |d| pair(d, i)),
+                dy.map_or(Vec2::ZERO, |d| pair(d, i)),
+            )
+        };
+        self.run(get, out);
         Ok(())
     }
 
@@ -264,88 +299,18 @@ impl Texture2D {
         }
     }
 
-    fn run(&self, coords: &[TexCoord], out: &mut [Rgba]) {
-        let s = self.sampling();
-        if self.options.filter == Filter::Sat {
-            if let Ok(table) = self.mip.summed_area_table() {
-                return per_lookup(coords, out, &s, |c, dx, dy| {
-                    sat::sat_lookup(table, c.uv, dx, dy, s.wrap, s.border)
-                });
-            }
+    /// `out[i]` = the lookup of `get(i)`, in parallel chunks, through the
+    /// texture core ([`super::simd`]).
+    fn run(&self, get: impl Fn(usize) -> TexCoord + Sync, out: &mut [Rgba]) {
+        let sampler = Sampler::new(self);
+        if out.len() <= CHUNK {
+            sampler.sample_with(get, out);
+        } else {
+            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+                let first = c * CHUNK;
+                sampler.sample_with(|i| get(first + i), o);
+            });
         }
-        match &self.mip.levels {
-            Levels::Unorm16(l) => dispatch(l, self.options.filter, &s, coords, out),
-            Levels::Float(l) => dispatch(l, self.options.filter, &s, coords, out),
-        }
-    }
-}
-
-fn dispatch<T: Texel>(
-    levels: &[Image<T>],
-    filter: Filter,
-    s: &Sampling,
-    coords: &[TexCoord],
-    out: &mut [Rgba],
-) {
-    match filter {
-        Filter::Nearest => in_chunks(coords, out, |c, o| {
-            for (o, c) in o.iter_mut().zip(c) {
-                *o = lookup::nearest(&levels[0], c.uv, s).into();
-            }
-        }),
-        Filter::Bilinear => in_chunks(coords, out, |c, o| {
-            kernel::run(Kernel::Bilinear, &levels[..1], c, o, s)
-        }),
-        // A summed-area table that could not be built: trilinear instead.
-        Filter::Trilinear | Filter::Sat => in_chunks(coords, out, |c, o| {
-            kernel::run(Kernel::Trilinear, levels, c, o, s)
-        }),
-        Filter::Aniso => per_lookup(coords, out, s, |c, dx, dy| {
-            aniso::aniso(levels, c.uv, dx, dy, s)
-        }),
-        Filter::Ewa => per_lookup(coords, out, s, |c, dx, dy| {
-            ewa::ewa(levels, c.uv, dx, dy, s)
-        }),
-        Filter::Convolve => per_lookup(coords, out, s, |c, dx, dy| {
-            convolve::convolve(&levels[0], c.uv, dx, dy, s)
-        }),
-    }
-}
-
-/// Runs a one-at-a-time filter over the lookups in parallel chunks; it gets
-/// finite uv and finite derivatives (non-finite uv gives the border colour).
-fn per_lookup(
-    coords: &[TexCoord],
-    out: &mut [Rgba],
-    s: &Sampling,
-    filter: impl Fn(&TexCoord, Vec2, Vec2) -> Vec4 + Sync,
-) {
-    in_chunks(coords, out, |c, o| {
-        for (o, c) in o.iter_mut().zip(c) {
-            *o = if c.uv.is_finite() {
-                let (dx, dy) = c.finite_derivatives();
-                let c = TexCoord::new(s.wrap.reduce(c.uv), dx, dy);
-                filter(&c, dx, dy).into()
-            } else {
-                s.border.into()
-            };
-        }
-    });
-}
-
-/// Runs `work` over matching chunks of lookups and outputs, in parallel
-/// when there are many.
-fn in_chunks(
-    coords: &[TexCoord],
-    out: &mut [Rgba],
-    work: impl Fn(&[TexCoord], &mut [Rgba]) + Sync,
-) {
-    if coords.len() <= CHUNK {
-        work(coords, out);
-    } else {
-        out.par_chunks_mut(CHUNK)
-            .zip(coords.par_chunks(CHUNK))
-            .for_each(|(o, c)| work(c, o));
     }
 }
 

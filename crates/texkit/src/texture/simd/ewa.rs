@@ -1,9 +1,8 @@
-//! Heckbert's EWA ([`super::ewa`]) for eight lookups at once, for the
-//! renderer's direct path ([`super::direct`]).
+//! Heckbert's EWA (`texture/ewa.rs`) for eight lookups at once.
 //!
 //! - [`levels`]: each lane's levels and blend, `ewa::plan`'s choices (the
 //!   level of the minor axis, the cap on texels a lookup) in SIMD, from the
-//!   footprint ellipses `direct` computes for aniso. Lanes it cannot take
+//!   footprint ellipses of [`super::lanes::ellipse`]. Lanes it cannot take
 //!   (a degenerate footprint, one too wide for the last level) go to the
 //!   scalar filter.
 //! - [`walk`]: on one level a lane, each lane's ellipse as chords
@@ -19,23 +18,30 @@
 //!
 //! The operations are the scalar filter's, without FMA, so the same texels
 //! get the same weights; the sums are added in another order, so results
-//! agree to rounding (about 1e-6 relative). Needs AVX2 and FMA.
+//! agree to rounding (about 1e-6 relative).
+//!
+//! Parameters: as `texture/ewa.rs` (`ELLIPSE_SCALE` 0.85, `max_aniso` 16
+//! by default, at most `MAX_TEXELS` 2048 texels a level).
 
 use std::any::TypeId;
 use std::arch::x86_64::*;
 
-use glam::Vec4;
+use glam::{Vec2, Vec4};
 
-use super::direct::wrap;
-use super::ewa::{MAX_TEXELS, TABLE_SIZE, WEIGHTS};
-use super::lookup::COORD_LIMIT;
-use super::texel::Texel;
-use super::wrap::{Wrap2, WrapMode};
+use super::avx2::{Avx2, Texels};
+use super::lanes::{ellipse, finite_mask, log2, reduce, wrap, Coords8};
+use crate::image::Image;
+use crate::texture::coord::TexCoord;
+use crate::texture::ewa::{level_result, ELLIPSE_SCALE, MAX_TEXELS, TABLE_SIZE, WEIGHTS};
+use crate::texture::lookup::COORD_LIMIT;
+use crate::texture::mipmap::Levels;
+use crate::texture::texel::Texel;
+use crate::texture::wrap::{Wrap2, WrapMode};
 
 /// Eight footprint ellipses in level-0 texels (already scaled by
 /// `ELLIPSE_SCALE` and clamped to `max_aniso`), and the lookups' uv
 /// reduced to one period.
-pub(crate) struct Footprints {
+pub(super) struct Footprints {
     pub u: __m256,
     pub v: __m256,
     pub dir_x: __m256,
@@ -51,11 +57,11 @@ pub(crate) struct Footprints {
 /// The CPU must support AVX2 and FMA.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn levels(f: &Footprints, last: i32) -> (__m256i, __m256, __m256) {
+pub(super) unsafe fn levels(f: &Footprints, last: i32) -> (__m256i, __m256, __m256) {
     let zero = _mm256_setzero_ps();
     let one = _mm256_set1_ps(1.0);
     let lastv = _mm256_set1_epi32(last);
-    let d = _mm256_max_ps(super::direct::log2(f.minor), zero);
+    let d = _mm256_max_ps(log2(f.minor), zero);
     let mut k = _mm256_min_epi32(_mm256_cvttps_epi32(d), lastv);
     let at_last = _mm256_castsi256_ps(_mm256_cmpeq_epi32(k, lastv));
     let mut t = _mm256_andnot_ps(at_last, _mm256_sub_ps(d, _mm256_cvtepi32_ps(k)));
@@ -94,7 +100,7 @@ pub(crate) unsafe fn levels(f: &Footprints, last: i32) -> (__m256i, __m256, __m2
 
 /// The weighted texel sums (raw texel units), total weights and border
 /// weights of eight lanes' walks on one level each.
-pub(crate) struct Sums {
+pub(super) struct Sums {
     pub raw: [Vec4; 8],
     pub total: [f32; 8],
     pub border: [f32; 8],
@@ -108,7 +114,7 @@ pub(crate) struct Sums {
 /// level must be max(1, size >> k) on each axis.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn walk<T: Texel>(
+pub(super) unsafe fn walk<T: Texel>(
     texels: &[&[T]],
     (width, height): (i32, i32),
     f: &Footprints,
@@ -374,4 +380,115 @@ unsafe fn wrap_axes(
         _mm256_blendv_epi8(b, a, rows),
         _mm256_blendv_epi8(b_in, a_in, rows),
     )
+}
+
+impl Avx2<'_> {
+    /// Eight EWA lookups, as `sample_many` makes them: non-finite uv gives
+    /// the border colour, non-finite derivatives count as zero and uv is
+    /// reduced to one period first. The ellipses and levels in SIMD, then
+    /// the walks of all lanes' first levels, then second levels, together
+    /// (`walk`); lanes with a footprint EWA does not walk go
+    /// through the scalar filter.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn ewa(&self, c: &Coords8, out: &mut [Vec4; 8]) {
+        match (&self.levels, &self.texels) {
+            (Levels::Unorm16(l), Texels::Unorm16(t)) => self.ewa_in(l, t, c, out),
+            (Levels::Float(l), Texels::Float(t)) => self.ewa_in(l, t, c, out),
+            _ => unreachable!("texels are made from the levels"),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn ewa_in<T: Texel>(
+        &self,
+        levels: &[Image<T>],
+        texels: &[&[T]],
+        c: &Coords8,
+        out: &mut [Vec4; 8],
+    ) {
+        let mul = _mm256_mul_ps;
+        let s = &self.sampling;
+        let fin = |x: __m256| _mm256_and_ps(x, finite_mask(x));
+        let scale = _mm256_set1_ps(ELLIPSE_SCALE);
+        let (su, sv) = (_mm256_set1_ps(self.size.0), _mm256_set1_ps(self.size.1));
+        // `texel_ellipse`: dx * size * scale.
+        let e = ellipse(
+            mul(mul(fin(c.dudx), su), scale),
+            mul(mul(fin(c.dvdx), sv), scale),
+            mul(mul(fin(c.dudy), su), scale),
+            mul(mul(fin(c.dvdy), sv), scale),
+            s.max_aniso,
+        );
+        let uv_ok = _mm256_and_ps(finite_mask(c.u), finite_mask(c.v));
+        let f = Footprints {
+            u: reduce(_mm256_and_ps(c.u, uv_ok), self.wrap.u),
+            v: reduce(_mm256_and_ps(c.v, uv_ok), self.wrap.v),
+            dir_x: e.dir_x,
+            dir_y: e.dir_y,
+            major: e.major,
+            minor: _mm256_and_ps(e.minor, e.ok),
+        };
+        let (k, t, fits) = self::levels(&f, self.last);
+        let ok = _mm256_castps_si256(_mm256_and_ps(_mm256_and_ps(uv_ok, e.ok), fits));
+        let k = _mm256_and_si256(k, ok);
+        let two = _mm256_and_si256(
+            ok,
+            _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_setzero_ps())),
+        );
+        let lanes = |x: __m256| {
+            let mut a = [0f32; 8];
+            _mm256_storeu_ps(a.as_mut_ptr(), x);
+            a
+        };
+        let (u, v, tl) = (lanes(f.u), lanes(f.v), lanes(t));
+        let ok_bits = _mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32;
+        let two_bits = _mm256_movemask_ps(_mm256_castsi256_ps(two)) as u32;
+        let mut ks = [0i32; 8];
+        _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
+        *out = [Vec4::ZERO; 8];
+        let size = (self.width, self.height);
+        for (pass, level, active, bits) in [
+            (0, k, ok, ok_bits),
+            (
+                1,
+                _mm256_add_epi32(k, _mm256_and_si256(two, _mm256_set1_epi32(1))),
+                two,
+                two_bits,
+            ),
+        ] {
+            if bits == 0 {
+                continue;
+            }
+            let sums = walk(texels, size, &f, level, active, s.wrap);
+            for l in (0..8).filter(|l| bits & (1 << l) != 0) {
+                let k = ks[l] as usize + pass;
+                let share = match (pass, two_bits & (1 << l) != 0) {
+                    (0, false) => 1.0,
+                    (0, true) => 1.0 - tl[l],
+                    _ => tl[l],
+                };
+                let sum = sums.raw[l] * T::SCALE;
+                let uv = Vec2::new(u[l], v[l]);
+                let r = level_result(&levels[k], uv, sum, sums.total[l], sums.border[l], s);
+                out[l] += r * share;
+            }
+        }
+        let (du, dv) = (lanes(c.u), lanes(c.v));
+        let (dudx, dvdx, dudy, dvdy) = (lanes(c.dudx), lanes(c.dvdx), lanes(c.dudy), lanes(c.dvdy));
+        for l in (0..8).filter(|l| ok_bits & (1 << l) == 0) {
+            let c = TexCoord::new(
+                Vec2::new(du[l], dv[l]),
+                Vec2::new(dudx[l], dvdx[l]),
+                Vec2::new(dudy[l], dvdy[l]),
+            );
+            out[l] = if c.uv.is_finite() {
+                let (dx, dy) = c.finite_derivatives();
+                crate::texture::ewa::ewa(levels, s.wrap.reduce(c.uv), dx, dy, s)
+            } else {
+                self.border
+            };
+        }
+    }
 }

@@ -1,0 +1,325 @@
+//! The texture core: every 2D lookup of every caller goes through a
+//! [`Sampler`]. `Texture2D::sample_many` (so Python, `texkit sample`, the
+//! general render path, environment maps and colour ramps) and the
+//! renderer's direct path (`render/direct.rs`) hold one.
+//!
+//! Each filter has one scalar definition, the reference: nearest, bilinear
+//! and trilinear in `texture/lookup.rs`, then `aniso.rs`, `ewa.rs`,
+//! `sat.rs` and `convolve.rs` beside it. Nearest, bilinear, trilinear,
+//! aniso and EWA also have one eight-lane form here:
+//!
+//! - `lanes.rs`: the lane type [`Coords8`](lanes::Coords8), wrap, log2,
+//!   level of detail and footprint ellipses on lanes, written once;
+//! - `avx2.rs`: the sampler's state and the dispatch to each filter;
+//! - `nearest.rs`, `bilinear.rs` (taps, shared by trilinear and aniso),
+//!   `trilinear.rs`, `aniso.rs`, `ewa.rs`: one file a filter.
+//!
+//! The lane forms need x86-64 with AVX2 and FMA, detected at run time; the
+//! build never assumes them. Everywhere else, and with `TEXKIT_SIMD=off` in
+//! the environment, the portable path runs: the scalar definitions, one
+//! lookup at a time, in the same parallel chunks. Both give the same
+//! results to rounding (1e-6 relative; 1e-4 for aniso, whose lane form
+//! places its probes in uv); the tests below run every filter, wrap mode
+//! and LOD rule on both.
+//!
+//! Both paths reduce repeat and mirror coordinates to one period before
+//! scaling them to texels (`u - floor(u)`), which is more precise for large
+//! u than the definitions' `u W`; nearest reads the definition's texel.
+
+#[cfg(target_arch = "x86_64")]
+mod aniso;
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod bilinear;
+#[cfg(target_arch = "x86_64")]
+mod ewa;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
+#[cfg(target_arch = "x86_64")]
+mod nearest;
+#[cfg(target_arch = "x86_64")]
+mod trilinear;
+
+use std::fmt;
+use std::sync::OnceLock;
+
+use glam::{Vec2, Vec4};
+
+use super::coord::TexCoord;
+use super::filter::{level_of_detail, Filter};
+use super::lookup::{self, Sampling};
+use super::mipmap::Levels;
+use super::sat::{self, SummedAreaTable};
+use super::texel::Texel;
+use super::texture2d::Texture2D;
+use crate::color::Rgba;
+use crate::error::{Error, Result};
+use crate::image::Image;
+
+/// The environment variable that chooses the path: `auto` (the default:
+/// the widest form the CPU has) or `off` (the portable path).
+pub const SIMD_ENV: &str = "TEXKIT_SIMD";
+
+/// Which form of the lookup filters runs in this process.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum SimdPath {
+    /// The eight-lane forms, on x86-64 with AVX2 and FMA.
+    Avx2Fma,
+    /// The scalar definitions, one lookup at a time.
+    Portable(PortableReason),
+}
+
+/// Why the portable path runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum PortableReason {
+    /// `TEXKIT_SIMD=off`.
+    Disabled,
+    /// An x86-64 CPU without AVX2 and FMA.
+    NoAvx2Fma,
+    /// Not x86-64 (no lane form yet: NEON may follow).
+    OtherArch,
+}
+
+impl fmt::Display for SimdPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            SimdPath::Avx2Fma => "avx2+fma",
+            SimdPath::Portable(PortableReason::Disabled) => "portable (TEXKIT_SIMD=off)",
+            SimdPath::Portable(PortableReason::NoAvx2Fma) => "portable (CPU without AVX2 and FMA)",
+            SimdPath::Portable(PortableReason::OtherArch) => "portable (no SIMD form for this CPU)",
+        })
+    }
+}
+
+/// Whether `TEXKIT_SIMD` asks for the portable path: `Ok(true)` for `off`,
+/// `Ok(false)` for `auto`, unset or empty, an error naming the valid values
+/// otherwise.
+pub fn simd_disabled_by_env() -> Result<bool> {
+    match std::env::var_os(SIMD_ENV) {
+        None => Ok(false),
+        Some(v) => match v.to_str().map(str::trim) {
+            Some("" | "auto") => Ok(false),
+            Some("off") => Ok(true),
+            _ => Err(Error::invalid(
+                "environment",
+                format!(
+                    "{SIMD_ENV}={} is not understood; expected one of: auto, off",
+                    crate::error::printable(&v.to_string_lossy())
+                ),
+            )),
+        },
+    }
+}
+
+/// The path lookups take in this process, decided once: `TEXKIT_SIMD`
+/// (an unknown value counts as `auto`; the CLI refuses it), then the CPU.
+#[must_use]
+pub fn simd_path() -> SimdPath {
+    static PATH: OnceLock<SimdPath> = OnceLock::new();
+    *PATH.get_or_init(|| {
+        if simd_disabled_by_env().unwrap_or(false) {
+            return SimdPath::Portable(PortableReason::Disabled);
+        }
+        detected()
+    })
+}
+
+/// Whether AVX2 code may run: the CPU has it and `TEXKIT_SIMD` is not
+/// `off`. Every AVX2 form in the crate (noise, the depth test, the box
+/// pyramid, the renderer's run masks) asks this, so `TEXKIT_SIMD=off`
+/// runs every scalar reference.
+#[cfg(target_arch = "x86_64")]
+#[must_use]
+pub(crate) fn avx2_allowed() -> bool {
+    static ALLOWED: OnceLock<bool> = OnceLock::new();
+    *ALLOWED.get_or_init(|| {
+        simd_path() != SimdPath::Portable(PortableReason::Disabled)
+            && is_x86_feature_detected!("avx2")
+    })
+}
+
+/// The widest path the CPU has.
+fn detected() -> SimdPath {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+            SimdPath::Avx2Fma
+        } else {
+            SimdPath::Portable(PortableReason::NoAvx2Fma)
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        SimdPath::Portable(PortableReason::OtherArch)
+    }
+}
+
+/// A triangle's 1/w, u and v planes along a row of sub-pixels, each as
+/// (value at the first sub-pixel, d/dx, d/dy): what the renderer's direct
+/// path hands the sampler.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowPlanes {
+    pub q: [f32; 3],
+    pub u: [f32; 3],
+    pub v: [f32; 3],
+}
+
+impl RowPlanes {
+    /// Lookup `k` sub-pixels along the row: uv = (U / Q, V / Q) and its
+    /// exact derivatives d(F / Q) = (dF - (F / Q) dQ) / Q. The lane form
+    /// does the same operations in the same order.
+    #[inline]
+    fn at(&self, k: f32) -> TexCoord {
+        let along = |f: [f32; 3]| f[0] + k * f[1];
+        let r = 1.0 / along(self.q);
+        let (u, v) = (along(self.u) * r, along(self.v) * r);
+        let d = |f: f32, fd: f32, qd: f32| (fd - f * qd) * r;
+        TexCoord::new(
+            Vec2::new(u, v),
+            Vec2::new(d(u, self.u[1], self.q[1]), d(v, self.v[1], self.q[1])),
+            Vec2::new(d(u, self.u[2], self.q[2]), d(v, self.v[2], self.q[2])),
+        )
+    }
+}
+
+/// A texture ready for lookups on the path of this process.
+pub(crate) struct Sampler<'a> {
+    tex: &'a Texture2D,
+    sampling: Sampling,
+    filter: Filter,
+    /// The table for `sat`, when it could be built (trilinear otherwise).
+    sat: Option<&'a SummedAreaTable>,
+    #[cfg(target_arch = "x86_64")]
+    lanes: Option<avx2::Avx2<'a>>,
+}
+
+impl<'a> Sampler<'a> {
+    /// `tex` on this process's path ([`simd_path`]).
+    pub(crate) fn new(tex: &'a Texture2D) -> Self {
+        Sampler::on(tex, simd_path())
+    }
+
+    /// `tex` on the portable path.
+    #[cfg(test)]
+    pub(crate) fn portable(tex: &'a Texture2D) -> Self {
+        Sampler::on(tex, SimdPath::Portable(PortableReason::Disabled))
+    }
+
+    fn on(tex: &'a Texture2D, path: SimdPath) -> Self {
+        let filter = tex.filter().filter;
+        let sat = (filter == Filter::Sat)
+            .then(|| tex.mipmap().summed_area_table().ok())
+            .flatten();
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = path;
+        Sampler {
+            tex,
+            sampling: tex.sampling(),
+            filter,
+            sat,
+            #[cfg(target_arch = "x86_64")]
+            lanes: (path == SimdPath::Avx2Fma)
+                .then(|| avx2::Avx2::new(tex))
+                .flatten(),
+        }
+    }
+
+    /// Whether the lane form runs (false: the scalar definitions).
+    #[cfg(test)]
+    pub(crate) fn in_lanes(&self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return self.lanes.is_some();
+        #[cfg(not(target_arch = "x86_64"))]
+        false
+    }
+
+    /// `out[i]` = the lookup of `get(i)`, on this thread (callers split
+    /// large batches across threads).
+    pub(crate) fn sample_with(&self, get: impl Fn(usize) -> TexCoord, out: &mut [Rgba]) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(lanes) = &self.lanes {
+            // SAFETY: `Avx2::new` succeeded, so the CPU has AVX2 and FMA.
+            unsafe { lanes.sample_with(get, out) };
+            return;
+        }
+        fn each<T: Texel>(
+            s: &Sampler<'_>,
+            l: &[Image<T>],
+            get: impl Fn(usize) -> TexCoord,
+            out: &mut [Rgba],
+        ) {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = s.definition(l, &get(i)).into();
+            }
+        }
+        match &self.tex.mipmap().levels {
+            Levels::Unorm16(l) => each(self, l, get, out),
+            Levels::Float(l) => each(self, l, get, out),
+        }
+    }
+
+    /// `N` blocks of eight lookups along a row of sub-pixels, the first
+    /// `first` sub-pixels after the one the planes are given at.
+    pub(crate) fn sample_row<const N: usize>(
+        &self,
+        planes: &RowPlanes,
+        first: usize,
+        out: &mut [[Vec4; 8]; N],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(lanes) = &self.lanes {
+            // SAFETY: as in `sample_with`.
+            unsafe { lanes.sample_row(planes, first, out) };
+            return;
+        }
+        let out = out.as_flattened_mut();
+        let get = |k: usize| planes.at((first + k) as f32);
+        match &self.tex.mipmap().levels {
+            Levels::Unorm16(l) => out
+                .iter_mut()
+                .enumerate()
+                .for_each(|(k, o)| *o = self.definition(l, &get(k))),
+            Levels::Float(l) => out
+                .iter_mut()
+                .enumerate()
+                .for_each(|(k, o)| *o = self.definition(l, &get(k))),
+        }
+    }
+
+    /// The lookup of `c` by the scalar definition of the filter: non-finite
+    /// uv gives the border colour, non-finite derivatives count as zero.
+    /// The portable path's one match over the filters.
+    #[inline]
+    fn definition<T: Texel>(&self, levels: &[Image<T>], c: &TexCoord) -> Vec4 {
+        let s = &self.sampling;
+        if !c.uv.is_finite() {
+            return s.border;
+        }
+        let (dx, dy) = c.finite_derivatives();
+        let uv = s.wrap.reduce(c.uv);
+        let base = &levels[0];
+        let trilinear = || {
+            let size = Vec2::new(base.width() as f32, base.height() as f32);
+            lookup::trilinear_at(levels, uv, level_of_detail(dx, dy, size, s.lod), s)
+        };
+        match self.filter {
+            Filter::Nearest => lookup::nearest(base, c.uv, s),
+            Filter::Bilinear => lookup::bilinear(base, uv, s),
+            Filter::Trilinear => trilinear(),
+            Filter::Aniso => super::aniso::aniso(levels, uv, dx, dy, s),
+            Filter::Ewa => super::ewa::ewa(levels, uv, dx, dy, s),
+            Filter::Sat => match self.sat {
+                Some(t) => sat::sat_lookup(t, uv, dx, dy, s.wrap, s.border),
+                // A summed-area table that could not be built: trilinear.
+                None => trilinear(),
+            },
+            Filter::Convolve => super::convolve::convolve(base, uv, dx, dy, s),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
