@@ -94,6 +94,7 @@ fn rgba_array<'py>(
     fill: impl FnOnce(&mut [Rgba]) -> texkit::Result<()> + Send,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let mut out = vec![0f32; n * 4];
+    texkit::image::advise_huge_pages(&out);
     py.detach(|| fill(as_rgba(&mut out))).map_err(err)?;
     Ok(Array2::from_shape_vec((n, 4), out)
         .map_err(|e| value_error(e.to_string()))?
@@ -321,8 +322,19 @@ struct SummedAreaTable {
 impl SummedAreaTable {
     #[new]
     fn new(py: Python<'_>, data: PyReadonlyArray3<'_, f32>) -> PyResult<Self> {
-        let img = array_image(&data)?;
-        let inner = py.detach(|| Sat::new(&img)).map_err(err)?;
+        let shape = data.shape();
+        if shape[2] != 4 {
+            return Err(value_error(format!("expected (H, W, 4), got {shape:?}")));
+        }
+        let (w, h) = (
+            u32::try_from(shape[1]).map_err(|_| value_error("width beyond 2^32"))?,
+            u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
+        );
+        let texels = data.as_slice().map_err(|e| value_error(e.to_string()))?;
+        // Read in place from numpy's buffer, with the GIL released.
+        let inner = py
+            .detach(|| Sat::from_rgba_floats(w, h, texels))
+            .map_err(err)?;
         Ok(SummedAreaTable { inner })
     }
 

@@ -219,6 +219,35 @@ fn decoder_limits(limits: &Limits) -> image::Limits {
     l
 }
 
+/// Asks the kernel to back `buf` with transparent huge pages (Linux, in
+/// `madvise` mode) before it is first written. For a fresh allocation
+/// (`vec![0; n]` maps untouched zero pages) filling it then takes 512
+/// times fewer page faults, and scattered lookups into it miss the TLB far
+/// less. Buffers under 8 MiB are left alone; elsewhere it does nothing.
+pub fn advise_huge_pages<T>(buf: &[T]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let bytes = std::mem::size_of_val(buf);
+        if bytes < 4 * HUGE {
+            return;
+        }
+        let start = buf.as_ptr() as usize;
+        let first = start.next_multiple_of(HUGE);
+        let end = (start + bytes) & !(HUGE - 1);
+        if end > first {
+            // SAFETY: the range lies inside `buf`'s live allocation and is
+            // page-aligned; MADV_HUGEPAGE only advises the kernel how to back
+            // it and changes no contents (a failure is harmless: ignored).
+            unsafe {
+                libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = buf;
+}
+
 pub(crate) fn decode_file(path: &Path, space: ColorSpace, limits: &Limits) -> Result<Decoded> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     decode_bytes(&bytes, path, space, limits)

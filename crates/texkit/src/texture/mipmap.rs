@@ -174,7 +174,9 @@ impl MipMap {
             ColorSpace::Srgb => srgb8_to_unorm16_table(),
             ColorSpace::Linear => lin,
         };
+        crate::image::Limits::DEFAULT.check("image", width.into(), height.into())?;
         let mut texels = vec![[0u16; 4]; n];
+        crate::image::advise_huge_pages(&texels);
         texels
             .par_chunks_mut(1 << 14)
             .zip(bytes.par_chunks(4 << 14))
@@ -433,6 +435,7 @@ fn box_down<T: Texel>(src: &Image<T>) -> Image<T> {
     let (w, h) = (src.width(), src.height());
     let (nw, nh) = (half(w), half(h));
     let mut out = vec![T::store(Vec4::ZERO); nw as usize * nh as usize];
+    crate::image::advise_huge_pages(&out);
     out.par_chunks_mut(nw as usize)
         .with_min_len(8)
         .enumerate()
@@ -510,6 +513,7 @@ fn windowed_down<T: Texel>(src: &Image<T>, filter: MipFilter, wrap: Wrap2) -> Im
         });
     // Vertical pass.
     let mut out = vec![T::store(Vec4::ZERO); nw as usize * nh as usize];
+    crate::image::advise_huge_pages(&out);
     out.par_chunks_mut(nw as usize)
         .zip(&ty)
         .for_each(|(row, t)| {

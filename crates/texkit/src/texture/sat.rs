@@ -20,7 +20,10 @@
 //! parallelogram, at least one texel wide: a one-texel box over constant
 //! texels is exactly bilinear interpolation, so magnification stays smooth.
 
+use std::mem::MaybeUninit;
+
 use glam::{DVec4, Vec2, Vec4};
+use rayon::prelude::*;
 
 use super::texel::Texel;
 use super::wrap::{Wrap2, WrapMode};
@@ -49,30 +52,84 @@ impl SummedAreaTable {
     }
 
     pub(crate) fn from_texels<T: Texel>(image: &Image<T>) -> Result<Self> {
-        let (w, h) = (image.width(), image.height());
-        let entries = check_size(w, h)?;
+        let w = image.width() as usize;
         let texels = image.texels();
-        let load = |t: &T| t.load().as_dvec4();
-        let mean = texels.iter().map(load).sum::<DVec4>() / texels.len() as f64;
-        let stride = w as usize + 1;
+        Self::from_rows(image.width(), image.height(), |y, x| {
+            texels[y * w + x].load().as_dvec4()
+        })
+    }
+
+    /// The table of `width` x `height` RGBA texels given as rows of f32,
+    /// numpy's (H, W, 4) layout, read in place.
+    pub fn from_rgba_floats(width: u32, height: u32, data: &[f32]) -> Result<Self> {
+        let n = width as usize * height as usize;
+        if data.len() != 4 * n || n == 0 {
+            return Err(Error::invalid(
+                "summed-area table",
+                format!(
+                    "{width} x {height} RGBA texels are {} floats, not {}",
+                    4 * n,
+                    data.len()
+                ),
+            ));
+        }
+        let w = width as usize;
+        Self::from_rows(width, height, |y, x| {
+            let t = &data[4 * (y * w + x)..][..4];
+            DVec4::new(t[0].into(), t[1].into(), t[2].into(), t[3].into())
+        })
+    }
+
+    /// The table of the texels `texel(y, x)`, in two parallel passes with
+    /// the serial definition's additions in its order (so the same bits
+    /// whatever the thread count): each row's running sums of (texel -
+    /// mean), then each row plus the row above, a row at a time.
+    fn from_rows(w: u32, h: u32, texel: impl Fn(usize, usize) -> DVec4 + Sync) -> Result<Self> {
+        let entries = check_size(w, h)?;
+        let (w, h) = (w as usize, h as usize);
+        // Row sums in parallel, added in row order: deterministic.
+        let row_sums: Vec<DVec4> = (0..h)
+            .into_par_iter()
+            .map(|y| (0..w).map(|x| texel(y, x)).sum::<DVec4>())
+            .collect();
+        let mean = row_sums.iter().sum::<DVec4>() / (w * h) as f64;
+        let stride = w + 1;
         let mut table = Vec::new();
         table
             .try_reserve_exact(entries)
             .map_err(|_| Error::invalid("summed-area table", "out of memory"))?;
-        table.resize(stride, DVec4::ZERO);
-        for row in texels.chunks_exact(w as usize) {
-            let mut acc = DVec4::ZERO;
-            let above = table.len() - stride;
-            table.push(DVec4::ZERO);
-            for (x, t) in row.iter().enumerate() {
-                acc += load(t) - mean;
-                let s = table[above + x + 1] + acc;
-                table.push(s);
-            }
+        // Written in parallel into the reserved space, not zeroed first.
+        let space = &mut table.spare_capacity_mut()[..entries];
+        space[..stride].fill(MaybeUninit::new(DVec4::ZERO));
+        space[stride..]
+            .par_chunks_mut(stride)
+            .enumerate()
+            .for_each(|(y, row)| {
+                row[0].write(DVec4::ZERO);
+                let mut acc = DVec4::ZERO;
+                for (x, o) in row[1..].iter_mut().enumerate() {
+                    acc += texel(y, x) - mean;
+                    o.write(acc);
+                }
+            });
+        // SAFETY: the first `entries` elements were all written just above
+        // (row 0, then each later row's `stride` entries).
+        unsafe { table.set_len(entries) };
+        for y in 2..=h {
+            let (done, rest) = table.split_at_mut(y * stride);
+            let above = &done[(y - 1) * stride..];
+            rest[..stride]
+                .par_chunks_mut(1024)
+                .zip(above.par_chunks(1024))
+                .for_each(|(row, above)| {
+                    for (o, a) in row.iter_mut().zip(above) {
+                        *o = *a + *o;
+                    }
+                });
         }
         Ok(SummedAreaTable {
-            width: w,
-            height: h,
+            width: w as u32,
+            height: h as u32,
             mean,
             table,
         })
