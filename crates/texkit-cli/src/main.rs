@@ -48,11 +48,12 @@ fn version() -> &'static str {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    // Before parsing, so that `--version` never names a path it ignored.
     if let Err(e) = texkit::texture::simd::simd_disabled_by_env() {
         eprintln!("texkit: error: {e}");
         return std::process::ExitCode::FAILURE;
     }
+    let cli = Cli::parse();
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))

@@ -952,3 +952,47 @@ fn normalmap_and_detail_comparison() {
         "expected one of: none, bump",
     );
 }
+
+/// `--version` names the lookup path; `TEXKIT_SIMD` takes auto or off and
+/// a header-only CSV samples to a header-only CSV on both paths.
+#[test]
+fn version_names_the_simd_path_and_empty_input_is_empty() {
+    let dir = scratch("simd_path");
+    let tex = two_texel_png(&dir);
+    let coords = dir.join("empty.csv");
+    std::fs::write(&coords, "u,v\n").unwrap();
+    let full = dir.join("empty_full.csv");
+    std::fs::write(&full, "u,v,dudx,dvdx,dudy,dvdy\n").unwrap();
+    for (value, path) in [("auto", ""), ("off", "portable (TEXKIT_SIMD=off)")] {
+        let run = |args: &[&str]| {
+            Command::new(env!("CARGO_BIN_EXE_texkit"))
+                .args(args)
+                .env("TEXKIT_SIMD", value)
+                .output()
+                .unwrap()
+        };
+        let v = String::from_utf8(run(&["--version"]).stdout).unwrap();
+        assert!(v.contains("(simd: ") && v.contains(path), "{v}");
+        for (filter, input) in [
+            ("nearest", &coords),
+            ("bilinear", &coords),
+            ("trilinear", &full),
+            ("ewa", &full),
+        ] {
+            let o = run(&["sample", s(&tex), "--input", s(input), "--filter", filter]);
+            assert!(o.status.success(), "{filter}: {}", stderr(&o));
+            assert_eq!(String::from_utf8(o.stdout).unwrap().trim(), "r,g,b,a");
+        }
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_texkit"))
+        .args(["--version"])
+        .env("TEXKIT_SIMD", "fast")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("expected one of: auto, off"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -1,6 +1,10 @@
 """Texture, its lookups against the CLI, shapes, dtypes and errors."""
 
+import json
+import os
 import subprocess
+import sys
+import tempfile
 import threading
 
 import numpy as np
@@ -156,3 +160,60 @@ def test_summed_area_table_means():
     got = sat.box_mean(boxes)
     want = [a[0:16, 0:24].mean((0, 1)), a[2:7, 3:9].mean((0, 1)), a[5, 5]]
     np.testing.assert_allclose(got, want, atol=1e-5)
+
+
+def test_sample_writes_into_out_and_checks_it():
+    tex = texkit.Texture.from_array(np.arange(64, dtype=np.uint8).reshape(4, 4, 4), srgb=False)
+    rng = np.random.default_rng(3)
+    uv = rng.random((5, 7, 2), dtype=np.float32)
+    want = tex.sample(uv, filter="bilinear")
+    out = np.full((5, 7, 4), np.nan, np.float32)
+    got = tex.sample(uv, filter="bilinear", out=out)
+    assert got is out
+    np.testing.assert_array_equal(out, want)
+    for bad in (np.zeros((5, 7, 4), np.float64), np.zeros((35, 4), np.float32),
+                np.zeros((5, 7, 8), np.float32)[..., ::2], [[0.0] * 4] * 35):
+        with pytest.raises(errors.ShapeError, match="out must be"):
+            tex.sample(uv, filter="bilinear", out=bad)
+    # No lookups: an empty result, no panic.
+    assert tex.sample(np.zeros((0, 2), np.float32), filter="bilinear").shape == (0, 4)
+
+
+def test_build_info_names_the_lookup_path():
+    info = texkit.build_info()
+    assert info["version"] == texkit.__version__
+    assert info["simd"] in ("avx2+fma", "portable (CPU without AVX2 and FMA)",
+                            "portable (no SIMD form for this CPU)", "portable (TEXKIT_SIMD=off)")
+    assert info["threads"] >= 1
+    code = "import texkit, json; print(json.dumps(texkit.build_info()))"
+    env = dict(os.environ, TEXKIT_SIMD="off")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout)["simd"] == "portable (TEXKIT_SIMD=off)"
+    env["TEXKIT_SIMD"] = "fast"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode != 0 and "expected one of: auto, off" in out.stderr
+
+
+def test_both_lookup_paths_agree_from_python():
+    """The same lookups in a process on the portable path (TEXKIT_SIMD=off)."""
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, (33, 17, 4), dtype=np.uint8)
+    uv = rng.random((500, 2), dtype=np.float32) * 4 - 2
+    d = (rng.random((500, 2), dtype=np.float32) - 0.5) * 0.2
+    tex = texkit.Texture.from_array(img)
+    code = (
+        "import sys, numpy as np, texkit\n"
+        "a = np.load(sys.argv[1]); tex = texkit.Texture.from_array(a['img'])\n"
+        "np.save(sys.argv[2], np.stack([tex.sample(a['uv'], a['d'], a['d'][:, ::-1], filter=f)"
+        " for f in texkit.FILTERS]))\n"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        inp, res = os.path.join(tmp, "in.npz"), os.path.join(tmp, "out.npy")
+        np.savez(inp, img=img, uv=uv, d=d)
+        env = dict(os.environ, TEXKIT_SIMD="off")
+        subprocess.run([sys.executable, "-c", code, inp, res], env=env, check=True)
+        portable = np.load(res)
+    for f, want in zip(texkit.FILTERS, portable):
+        got = tex.sample(uv, d, d[:, ::-1], filter=f)
+        tol = 1e-4 if f == "aniso" else 2e-6
+        np.testing.assert_allclose(got, want, atol=tol, rtol=0, err_msg=f)
