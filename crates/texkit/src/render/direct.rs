@@ -132,7 +132,7 @@ impl<'a> Direct<'a> {
                             offset,
                             factor,
                         }) => {
-                            let planes = RunPlanes::new(tri, m, offset, x, y);
+                            let planes = run_planes(tri, m, offset, x, y);
                             run(sampler, &planes, lanes, *factor, out);
                         }
                         None => unreachable!("handled above"),
@@ -159,6 +159,15 @@ impl Sink for Vec4 {
 impl Sink for MaybeUninit<Rgba> {
     #[inline(always)]
     fn set(&mut self, c: Vec4) {
+        // One 16-byte store (field by field took about 3 instructions more
+        // a pixel of W1).
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Rgba` is four f32 in order (repr(C)), as `Vec4`; SSE is
+        // part of every x86-64 CPU; the store is unaligned.
+        unsafe {
+            _mm_storeu_ps(self.as_mut_ptr().cast(), c.into());
+        }
+        #[cfg(not(target_arch = "x86_64"))]
         self.write(Rgba::from(c));
     }
 }
@@ -194,36 +203,33 @@ unsafe fn mask_of_run(ids: &[u32; RUN], t: u32) -> u32 {
 /// Sub-pixels a run: four blocks of eight.
 const RUN: usize = 32;
 
-/// A triangle's 1/w, u' and v' planes at a run's first sub-pixel: (value
-/// there, d/dx, d/dy), with u' Q = m00 U + m01 V + o_u Q (v' likewise).
-struct RunPlanes(RowPlanes);
-
-impl RunPlanes {
-    fn new(tri: &DrawTriangle, m: &[f64; 4], offset: &[f64; 2], x: f64, y: f64) -> Self {
-        let p = &tri.planes;
-        let (q, u, v) = (&p.q, &p.f[0], &p.f[1]);
-        let plane = |a: f64, b: f64, o: f64| {
-            [
-                (a * u.at(x, y) + b * v.at(x, y) + o * q.at(x, y)) as f32,
-                (a * u.a + b * v.a + o * q.a) as f32,
-                (a * u.b + b * v.b + o * q.b) as f32,
-            ]
-        };
-        RunPlanes(RowPlanes {
-            q: [q.at(x, y) as f32, q.a as f32, q.b as f32],
-            u: plane(m[0], m[1], offset[0]),
-            v: plane(m[2], m[3], offset[1]),
-        })
+/// A triangle's 1/w, u' and v' planes at a run's first sub-pixel (`x`,
+/// `y`): (value there, d/dx, d/dy), with u' Q = m00 U + m01 V + o_u Q (v'
+/// likewise).
+fn run_planes(tri: &DrawTriangle, m: &[f64; 4], offset: &[f64; 2], x: f64, y: f64) -> RowPlanes {
+    let p = &tri.planes;
+    let (q, u, v) = (&p.q, &p.f[0], &p.f[1]);
+    let plane = |a: f64, b: f64, o: f64| {
+        [
+            (a * u.at(x, y) + b * v.at(x, y) + o * q.at(x, y)) as f32,
+            (a * u.a + b * v.a + o * q.a) as f32,
+            (a * u.b + b * v.b + o * q.b) as f32,
+        ]
+    };
+    RowPlanes {
+        q: [q.at(x, y) as f32, q.a as f32, q.b as f32],
+        u: plane(m[0], m[1], offset[0]),
+        v: plane(m[2], m[3], offset[1]),
     }
 }
 
 /// Shades the sub-pixels `lanes` of a run (`out`, up to [`RUN`] long):
 /// a whole run in one four-block call, otherwise block by block.
-fn run<O: Sink>(sampler: &Sampler, p: &RunPlanes, lanes: u32, factor: Vec4, out: &mut [O]) {
+fn run<O: Sink>(sampler: &Sampler, p: &RowPlanes, lanes: u32, factor: Vec4, out: &mut [O]) {
     let finish = |c: Vec4| (c * factor).truncate().extend(1.0);
     if lanes == u32::MAX && out.len() == RUN {
         let mut colours = [[Vec4::ZERO; 8]; 4];
-        sampler.sample_row(&p.0, 0, &mut colours);
+        sampler.sample_row(p, 0, &mut colours);
         for (o, c) in out.iter_mut().zip(colours.as_flattened()) {
             o.set(finish(*c));
         }
@@ -235,7 +241,7 @@ fn run<O: Sink>(sampler: &Sampler, p: &RunPlanes, lanes: u32, factor: Vec4, out:
             continue;
         }
         let mut colours = [[Vec4::ZERO; 8]];
-        sampler.sample_row(&p.0, 8 * b, &mut colours);
+        sampler.sample_row(p, 8 * b, &mut colours);
         for (l, o) in out.iter_mut().enumerate() {
             if mask & (1 << l) != 0 {
                 o.set(finish(colours[0][l]));

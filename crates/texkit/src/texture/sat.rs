@@ -98,8 +98,10 @@ impl SummedAreaTable {
         table
             .try_reserve_exact(entries)
             .map_err(|_| Error::invalid("summed-area table", "out of memory"))?;
-        // Written in parallel into the reserved space, not zeroed first.
+        // Written in parallel into the reserved space, not zeroed first,
+        // on huge pages where the system has them.
         let space = &mut table.spare_capacity_mut()[..entries];
+        crate::image::advise_huge_pages(space);
         space[..stride].fill(MaybeUninit::new(DVec4::ZERO));
         space[stride..]
             .par_chunks_mut(stride)

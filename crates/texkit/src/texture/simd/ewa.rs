@@ -29,7 +29,7 @@ use std::arch::x86_64::*;
 use glam::{Vec2, Vec4};
 
 use super::avx2::{Avx2, Texels};
-use super::lanes::{ellipse, finite_mask, log2, reduce, wrap, Coords8};
+use super::lanes::{ellipse, finite_mask, inside, log2, reduce, wrap, Coords8};
 use crate::image::Image;
 use crate::texture::coord::TexCoord;
 use crate::texture::ewa::{level_result, ELLIPSE_SCALE, MAX_TEXELS, TABLE_SIZE, WEIGHTS};
@@ -364,10 +364,7 @@ unsafe fn wrap_axes(
     on_columns: WrapMode,
 ) -> (__m256i, __m256i) {
     let all = _mm256_set1_epi32(-1);
-    let inside = _mm256_andnot_si256(
-        _mm256_cmpgt_epi32(_mm256_setzero_si256(), i),
-        _mm256_cmpgt_epi32(n, i),
-    );
+    let inside = inside(i, n);
     if _mm256_movemask_epi8(_mm256_or_si256(inside, _mm256_xor_si256(live, all))) == -1 {
         return (i, all);
     }

@@ -132,7 +132,7 @@ unsafe fn clamp_index(j: __m256i, n: __m256i) -> __m256i {
 
 /// All ones where 0 <= j < n.
 #[inline(always)]
-unsafe fn inside(j: __m256i, n: __m256i) -> __m256i {
+pub(super) unsafe fn inside(j: __m256i, n: __m256i) -> __m256i {
     _mm256_andnot_si256(
         _mm256_cmpgt_epi32(_mm256_setzero_si256(), j),
         _mm256_cmpgt_epi32(n, j),
@@ -575,11 +575,7 @@ mod tests {
                     let (got, reads) = unsafe {
                         let iv = _mm256_loadu_si256(i.as_ptr().cast());
                         let nv = _mm256_set1_epi32(n);
-                        let inside = _mm256_andnot_si256(
-                            _mm256_cmpgt_epi32(_mm256_setzero_si256(), iv),
-                            _mm256_cmpgt_epi32(nv, iv),
-                        );
-                        let (w, r) = wrap(iv, nv, mode, inside);
+                        let (w, r) = wrap(iv, nv, mode, inside(iv, nv));
                         let (mut a, mut b) = ([0i32; 8], [0i32; 8]);
                         _mm256_storeu_si256(a.as_mut_ptr().cast(), w);
                         _mm256_storeu_si256(b.as_mut_ptr().cast(), r);

@@ -8,7 +8,7 @@ use std::arch::x86_64::*;
 use glam::Vec4;
 
 use super::avx2::{Avx2, Texels};
-use super::lanes::{finite_mask, wrap, Coords8};
+use super::lanes::{finite_mask, inside, wrap, Coords8};
 use crate::texture::lookup::COORD_LIMIT;
 use crate::texture::texel::Texel;
 use crate::texture::wrap::WrapMode;
@@ -65,9 +65,5 @@ unsafe fn nearest_axis(t: __m256, n: i32, mode: WrapMode) -> (__m256i, __m256i) 
     );
     let i = _mm256_cvttps_epi32(_mm256_floor_ps(x));
     let nv = _mm256_set1_epi32(n);
-    let inside = _mm256_andnot_si256(
-        _mm256_cmpgt_epi32(_mm256_setzero_si256(), i),
-        _mm256_cmpgt_epi32(nv, i),
-    );
-    wrap(i, nv, mode, inside)
+    wrap(i, nv, mode, inside(i, nv))
 }
