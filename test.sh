@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs every test of texkit on a fresh machine: formatting, lints, a check
 # that the workspace builds for aarch64, unit, property, integration (CLI,
-# HTTP) and documentation tests (the library's again on the portable
-# lookup path, TEXKIT_SIMD=off), then the
+# HTTP) and documentation tests (again on the portable lookup path,
+# TEXKIT_SIMD=off), then the
 # Python package (built by maturin into a virtual environment under
 # target/, reusing cargo test's artifacts) and its pytest suite, then the
 # playground in headless chromium driven by Selenium. Needs a Rust toolchain (cargo) and Python 3.9+ with
@@ -46,10 +46,11 @@ fi
 step "cargo test (unit, property, CLI and doc tests)"
 cargo test --workspace --locked
 
-step "cargo test of the library on the portable path (TEXKIT_SIMD=off)"
+step "cargo test on the portable path (TEXKIT_SIMD=off)"
 # Every filter, wrap mode and LOD rule on the scalar definitions, the
-# renderer's goldens included: the path every CPU without AVX2 takes.
-TEXKIT_SIMD=off cargo test -p texkit --locked --lib --tests
+# renderer's goldens and the CLI included: the path every CPU without AVX2
+# takes. The whole workspace, so that the build above is reused.
+TEXKIT_SIMD=off cargo test --workspace --locked --lib --tests
 
 step "Python package: maturin develop into target/py-venv, then pytest"
 PYTHON="${PYTHON:-python3}"

@@ -180,14 +180,23 @@ impl MipMap {
         texels
             .par_chunks_mut(1 << 14)
             .zip(bytes.par_chunks(4 << 14))
-            .for_each(|(out, inp)| {
-                for (o, c) in out.iter_mut().zip(inp.chunks_exact(4)) {
-                    *o = [
-                        colour[c[0] as usize],
-                        colour[c[1] as usize],
-                        colour[c[2] as usize],
-                        lin[c[3] as usize],
-                    ];
+            .for_each(|(out, inp)| match space {
+                // One widening multiply a byte, which vectorises (a table
+                // lookup a byte was a third of a 4096^2 pyramid's time).
+                ColorSpace::Linear => {
+                    for (o, &b) in out.as_flattened_mut().iter_mut().zip(inp) {
+                        *o = u16::from(b) * 257;
+                    }
+                }
+                ColorSpace::Srgb => {
+                    for (o, c) in out.iter_mut().zip(inp.chunks_exact(4)) {
+                        *o = [
+                            colour[c[0] as usize],
+                            colour[c[1] as usize],
+                            colour[c[2] as usize],
+                            lin[c[3] as usize],
+                        ];
+                    }
                 }
             });
         let base = Image::from_vec(width, height, texels)?;
