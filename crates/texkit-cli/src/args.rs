@@ -8,16 +8,19 @@ use std::str::FromStr;
 
 use anyhow::{Context, Result};
 
-/// The text of `path`, or of standard input for `-`.
+/// The text of `path` (a regular file, [`texkit::limits::read_input_text`]),
+/// or of standard input for `-`, at most the library's input limit.
 pub fn read_input(path: &Path) -> Result<String> {
+    if path != Path::new("-") {
+        return Ok(texkit::limits::read_input_text(path)?);
+    }
     let mut text = String::new();
-    if path == Path::new("-") {
-        std::io::stdin()
-            .read_to_string(&mut text)
-            .context("cannot read standard input")?;
-    } else {
-        text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
+    std::io::stdin()
+        .take(texkit::limits::MAX_INPUT_BYTES + 1)
+        .read_to_string(&mut text)
+        .context("cannot read standard input")?;
+    if text.len() as u64 > texkit::limits::MAX_INPUT_BYTES {
+        anyhow::bail!("standard input is larger than the input limit of 4 GiB");
     }
     Ok(text)
 }

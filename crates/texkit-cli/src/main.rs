@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// Worker threads (default: one per core).
+    /// Worker threads (default: one per core; at most 4 a core, 256 in all).
     #[arg(long, global = true)]
     threads: Option<usize>,
 }
@@ -55,8 +55,12 @@ fn main() -> std::process::ExitCode {
     }
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
+        if let Err(e) = texkit::limits::check_threads(n) {
+            eprintln!("texkit: error: {e}");
+            return std::process::ExitCode::FAILURE;
+        }
         if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
+            .num_threads(n)
             .build_global()
         {
             eprintln!("texkit: cannot set up {n} threads: {e}");
@@ -97,5 +101,5 @@ fn report(e: &anyhow::Error) -> String {
             text = format!("{text}: {part}");
         }
     }
-    text
+    texkit::error::one_line(&text)
 }

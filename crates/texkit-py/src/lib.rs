@@ -45,6 +45,7 @@ fn err(e: texkit::Error) -> PyErr {
         E::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => "not_found",
         E::Io { .. } => "io",
         E::Decode { .. } | E::Encode { .. } => "image",
+        E::Parse { .. } => "scene",
         E::TooLarge { .. } => "size",
         E::UnknownValue { .. } => "unknown_value",
         E::InvalidArgument { what, .. } if what.starts_with("scene") => "scene",
@@ -56,7 +57,7 @@ fn err(e: texkit::Error) -> PyErr {
         }
         _ => "invalid",
     };
-    let message = e.to_string();
+    let message = texkit::error::one_line(&e.to_string());
     Python::attach(|py| {
         let class = ERRORS
             .get(py)

@@ -23,6 +23,16 @@ pub enum Error {
         /// The decoder's explanation.
         message: String,
     },
+    /// A model or other structured file is malformed.
+    #[error("{path}: not a valid {format} file: {message}")]
+    Parse {
+        /// The file involved.
+        path: PathBuf,
+        /// Its format ("glTF", "OBJ").
+        format: &'static str,
+        /// What is wrong.
+        message: String,
+    },
     /// An image could not be encoded.
     #[error("{path}: cannot encode image: {message}")]
     Encode {
@@ -67,13 +77,28 @@ pub enum Error {
 /// The most characters of user input an error message repeats.
 pub const ECHO_LIMIT: usize = 200;
 
+/// The most characters of a whole error message as a front end prints it.
+pub const MESSAGE_LIMIT: usize = 1000;
+
 /// `s` as an error message may repeat it: control characters escaped
-/// (`\x00`, `\n`), at most [`ECHO_LIMIT`] characters, then `...`.
+/// (`\0`, `\n`), at most [`ECHO_LIMIT`] characters, then `...`.
 #[must_use]
 pub fn printable(s: &str) -> String {
+    clipped(s, ECHO_LIMIT)
+}
+
+/// A whole error message as one printable line: control characters (line
+/// breaks included) escaped, at most [`MESSAGE_LIMIT`] characters. The
+/// CLI, the Python package and the server print every error through it.
+#[must_use]
+pub fn one_line(s: &str) -> String {
+    clipped(s, MESSAGE_LIMIT)
+}
+
+fn clipped(s: &str, limit: usize) -> String {
     let mut out = String::new();
     for (n, c) in s.chars().enumerate() {
-        if n == ECHO_LIMIT {
+        if n == limit {
             out.push_str("...");
             break;
         }

@@ -249,7 +249,7 @@ pub fn advise_huge_pages<T>(buf: &[T]) {
 }
 
 pub(crate) fn decode_file(path: &Path, space: ColorSpace, limits: &Limits) -> Result<Decoded> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::limits::read_input(path)?;
     decode_bytes(&bytes, path, space, limits)
 }
 

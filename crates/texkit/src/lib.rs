@@ -28,6 +28,7 @@ pub mod envmap;
 pub mod error;
 pub mod geometry;
 pub mod image;
+pub mod limits;
 pub mod metrics;
 mod names;
 pub mod procedural;

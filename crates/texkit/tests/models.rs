@@ -167,3 +167,56 @@ fn gltf_normal_textures_use_the_files_tangents_or_mikktspace() {
         assert!((c.r - 0.6).abs() < 0.01, "tangents {tangents}: {c:?}");
     }
 }
+
+/// Inputs that panicked inside the `gltf` crate or that read forever
+/// (issue 21's reproducers): each is now an error naming the file, or,
+/// for an OBJ whose `mtllib` is a device, a model loaded without it.
+#[test]
+fn hostile_models_are_errors_not_panics() {
+    let dir = std::env::temp_dir().join(format!("texkit-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(data("BoxTextured.gltf")).unwrap();
+    let variants = [
+        // The index accessor (0) as floats: gltf 1.4.1 reached unreachable!().
+        (
+            "float_indices.gltf",
+            text.replacen("\"componentType\": 5123", "\"componentType\": 5126", 1),
+        ),
+        // TEXCOORD_0 (accessor 3) as unsigned ints, which the specification forbids.
+        ("uint_uvs.gltf", {
+            let i = text
+                .match_indices("\"componentType\": 5126")
+                .nth(2)
+                .unwrap()
+                .0;
+            format!("{}\"componentType\": 5125{}", &text[..i], &text[i + 21..])
+        }),
+        // An attribute naming accessor 99 of 4: gltf-json indexed out of bounds.
+        (
+            "missing_accessor.gltf",
+            text.replace("\"TEXCOORD_0\": 3", "\"TEXCOORD_0\": 99"),
+        ),
+    ];
+    for (name, json) in variants {
+        assert_ne!(json, text, "{name}: the edit applies");
+        let path = dir.join(name);
+        std::fs::write(&path, json).unwrap();
+        let e = load_gltf(&path).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains("glTF"), "{name}: {e}");
+        assert!(!e.contains("cannot decode image"), "{name}: {e}");
+    }
+    #[cfg(unix)]
+    {
+        let e = load_gltf("/dev/zero").unwrap_err().to_string();
+        assert!(e.contains("character device"), "{e}");
+        let obj = dir.join("m.obj");
+        std::fs::write(
+            &obj,
+            "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        )
+        .unwrap();
+        let mesh = texkit::geometry::obj::load_obj(&obj).unwrap();
+        assert_eq!(mesh.triangles.len(), 1);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

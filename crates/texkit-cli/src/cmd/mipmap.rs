@@ -8,11 +8,32 @@ use texkit::{ColorSpace, MipFilter, Texture2D, WrapMode};
 
 use crate::args::library;
 
+/// A temporary folder inside `out` (so its files move into `out` by
+/// rename), removed when dropped.
+struct Staging(PathBuf);
+
+impl Staging {
+    fn new(out: &std::path::Path) -> Result<Self> {
+        let dir = out.join(format!(".texkit-mipmap.tmp-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create the temporary folder {}", dir.display()))?;
+        Ok(Staging(dir))
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// Build the mip pyramid of a texture (Williams 1983; seed section 4.2).
 ///
 /// Writes DIR/level_00.png (full size) ... DIR/level_NN.png and
 /// DIR/storage.png, the pyramid packed into one 2W x 2H image with the red,
-/// green and blue channels of each level in separate quadrants.
+/// green and blue channels of each level in separate quadrants (skipped,
+/// with a line saying so, when it exceeds the image limits). Nothing is
+/// moved into DIR until every file is written.
 #[derive(clap::Args)]
 pub struct Args {
     /// The texture (PNG, JPEG, TGA, HDR or EXR).
@@ -47,22 +68,40 @@ pub fn run(a: Args) -> Result<()> {
         mip.level_count(),
         mip.filter()
     );
+    // Every file is written into a temporary folder first and moved into
+    // place only once all are written, so a failed run leaves the output
+    // folder's files as they were.
+    let staging = Staging::new(&a.out)?;
+    let mut written = Vec::new();
     for k in 0..mip.level_count() {
         let (w, h) = mip.level_size(k);
-        let path = a.out.join(format!("level_{k:02}.png"));
-        mip.level(k).save_png(&path, space)?;
-        println!("  level {k:2}: {w:5} x {h:<5} {}", path.display());
+        let name = format!("level_{k:02}.png");
+        mip.level(k).save_png(staging.0.join(&name), space)?;
+        println!(
+            "  level {k:2}: {w:5} x {h:<5} {}",
+            a.out.join(&name).display()
+        );
+        written.push(name);
     }
-    let packed = mip.packed_storage();
-    let path = a.out.join("storage.png");
-    packed.save_png(&path, space)?;
+    match mip.packed_storage() {
+        Ok(packed) => {
+            packed.save_png(staging.0.join("storage.png"), space)?;
+            println!(
+                "  storage: {} x {} {} (R, G, B quadrants per level)",
+                packed.width(),
+                packed.height(),
+                a.out.join("storage.png").display()
+            );
+            written.push("storage.png".into());
+        }
+        Err(e) => println!("  storage.png skipped: {e}"),
+    }
+    for name in &written {
+        let to = a.out.join(name);
+        std::fs::rename(staging.0.join(name), &to)
+            .with_context(|| format!("cannot move {} into place", to.display()))?;
+    }
     let (w, h) = mip.size();
-    println!(
-        "  storage: {} x {} {} (R, G, B quadrants per level)",
-        packed.width(),
-        packed.height(),
-        path.display()
-    );
     let base = u64::from(w) * u64::from(h);
     let extra = (mip.memory_overhead() * base as f64).round() as u64;
     println!(

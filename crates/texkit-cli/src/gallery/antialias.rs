@@ -129,7 +129,7 @@ fn pyramid() -> texkit::Result<Image<Rgba>> {
 }
 
 fn storage() -> texkit::Result<Image<Rgba>> {
-    Ok(pyramid_of_test_card()?.packed_storage())
+    pyramid_of_test_card()?.packed_storage()
 }
 
 fn upsampling() -> texkit::Result<Image<Rgba>> {

@@ -248,7 +248,8 @@ struct RenderQuery {
 }
 
 fn bad(message: impl Into<String>) -> Response {
-    (StatusCode::BAD_REQUEST, message.into()).into_response()
+    let message = texkit::error::one_line(&message.into());
+    (StatusCode::BAD_REQUEST, message).into_response()
 }
 
 fn finite(name: &str, v: Option<f32>, lo: f32, hi: f32) -> Result<Option<f32>, Response> {

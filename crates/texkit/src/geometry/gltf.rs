@@ -63,8 +63,9 @@ pub struct GltfModel {
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> Error {
-    Error::Decode {
+    Error::Parse {
         path: path.to_path_buf(),
+        format: "glTF",
         message: message.into(),
     }
 }
@@ -80,15 +81,26 @@ fn read_uri(path: &Path, uri: &str) -> Result<Vec<u8>> {
             .map_err(|e| bad(path, format!("invalid base64 in a data URI: {e}")));
     }
     let file = path.parent().unwrap_or(Path::new(".")).join(uri);
-    std::fs::read(&file).map_err(|e| Error::io(file, e))
+    crate::limits::read_input(&file)
 }
 
 /// Reads a glTF 2.0 model.
+///
+/// The `gltf` crate trusts parts of its input: it indexes out of bounds
+/// while validating an attribute that names a missing accessor
+/// (gltf-json 1.4.1, `mesh.rs:151`) and reaches `unreachable!()` for an
+/// index or TEXCOORD accessor of a component type the specification
+/// forbids (gltf 1.4.1, `mesh/mod.rs:396` and `:430`). Those panics are
+/// caught here and reported as errors naming the file
+/// ([`crate::limits::guard`]).
 pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let gltf = gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let bytes = crate::limits::read_input(path)?;
+    crate::limits::guard(path, "glTF", || parse_gltf(path, &bytes))
+}
+
+fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<GltfModel> {
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(path, e.to_string()))?;
     let doc = &gltf.document;
     let buffers: Vec<Vec<u8>> = doc
         .buffers()

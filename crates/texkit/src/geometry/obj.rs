@@ -18,15 +18,16 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
         single_index: true,
         ..Default::default()
     };
-    let (models, _) = tobj::load_obj(path, &options).map_err(|e| match e {
-        tobj::LoadError::OpenFileFailed => Error::io(
-            path,
-            std::io::Error::new(std::io::ErrorKind::NotFound, "cannot open the file"),
-        ),
-        other => Error::Decode {
+    let bytes = crate::limits::read_input(path)?;
+    // Materials are not used (scene files assign them), so `mtllib` files
+    // are never opened: `mtllib /dev/zero` reads nothing.
+    let no_materials = |_: &Path| Ok((Vec::new(), Default::default()));
+    let (models, _) = crate::limits::guard(path, "OBJ", || {
+        tobj::load_obj_buf(&mut &bytes[..], &options, no_materials).map_err(|e| Error::Parse {
             path: path.to_path_buf(),
-            message: format!("not a valid OBJ file: {other}"),
-        },
+            format: "OBJ",
+            message: e.to_string(),
+        })
     })?;
     let mut mesh = Mesh::default();
     for m in models {
@@ -69,8 +70,9 @@ pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
         }
         mesh.append(&part);
     }
-    mesh.validate().map_err(|e| Error::Decode {
+    mesh.validate().map_err(|e| Error::Parse {
         path: path.to_path_buf(),
+        format: "OBJ",
         message: e.to_string(),
     })?;
     Ok(mesh)

@@ -620,7 +620,7 @@ impl Scene {
     /// Reads a scene file; texture files are found relative to it.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::limits::read_input_text(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Scene::from_toml(&text, dir).map_err(|e| match e {
             Error::InvalidArgument {

@@ -385,9 +385,9 @@ impl MipMap {
     /// channel's colour; cells no level uses are black. When one axis
     /// reaches a single texel before the other (non-square textures), the
     /// levels below it no longer shrink along that axis and the image grows
-    /// by their extent beyond 2W x 2H.
-    #[must_use]
-    pub fn packed_storage(&self) -> Image<Rgba> {
+    /// by their extent beyond 2W x 2H. An error when that image exceeds
+    /// the image limits (a 16384^2 texture's is 32768^2).
+    pub fn packed_storage(&self) -> Result<Image<Rgba>> {
         let (mut ox, mut oy, mut width, mut height) = (0u32, 0u32, 0u32, 0u32);
         for k in 0..self.level_count() {
             let (lw, lh) = self.level_size(k);
@@ -396,7 +396,7 @@ impl MipMap {
             ox += lw;
             oy += lh;
         }
-        let mut out = Image::new(width, height, Rgba::BLACK).expect("at most 2W + log W on a side");
+        let mut out = Image::new(width, height, Rgba::BLACK)?;
         let (mut ox, mut oy) = (0u32, 0u32);
         for k in 0..self.level_count() {
             let level = self.level(k);
@@ -412,7 +412,7 @@ impl MipMap {
             ox += lw;
             oy += lh;
         }
-        out
+        Ok(out)
     }
 }
 
@@ -644,7 +644,7 @@ mod tests {
             Rgba::new(x as f32 / 8.0, y as f32 / 8.0, 0.5, 1.0)
         });
         let m = MipMap::from_image(img, MipFilter::Box, Wrap2::default()).unwrap();
-        let p = m.packed_storage();
+        let p = m.packed_storage().unwrap();
         assert_eq!((p.width(), p.height()), (16, 16));
         // 4 x 1: levels 4 x 1, 2 x 1, 1 x 1 at x = 0, 4, 6 and rows 0, 1, 2.
         let thin = MipMap::from_image(
@@ -653,7 +653,7 @@ mod tests {
             Wrap2::default(),
         )
         .unwrap();
-        let t = thin.packed_storage();
+        let t = thin.packed_storage().unwrap();
         assert_eq!((t.width(), t.height()), (8, 4));
         assert_eq!(t.get(7, 2), Rgba::new(0.0, 1.0, 0.0, 1.0));
         // Level 0 red at the top left, green top right, blue bottom left.

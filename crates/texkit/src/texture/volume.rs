@@ -99,7 +99,7 @@ impl Volume {
     /// Reads a `.tkv` volume; truncated, oversized or non-finite files are
     /// errors that say so.
     pub fn read(path: &std::path::Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::limits::read_input(path)?;
         let bad = |m: String| Error::Decode {
             path: path.to_path_buf(),
             message: m,

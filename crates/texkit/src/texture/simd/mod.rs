@@ -104,7 +104,7 @@ pub fn simd_disabled_by_env() -> Result<bool> {
             Some("" | "auto") => Ok(false),
             Some("off") => Ok(true),
             _ => Err(Error::invalid(
-                "environment",
+                "setting",
                 format!(
                     "{SIMD_ENV}={} is not understood; expected one of: auto, off",
                     crate::error::printable(&v.to_string_lossy())

@@ -1,0 +1,157 @@
+//! Hostile and extreme inputs to the CLI (issue 21's reproducers): each
+//! gives a one-line error or a defined result, never a panic, and leaves
+//! existing outputs alone.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use texkit::{ColorSpace, Image, Rgba};
+
+fn texkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_texkit"))
+        .args(args)
+        .output()
+        .expect("the texkit binary runs")
+}
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("texkit-hostile-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Fails unless texkit failed cleanly (status 1, not a panic's 101) with
+/// `text` in a one-line, printable stderr.
+fn fails_cleanly(o: &Output, text: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(text), "expected '{text}' in: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(
+        !err.trim_end().chars().any(char::is_control),
+        "printable: {err:?}"
+    );
+}
+
+#[test]
+fn thread_counts_are_bounded() {
+    for n in ["0", "65535", "100000", "18446744073709551615"] {
+        let o = texkit(&["--threads", n, "noise", "--input", "-"]);
+        fails_cleanly(&o, "expected 1 to");
+    }
+}
+
+#[test]
+fn devices_and_fifos_are_refused_by_name() {
+    let dir = scratch("devices");
+    let csv = dir.join("uv.csv");
+    std::fs::write(&csv, "u,v\n0.5,0.5\n").unwrap();
+    let o = texkit(&[
+        "sample",
+        "/dev/zero",
+        "--input",
+        s(&csv),
+        "--filter",
+        "bilinear",
+    ]);
+    fails_cleanly(&o, "/dev/zero: is a character device, not a regular file");
+    let png = dir.join("t.png");
+    Image::new(2, 2, Rgba::WHITE)
+        .unwrap()
+        .save_png(&png, ColorSpace::Srgb)
+        .unwrap();
+    let o = texkit(&[
+        "sample",
+        s(&png),
+        "--input",
+        "/dev/zero",
+        "--filter",
+        "bilinear",
+    ]);
+    fails_cleanly(&o, "is a character device");
+    let o = texkit(&["render", "/dev/zero", "-o", s(&dir.join("o.png"))]);
+    fails_cleanly(&o, "is a character device");
+    let fifo = dir.join("fifo");
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        let o = texkit(&[
+            "sample",
+            s(&png),
+            "--input",
+            s(&fifo),
+            "--filter",
+            "bilinear",
+        ]);
+        fails_cleanly(&o, "is a FIFO");
+    }
+}
+
+#[test]
+fn control_bytes_in_input_are_escaped_in_errors() {
+    let dir = scratch("control");
+    let csv = dir.join("p.csv");
+    std::fs::write(&csv, "x,y,z\n\0,1,2\n").unwrap();
+    let o = texkit(&["noise", "--input", s(&csv)]);
+    fails_cleanly(&o, "is not a finite number");
+    // A deeply nested table: a bounded, one-line message.
+    let scene = dir.join("deep.toml");
+    std::fs::write(
+        &scene,
+        format!("{}\n", "[a]\n".to_string() + &"x = [".repeat(20_000)),
+    )
+    .unwrap();
+    let o = texkit(&["render", s(&scene), "-o", s(&dir.join("o.png"))]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.len() < 1200, "{} bytes", err.len());
+}
+
+/// A 1 x 40000 texture: every level is written; the packed storage image
+/// (2 x 80000, past the image limits) is skipped with a line saying so,
+/// where it used to panic after writing the levels.
+#[test]
+fn mipmap_of_a_tall_texture_skips_the_storage_image() {
+    let dir = scratch("tall");
+    let png = dir.join("tall.png");
+    Image::from_fn(1, 40000, |_, y| {
+        Rgba::new((y % 7) as f32 / 7.0, 0.5, 0.25, 1.0)
+    })
+    .unwrap()
+    .save_png(&png, ColorSpace::Srgb)
+    .unwrap();
+    let out = dir.join("levels");
+    let o = texkit(&["mipmap", s(&png), "--out", s(&out)]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(text.contains("storage.png skipped"), "{text}");
+    assert!(out.join("level_15.png").exists() && !out.join("storage.png").exists());
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+}
+
+/// A failed mipmap run leaves an existing output folder as it was.
+#[test]
+fn a_failed_mipmap_leaves_the_output_folder_alone() {
+    let dir = scratch("failed");
+    let out = dir.join("levels");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("level_00.png"), b"old").unwrap();
+    let bad = dir.join("bad.png");
+    std::fs::write(&bad, b"\x89PNG\r\n\x1a\n truncated").unwrap();
+    let o = texkit(&["mipmap", s(&bad), "--out", s(&out)]);
+    fails_cleanly(&o, "bad.png");
+    assert_eq!(std::fs::read(out.join("level_00.png")).unwrap(), b"old");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+}
