@@ -17,6 +17,10 @@ struct Cli {
     /// Worker threads (default: one per core; at most 4 a core, 256 in all).
     #[arg(long, global = true)]
     threads: Option<usize>,
+    /// Memory budget: work estimated to need more is refused before it
+    /// starts (e.g. 512M, 16G; default: TEXKIT_MAX_MEMORY, else 8G).
+    #[arg(long, global = true, value_name = "BYTES")]
+    max_memory: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -54,6 +58,14 @@ fn main() -> std::process::ExitCode {
         return std::process::ExitCode::FAILURE;
     }
     let cli = Cli::parse();
+    let budget = match &cli.max_memory {
+        Some(m) => texkit::limits::parse_bytes(m).and_then(texkit::limits::set_memory_budget),
+        None => texkit::limits::memory_budget().map(drop),
+    };
+    if let Err(e) = budget {
+        eprintln!("texkit: error: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
     if let Some(n) = cli.threads {
         if let Err(e) = texkit::limits::check_threads(n) {
             eprintln!("texkit: error: {e}");

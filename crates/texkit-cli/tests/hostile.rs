@@ -155,3 +155,54 @@ fn a_failed_mipmap_leaves_the_output_folder_alone() {
     assert_eq!(std::fs::read(out.join("level_00.png")).unwrap(), b"old");
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
 }
+
+/// Work over the memory budget is refused before it allocates, naming the
+/// budget and how to raise it; a bad budget lists the units.
+#[test]
+fn work_over_the_memory_budget_is_refused_before_it_starts() {
+    let dir = scratch("budget");
+    let png = dir.join("small.png");
+    Image::new(64, 64, Rgba::new(0.5, 0.25, 0.125, 1.0))
+        .unwrap()
+        .save_png(&png, ColorSpace::Srgb)
+        .unwrap();
+    let out = dir.join("big.png");
+    // 4096^2 at 16 bytes a pixel is 256 MiB.
+    let warp = |budget: &str| {
+        texkit(&[
+            "--max-memory",
+            budget,
+            "warp",
+            s(&png),
+            "-o",
+            s(&out),
+            "--matrix",
+            "64 0 0; 0 64 0; 0 0 1",
+            "--size",
+            "4096x4096",
+        ])
+    };
+    let o = warp("64M");
+    fails_cleanly(&o, "a 4096 x 4096 warp needs about 256.0 MiB, over the memory budget of 64.0 MiB; raise it with --max-memory");
+    assert!(!out.exists());
+    fails_cleanly(
+        &warp("lots"),
+        "expected a whole number of bytes with an optional unit K, M, G or T",
+    );
+    fails_cleanly(&warp("1K"), "expected at least 16.0 MiB");
+    let o = Command::new(env!("CARGO_BIN_EXE_texkit"))
+        .env("TEXKIT_MAX_MEMORY", "8 parsecs")
+        .args(["noise", "--input", "-"])
+        .output()
+        .unwrap();
+    fails_cleanly(&o, "TEXKIT_MAX_MEMORY");
+    // A render whose frame is over the budget.
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[output]\nwidth = 8192\nheight = 8192\n[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[[materials]]\nname = \"m\"\n[[objects]]\ntype = \"sphere\"\nmaterial = \"m\"\n",
+    )
+    .unwrap();
+    let o = texkit(&["--max-memory", "256M", "render", s(&scene), "-o", s(&out)]);
+    fails_cleanly(&o, "over the memory budget of 256.0 MiB");
+}

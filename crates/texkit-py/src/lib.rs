@@ -46,7 +46,7 @@ fn err(e: texkit::Error) -> PyErr {
         E::Io { .. } => "io",
         E::Decode { .. } | E::Encode { .. } => "image",
         E::Parse { .. } => "scene",
-        E::TooLarge { .. } => "size",
+        E::TooLarge { .. } | E::OverBudget { .. } => "size",
         E::UnknownValue { .. } => "unknown_value",
         E::InvalidArgument { what, .. } if what.starts_with("scene") => "scene",
         E::InvalidArgument { what, .. } if what.contains("filter") || *what == "lookup" => "filter",

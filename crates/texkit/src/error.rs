@@ -54,6 +54,27 @@ pub enum Error {
         /// The limit, in words ("16384 x 16384", "4 GiB").
         limit: String,
     },
+    /// Work whose estimated memory exceeds the budget
+    /// ([`crate::limits::check_memory`]).
+    #[error(
+        "{what} needs about {}, over the memory budget of {}; raise it with --max-memory or TEXKIT_MAX_MEMORY",
+        crate::limits::bytes_in_words(*bytes),
+        crate::limits::bytes_in_words(*budget)
+    )]
+    OverBudget {
+        /// The work refused.
+        what: String,
+        /// Its estimated memory, in bytes.
+        bytes: u64,
+        /// The budget, in bytes.
+        budget: u64,
+    },
+    /// Work stopped at its deadline ([`crate::render::render_until`]).
+    #[error("the render passed its time limit of {seconds:.1} s")]
+    TimeLimit {
+        /// The time it was given, in seconds.
+        seconds: f64,
+    },
     /// A name that is not one of the valid choices.
     #[error("unknown {kind} '{value}'; expected one of: {expected}")]
     UnknownValue {

@@ -80,9 +80,18 @@ pub struct Image<T> {
 }
 
 impl<T: Copy> Image<T> {
-    /// An image filled with one value. Sizes are checked against [`Limits::DEFAULT`].
-    pub fn new(width: u32, height: u32, fill: T) -> Result<Self> {
+    /// Checks a new image of this texel type against [`Limits::DEFAULT`] and
+    /// the memory budget, before it is allocated.
+    fn check_new(width: u32, height: u32) -> Result<()> {
         Limits::DEFAULT.check("image", width.into(), height.into())?;
+        let bytes = crate::limits::bytes_of::<T>(u64::from(width) * u64::from(height));
+        crate::limits::check_memory(format_args!("a {width} x {height} image"), bytes)
+    }
+
+    /// An image filled with one value. Sizes are checked against
+    /// [`Limits::DEFAULT`] and the memory budget ([`crate::limits`]).
+    pub fn new(width: u32, height: u32, fill: T) -> Result<Self> {
+        Self::check_new(width, height)?;
         Ok(Image {
             width,
             height,
@@ -112,7 +121,7 @@ impl<T: Copy> Image<T> {
 
     /// An image whose texel (x, y) is `f(x, y)`.
     pub fn from_fn(width: u32, height: u32, mut f: impl FnMut(u32, u32) -> T) -> Result<Self> {
-        Limits::DEFAULT.check("image", width.into(), height.into())?;
+        Self::check_new(width, height)?;
         let mut data = Vec::with_capacity(width as usize * height as usize);
         for y in 0..height {
             for x in 0..width {
@@ -299,8 +308,22 @@ pub(crate) fn decode_bytes(
         });
     }
     r.limits(decoder_limits(limits));
-    let (w, h) = r.into_dimensions().map_err(decode_err)?;
+    let (w, h, color) = {
+        use image::ImageDecoder as _;
+        let d = r.into_decoder().map_err(decode_err)?;
+        let (w, h) = d.dimensions();
+        (w, h, d.color_type())
+    };
     limits.check(&format!("{}", path.display()), w.into(), h.into())?;
+    // The decoder's buffer and texkit's copy (RGBA8, or RGBA f32) live
+    // together for a moment.
+    let eight_bit = color.bytes_per_pixel() == color.channel_count();
+    let kept = if eight_bit { 4 } else { 16 };
+    let texels = u64::from(w) * u64::from(h);
+    crate::limits::check_memory(
+        format_args!("decoding {} ({w} x {h})", path.display()),
+        texels * (u64::from(color.bytes_per_pixel()) + kept),
+    )?;
     let mut r = reader()?;
     r.limits(decoder_limits(limits));
     let img = r.decode().map_err(decode_err)?;

@@ -26,6 +26,8 @@ pub mod color;
 pub mod compare;
 pub mod envmap;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzz;
 pub mod geometry;
 pub mod image;
 pub mod limits;
@@ -44,7 +46,7 @@ pub use crate::error::{Error, Result};
 pub use crate::geometry::{Mesh, Transform, Vertex};
 pub use crate::image::{ColorSpace, Image, Limits};
 pub use crate::raster::Interp;
-pub use crate::render::{render, render_reference, Aov};
+pub use crate::render::{render, render_reference, render_until, Aov};
 pub use crate::scene::{Camera, Light, Lighting, Material, Scene};
 pub use crate::texture::{
     simd_path, Filter, FilterOptions, LodRule, MipFilter, MipMap, SimdPath, TexCoord, Texture2D,

@@ -8,11 +8,21 @@
 //!   [`MAX_INPUT_BYTES`] is refused before it is read.
 //! - Worker threads: at most [`MAX_THREADS_PER_CORE`] per core, and never
 //!   more than [`MAX_THREADS`].
+//! - Memory: every large structure (an image, a pyramid, a render's
+//!   frame, a table of lookups, a model's instanced triangles) is checked
+//!   against the memory budget before it is allocated, and commands that
+//!   hold several at once check their sum ([`check_memory`]). The budget is
+//!   [`DEFAULT_MEMORY_BUDGET`] (8 GiB); `TEXKIT_MAX_MEMORY` or the CLI's
+//!   `--max-memory` sets it ([`set_memory_budget`]).
+//! - glTF node graphs: at most [`MAX_NODE_VISITS`] node visits and
+//!   [`MAX_TRIANGLES`] instanced triangles a model.
 //! - A panic inside a third-party parser (`gltf`, `tobj`) on malformed
 //!   input becomes an error naming the file ([`guard`]).
 
 use std::io::Read;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
 
 use crate::error::{Error, Result};
 
@@ -22,6 +32,129 @@ pub const MAX_INPUT_BYTES: u64 = 4 << 30;
 pub const MAX_THREADS_PER_CORE: usize = 4;
 /// Worker threads allowed in all.
 pub const MAX_THREADS: usize = 256;
+/// The memory budget when neither `TEXKIT_MAX_MEMORY` nor
+/// [`set_memory_budget`] says otherwise: 8 GiB.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
+/// The environment variable that sets the memory budget.
+pub const MEMORY_ENV: &str = "TEXKIT_MAX_MEMORY";
+/// The smallest memory budget accepted: 16 MiB.
+pub const MIN_MEMORY_BUDGET: u64 = 16 << 20;
+/// Node visits allowed while a glTF scene graph is flattened (a node
+/// instanced under many parents is visited once per instance).
+pub const MAX_NODE_VISITS: usize = 100_000;
+/// Triangles allowed in one model after instancing.
+pub const MAX_TRIANGLES: u64 = 50_000_000;
+
+/// 0 until set: then `TEXKIT_MAX_MEMORY` or the default applies.
+static BUDGET: AtomicU64 = AtomicU64::new(0);
+
+/// Parses a byte count: a whole number with an optional unit, `K`, `M`,
+/// `G`, `T` (powers of 1024; `KiB`, `MB`, `GB` are read the same), e.g.
+/// `512M`, `8GiB`, `1073741824`.
+pub fn parse_bytes(text: &str) -> Result<u64> {
+    let t = text.trim();
+    let bad = || {
+        Error::invalid(
+            "memory size",
+            format!(
+                "'{}'; expected a whole number of bytes with an optional unit K, M, G or T (e.g. 512M, 8GiB)",
+                crate::error::printable(t)
+            ),
+        )
+    };
+    let split = t.find(|c: char| !c.is_ascii_digit()).unwrap_or(t.len());
+    let (digits, unit) = t.split_at(split);
+    let shift = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 0,
+        "k" | "kb" | "kib" => 10,
+        "m" | "mb" | "mib" => 20,
+        "g" | "gb" | "gib" => 30,
+        "t" | "tb" | "tib" => 40,
+        _ => return Err(bad()),
+    };
+    let n: u64 = digits.parse().map_err(|_| bad())?;
+    n.checked_mul(1 << shift).ok_or_else(bad)
+}
+
+/// A byte count in words: `512 MiB`, `8.0 GiB`.
+#[must_use]
+pub fn bytes_in_words(n: u64) -> String {
+    const UNITS: [&str; 5] = ["bytes", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = n as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u < UNITS.len() - 1 {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{n} bytes")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
+}
+
+/// Sets the memory budget for this process (the CLI's `--max-memory`).
+pub fn set_memory_budget(bytes: u64) -> Result<()> {
+    if bytes < MIN_MEMORY_BUDGET {
+        return Err(Error::invalid(
+            "memory budget",
+            format!(
+                "{}; expected at least {}",
+                bytes_in_words(bytes),
+                bytes_in_words(MIN_MEMORY_BUDGET)
+            ),
+        ));
+    }
+    BUDGET.store(bytes, Ordering::Relaxed);
+    Ok(())
+}
+
+/// The memory budget: as set, else `TEXKIT_MAX_MEMORY` (read once), else
+/// 8 GiB. An unreadable `TEXKIT_MAX_MEMORY` is an error, not silently the
+/// default.
+pub fn memory_budget() -> Result<u64> {
+    static FROM_ENV: OnceLock<std::result::Result<u64, String>> = OnceLock::new();
+    let set = BUDGET.load(Ordering::Relaxed);
+    if set != 0 {
+        return Ok(set);
+    }
+    FROM_ENV
+        .get_or_init(|| match std::env::var(MEMORY_ENV) {
+            Ok(v) if !v.trim().is_empty() => match parse_bytes(&v) {
+                Ok(n) if n >= MIN_MEMORY_BUDGET => Ok(n),
+                Ok(_) => Err(format!(
+                    "{MEMORY_ENV}={}; expected at least {}",
+                    crate::error::printable(&v),
+                    bytes_in_words(MIN_MEMORY_BUDGET)
+                )),
+                Err(e) => Err(format!("{MEMORY_ENV}: {e}")),
+            },
+            _ => Ok(DEFAULT_MEMORY_BUDGET),
+        })
+        .clone()
+        .map_err(|m| Error::invalid("setting", m))
+}
+
+/// Refuses work that needs about `bytes` of memory when that is over the
+/// budget, before anything is allocated; `what` names the work.
+/// `what` is formatted only when the work is refused.
+pub fn check_memory(what: impl std::fmt::Display, bytes: u64) -> Result<()> {
+    let budget = memory_budget()?;
+    if bytes > budget {
+        return Err(Error::OverBudget {
+            what: what.to_string(),
+            bytes,
+            budget,
+        });
+    }
+    Ok(())
+}
+
+/// `count` items of `T`, in bytes, saturating.
+#[must_use]
+pub fn bytes_of<T>(count: u64) -> u64 {
+    count.saturating_mul(std::mem::size_of::<T>() as u64)
+}
 
 fn refused(path: &Path, why: String) -> Error {
     Error::io(
@@ -107,6 +240,30 @@ pub fn read_input_text(path: &Path) -> Result<String> {
     })
 }
 
+/// `path` (named `as_written` in errors) resolved through symbolic links,
+/// if it lies inside the canonical folder `root`: untrusted scenes read
+/// nothing outside their folder, and the error names no absolute path.
+pub fn within(root: &Path, path: &Path, as_written: &str) -> Result<std::path::PathBuf> {
+    let shown = crate::error::printable(as_written);
+    let real = path.canonicalize().map_err(|e| {
+        Error::invalid(
+            "file",
+            format!(
+                "'{shown}' cannot be opened in the scenes folder ({})",
+                e.kind()
+            ),
+        )
+    })?;
+    if real.starts_with(root) {
+        Ok(real)
+    } else {
+        Err(Error::invalid(
+            "file",
+            format!("'{shown}' is outside the scenes folder; scenes may read files inside it only"),
+        ))
+    }
+}
+
 /// The largest worker-thread count accepted on this machine.
 #[must_use]
 pub fn max_threads() -> usize {
@@ -186,6 +343,48 @@ mod tests {
             .to_string()
             .contains("not UTF-8"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn byte_counts_parse_with_units_and_errors_list_them() {
+        assert_eq!(parse_bytes("1024").unwrap(), 1024);
+        assert_eq!(parse_bytes("512M").unwrap(), 512 << 20);
+        assert_eq!(parse_bytes(" 8GiB ").unwrap(), 8 << 30);
+        assert_eq!(parse_bytes("2 gb").unwrap(), 2 << 30);
+        assert_eq!(parse_bytes("1T").unwrap(), 1 << 40);
+        for bad in [
+            "",
+            "G",
+            "-1G",
+            "1.5G",
+            "8 parsecs",
+            "99999999999999999999",
+            "16777216T",
+        ] {
+            let e = parse_bytes(bad).unwrap_err().to_string();
+            assert!(e.contains("expected a whole number of bytes"), "{bad}: {e}");
+        }
+        assert_eq!(bytes_in_words(1000), "1000 bytes");
+        assert_eq!(bytes_in_words(3 << 29), "1.5 GiB");
+    }
+
+    #[test]
+    fn work_over_the_budget_is_refused_naming_the_budget() {
+        // The default (this test must not set the process-wide budget,
+        // which the other tests share).
+        if std::env::var(MEMORY_ENV).is_err() {
+            assert_eq!(memory_budget().unwrap(), DEFAULT_MEMORY_BUDGET);
+            assert!(check_memory("a frame", 1 << 30).is_ok());
+            let e = check_memory("a frame", 9 << 30).unwrap_err().to_string();
+            assert!(
+                e.contains("a frame needs about 9.0 GiB")
+                    && e.contains("memory budget of 8.0 GiB")
+                    && e.contains("--max-memory"),
+                "{e}"
+            );
+        }
+        assert!(set_memory_budget(1).is_err());
+        assert_eq!(bytes_of::<[f32; 4]>(u64::MAX), u64::MAX);
     }
 
     #[test]

@@ -197,6 +197,34 @@ fn hostile_models_are_errors_not_panics() {
             text.replace("\"TEXCOORD_0\": 3", "\"TEXCOORD_0\": 99"),
         ),
     ];
+    // Node graphs: a cycle (the mesh node is its parent's child and its
+    // parent), and a DAG of 30 levels, each instancing the next twice:
+    // 2^30 instances of the box from a file of a few kB.
+    let cycle = text.replace(
+        "\"mesh\": 0\n        }",
+        "\"mesh\": 0,\n            \"children\": [0]\n        }",
+    );
+    let levels = 30;
+    let mut nodes: Vec<String> = (0..levels)
+        .map(|i| {
+            format!(
+                "{{\"children\": [{0}, {0}], \"translation\": [1, 0, 0]}}",
+                i + 1
+            )
+        })
+        .collect();
+    nodes.push("{\"mesh\": 0}".into());
+    let start = text.find("\"nodes\": [\n        {").unwrap();
+    let end = text.find("\"meshes\"").unwrap();
+    let doubling = format!(
+        "{}\"nodes\": [{}],\n    {}",
+        &text[..start],
+        nodes.join(", "),
+        &text[end..]
+    );
+    let variants = variants
+        .into_iter()
+        .chain([("cycle.gltf", cycle), ("doubling.gltf", doubling)]);
     for (name, json) in variants {
         assert_ne!(json, text, "{name}: the edit applies");
         let path = dir.join(name);
@@ -204,6 +232,11 @@ fn hostile_models_are_errors_not_panics() {
         let e = load_gltf(&path).unwrap_err().to_string();
         assert!(e.contains(name) && e.contains("glTF"), "{name}: {e}");
         assert!(!e.contains("cannot decode image"), "{name}: {e}");
+        match name {
+            "cycle.gltf" => assert!(e.contains("node 0 is its own ancestor"), "{e}"),
+            "doubling.gltf" => assert!(e.contains("more than 100000 node instances"), "{e}"),
+            _ => {}
+        }
     }
     #[cfg(unix)]
     {

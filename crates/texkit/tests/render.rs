@@ -617,3 +617,17 @@ transform = {{ translate = [-0.8, 0.5, -3], scale = 0.3 }}
         }
     }
 }
+
+/// A render past its deadline stops with `TimeLimit` (the server frees
+/// its slot this way); one within it equals the plain render.
+#[test]
+fn a_render_past_its_deadline_stops() {
+    let scene = w1(Interp::Perspective);
+    let past = std::time::Instant::now();
+    let e = texkit::render_until(&scene, Aov::Color, past, &|_, _| {}).unwrap_err();
+    assert!(matches!(e, texkit::Error::TimeLimit { .. }), "{e}");
+    assert!(e.to_string().contains("time limit"), "{e}");
+    let later = std::time::Instant::now() + std::time::Duration::from_secs(600);
+    let img = texkit::render_until(&scene, Aov::Color, later, &|_, _| {}).unwrap();
+    assert_eq!(img, render(&scene, Aov::Color, &|_, _| {}).unwrap());
+}

@@ -52,6 +52,12 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let text = read_input(&a.input)?;
     let name = a.input.display().to_string();
+    // The text, and for each row a footprint, a colour and its output line.
+    let rows = text.bytes().filter(|&b| b == b'\n').count() as u64 + 1;
+    texkit::limits::check_memory(
+        format_args!("sampling {rows} rows of {name}"),
+        (text.len() as u64).saturating_add(rows.saturating_mul(24 + 16 + 48)),
+    )?;
     let coords = parse(&text, &name, a.filter)?;
     let space = if a.linear {
         ColorSpace::Linear

@@ -17,10 +17,22 @@
 //! scenes and the `.toml` files directly in `--scenes`), never joined onto
 //! a path; a render runs on a blocking thread, and a panic there is a 500,
 //! not a dead server.
+//!
+//! Limits (issue 21): a scene file in `--scenes`, and every file a scene
+//! names, must resolve inside that folder after symbolic links are
+//! followed; errors name no absolute path. Headers must arrive within
+//! [`HEADER_TIMEOUT`], which also closes idle keep-alive connections; a
+//! connection lives at most [`CONNECTION_LIFETIME`]; beyond
+//! [`MAX_CONNECTIONS`] open connections a new one gets a 503 and is closed.
+//! Each request's estimated work ([`cost`]: pixels x samples x filter
+//! cost, plus the reference of `/api/error`) must fit [`RENDER_BUDGET`],
+//! else a 413 names the budget; a render that runs past
+//! [`RENDER_TIME_LIMIT`] stops, frees its slot and is a 503.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Query, State};
@@ -43,6 +55,22 @@ const RENDERS: usize = 2;
 const MAX_SIDE: u32 = 1024;
 /// Largest spp.
 const MAX_SPP: u32 = 4;
+/// Time for a request's headers to arrive, and for an idle keep-alive
+/// connection to send its next request.
+const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
+/// The longest a connection stays open (a client that never reads its
+/// response cannot hold it).
+const CONNECTION_LIFETIME: Duration = Duration::from_secs(120);
+/// Open connections at once; more get a 503.
+const MAX_CONNECTIONS: usize = 256;
+/// A request's work in filter-weighted samples ([`cost`]): 2^26, about a
+/// 1024 x 1024 frame at 4 x 4 samples with trilinear lookups, or a few
+/// seconds on two cores.
+const RENDER_BUDGET: u64 = 1 << 26;
+/// The longest a render may run before it is stopped.
+const RENDER_TIME_LIMIT: Duration = Duration::from_secs(20);
+/// The largest scene file read from `--scenes`.
+const MAX_SCENE_BYTES: u64 = 1 << 20;
 
 const INDEX: &str = include_str!("index.html");
 const APP: &str = include_str!("app.js");
@@ -101,10 +129,11 @@ const BUILT_IN: &[(&str, &str)] = &[
 ];
 
 /// A scene the server can render: its text and the folder its paths are
-/// relative to.
+/// relative to. User scenes may read files inside that folder only.
 struct SceneSource {
     text: String,
     dir: PathBuf,
+    trusted: bool,
 }
 
 struct AppState {
@@ -114,12 +143,28 @@ struct AppState {
     latest: Mutex<HashMap<String, u64>>,
     /// Parsed scenes by name (textures and generated maps are built once).
     cache: Mutex<HashMap<String, Arc<Scene>>>,
+    /// Folders (as given and resolved) never shown in an error.
+    hidden: Vec<String>,
 }
 
-/// The server's scenes: the built-in ones, then `dir`'s `.toml` files.
+impl AppState {
+    /// `text` without the server's folders: errors name files as scenes
+    /// write them.
+    fn redact(&self, text: &str) -> String {
+        let mut t = text.to_owned();
+        for h in &self.hidden {
+            t = t.replace(&format!("{h}/"), "").replace(h.as_str(), ".");
+        }
+        t
+    }
+}
+
+/// The server's scenes: the built-in ones, then `dir`'s `.toml` files that
+/// are regular files inside it (a symbolic link out of it is skipped with
+/// a line on stderr).
 fn scenes(dir: Option<&Path>) -> anyhow::Result<Vec<(String, SceneSource)>> {
     // The built-in scenes use built-in textures only, except W1's texture.
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let root = builtin_root();
     let mut out: Vec<(String, SceneSource)> = BUILT_IN
         .iter()
         .map(|(n, t)| {
@@ -128,15 +173,19 @@ fn scenes(dir: Option<&Path>) -> anyhow::Result<Vec<(String, SceneSource)>> {
                 SceneSource {
                     text: (*t).to_owned(),
                     dir: root.clone(),
+                    trusted: true,
                 },
             )
         })
         .collect();
     if let Some(dir) = dir {
+        let real = dir
+            .canonicalize()
+            .map_err(|e| anyhow::anyhow!("--scenes {}: {e}", dir.display()))?;
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
             .map_err(|e| anyhow::anyhow!("--scenes {}: {e}", dir.display()))?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml") && p.is_file())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
             .collect();
         files.sort();
         for f in files {
@@ -145,31 +194,75 @@ fn scenes(dir: Option<&Path>) -> anyhow::Result<Vec<(String, SceneSource)>> {
                 .and_then(|s| s.to_str())
                 .unwrap_or_default()
                 .to_owned();
-            let text = std::fs::read_to_string(&f)?;
-            out.retain(|(n, _)| *n != name);
-            out.push((
-                name,
-                SceneSource {
-                    text,
-                    dir: dir.to_path_buf(),
-                },
-            ));
+            let shown = texkit::error::printable(&name);
+            let inside = texkit::limits::within(&real, &f, &format!("{name}.toml"))
+                .and_then(|p| texkit::limits::check_input(&p).map(|n| (p, n)));
+            let text = match inside {
+                Ok((_, n)) if n > MAX_SCENE_BYTES => {
+                    eprintln!(
+                        "texkit serve: skipping {shown}.toml: larger than {MAX_SCENE_BYTES} bytes"
+                    );
+                    continue;
+                }
+                Ok((p, _)) => texkit::limits::read_input_text(&p),
+                Err(e) => Err(e),
+            };
+            match text {
+                Ok(text) => {
+                    out.retain(|(n, _)| *n != name);
+                    out.push((
+                        name,
+                        SceneSource {
+                            text,
+                            dir: real.clone(),
+                            trusted: false,
+                        },
+                    ));
+                }
+                Err(e) => eprintln!(
+                    "texkit serve: skipping {shown}.toml: {}",
+                    texkit::error::one_line(&e.to_string())
+                ),
+            }
         }
     }
     Ok(out)
 }
 
+fn builtin_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+}
+
 /// Runs the server until interrupted; prints the address it listens on.
 pub fn serve(port: u16, host: &str, dir: Option<&Path>) -> anyhow::Result<()> {
+    let mut hidden = vec![builtin_root().display().to_string()];
+    if let Ok(r) = builtin_root().canonicalize() {
+        hidden.push(r.display().to_string());
+    }
+    if let Some(d) = dir {
+        hidden.push(d.display().to_string());
+        if let Ok(r) = d.canonicalize() {
+            hidden.push(r.display().to_string());
+        }
+    }
+    // Longest first, so that a folder inside another is removed whole.
+    hidden.sort_by_key(|h| std::cmp::Reverse(h.len()));
+    hidden.retain(|h| !h.is_empty() && h != "/");
     let state = Arc::new(AppState {
         scenes: scenes(dir)?,
         renders: Semaphore::new(RENDERS),
         latest: Mutex::new(HashMap::new()),
         cache: Mutex::new(HashMap::new()),
+        hidden,
     });
     let app = router(state);
+    bound_allocator_heaps();
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
+        // Scene building and renders run on these: a few, so that a burst
+        // of requests queues instead of spreading over hundreds of threads
+        // (each with its own allocator arena, which RSS never gives back).
+        .max_blocking_threads(2 * RENDERS)
         .enable_all()
         .build()?;
     rt.block_on(async move {
@@ -178,13 +271,59 @@ pub fn serve(port: u16, host: &str, dir: Option<&Path>) -> anyhow::Result<()> {
         println!("texkit serve: listening on http://{addr}/");
         use std::io::Write as _;
         std::io::stdout().flush()?;
-        axum::serve(listener, app)
-            .with_graceful_shutdown(async {
-                let _ = tokio::signal::ctrl_c().await;
-            })
-            .await?;
-        Ok(())
+        let shutdown = tokio::signal::ctrl_c();
+        tokio::pin!(shutdown);
+        let open = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+        loop {
+            let (stream, _) = tokio::select! {
+                accepted = listener.accept() => match accepted {
+                    Ok(a) => a,
+                    // Out of descriptors or a reset before accept: go on.
+                    Err(_) => {
+                        tokio::time::sleep(Duration::from_millis(10)).await;
+                        continue;
+                    }
+                },
+                _ = &mut shutdown => return Ok(()),
+            };
+            let Ok(permit) = open.clone().try_acquire_owned() else {
+                tokio::spawn(refuse(stream));
+                continue;
+            };
+            let service = hyper_util::service::TowerToHyperService::new(app.clone());
+            tokio::spawn(async move {
+                let conn = hyper::server::conn::http1::Builder::new()
+                    .timer(hyper_util::rt::TokioTimer::new())
+                    .header_read_timeout(HEADER_TIMEOUT)
+                    .serve_connection(hyper_util::rt::TokioIo::new(stream), service);
+                // Errors here are the client's (a reset, a timeout): the
+                // connection just ends.
+                let _ = tokio::time::timeout(CONNECTION_LIFETIME, conn).await;
+                drop(permit);
+            });
+        }
     })
+}
+
+/// A 503 for a connection over [`MAX_CONNECTIONS`], written without
+/// reading the request, then closed.
+async fn refuse(mut stream: tokio::net::TcpStream) {
+    use tokio::io::AsyncWriteExt as _;
+    let body = format!("too many connections (at most {MAX_CONNECTIONS}); try again");
+    let reply = format!(
+        "HTTP/1.1 503 Service Unavailable\r\ncontent-type: text/plain\r\ncontent-length: {}\r\nretry-after: 1\r\nconnection: close\r\n\r\n{body}",
+        body.len()
+    );
+    let _ = tokio::time::timeout(Duration::from_secs(2), async {
+        stream.write_all(reply.as_bytes()).await?;
+        stream.shutdown().await?;
+        // Read what the client sent before closing: closing with unread
+        // bytes resets the connection, and the client would lose the 503.
+        let mut sink = [0u8; 4096];
+        while tokio::io::AsyncReadExt::read(&mut stream, &mut sink).await? > 0 {}
+        std::io::Result::Ok(())
+    })
+    .await;
 }
 
 fn router(state: Arc<AppState>) -> Router {
@@ -302,8 +441,13 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
     let base = match cached {
         Some(s) => s,
         None => {
-            let failed = |e: texkit::Error| bad(e.to_string());
-            let mut s = Scene::from_toml(&src.text, &src.dir).map_err(failed)?;
+            let failed = |e: texkit::Error| bad(state.redact(&e.to_string()));
+            let parsed = if src.trusted {
+                Scene::from_toml(&src.text, &src.dir)
+            } else {
+                Scene::from_toml_within(&src.text, &src.dir)
+            };
+            let mut s = parsed.map_err(failed)?;
             if let Some(m) = mip {
                 for t in &mut s.textures {
                     let pyramid =
@@ -360,6 +504,17 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
             s.output.width = ((u64::from(h) * u64::from(base.output.width))
                 / u64::from(base.output.height))
             .clamp(1, u64::from(MAX_SIDE)) as u32;
+        }
+        // A scene file's own size is held to the same bound.
+        (None, None) if s.output.width.max(s.output.height) > MAX_SIDE => {
+            return Err((
+                StatusCode::PAYLOAD_TOO_LARGE,
+                format!(
+                    "the scene's output is {} x {}, larger than the server's {MAX_SIDE} a side; ask for width= or height=",
+                    s.output.width, s.output.height
+                ),
+            )
+                .into_response());
         }
         _ => {}
     }
@@ -561,22 +716,100 @@ async fn slot<'a>(
 }
 
 async fn run<T: Send + 'static>(
+    state: &AppState,
     work: impl FnOnce() -> texkit::Result<T> + Send + 'static,
 ) -> Result<T, Response> {
-    match tokio::task::spawn_blocking(work).await {
+    let done = tokio::task::spawn_blocking(move || {
+        let out = work();
+        give_back_memory();
+        out
+    })
+    .await;
+    match done {
         Ok(Ok(v)) => Ok(v),
-        Ok(Err(e)) => Err(bad(e.to_string())),
+        Ok(Err(e @ texkit::Error::TimeLimit { .. })) => Err((
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("{e}; ask for fewer pixels, samples or a cheaper filter"),
+        )
+            .into_response()),
+        Ok(Err(e)) => Err(bad(state.redact(&e.to_string()))),
         Err(_) => Err((StatusCode::INTERNAL_SERVER_ERROR, "the render failed").into_response()),
     }
 }
 
-/// The scene a render request asks for and a render slot for it.
+/// Bounds the allocator's heaps to one a core (glibc). By default glibc
+/// gives each thread that allocates under contention its own heap and
+/// keeps them at their peak: 150 small renders took the server from 31 to
+/// 62-92 MiB of RSS; with two heaps it stays within 1.6x.
+fn bound_allocator_heaps() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets an allocator parameter; it is called once,
+    // before the server's threads start.
+    unsafe {
+        libc::mallopt(libc::M_ARENA_MAX, 2);
+    }
+}
+
+/// Returns free pages to the system after a render (glibc).
+fn give_back_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free memory; it is thread-safe.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
+/// The work of rendering `scene` in filter-weighted samples: pixels x
+/// sub-pixels x the dearest lookup among its textures (nearest and
+/// bilinear 1, trilinear and sat 2, aniso and EWA twice the anisotropy
+/// allowed, convolve 64), plus for `/api/error` its reference: 16
+/// sub-pixels of 16 bilinear lookups a pixel.
+fn cost(scene: &Scene, reference: bool) -> u64 {
+    use texkit::texture::Filter as F;
+    let lookup = scene
+        .textures
+        .iter()
+        .map(|t| {
+            let o = t.filter();
+            match o.filter {
+                F::Nearest | F::Bilinear => 1,
+                F::Trilinear | F::Sat => 2,
+                F::Aniso | F::Ewa => 2 * u64::from(o.max_aniso.max(1)),
+                // Convolve, and any filter added later: the dearest.
+                _ => 64,
+            }
+        })
+        .max()
+        .unwrap_or(1);
+    let out = &scene.output;
+    let pixels = u64::from(out.width) * u64::from(out.height);
+    let samples = u64::from(out.spp) * u64::from(out.spp);
+    pixels * samples * lookup + if reference { pixels * 256 } else { 0 }
+}
+
+/// The scene a render request asks for and a render slot for it; a
+/// request over [`RENDER_BUDGET`] is a 413.
 async fn prepare(
     state: &Arc<AppState>,
     q: Result<Query<RenderQuery>, QueryRejection>,
+    reference: bool,
 ) -> Result<(Scene, tokio::sync::SemaphorePermit<'_>), Response> {
     let Query(q) = q.map_err(|e| bad(e.body_text()))?;
     let scene = scene_for(state, &q).await?;
+    let c = cost(&scene, reference);
+    if c > RENDER_BUDGET {
+        return Err((
+            StatusCode::PAYLOAD_TOO_LARGE,
+            format!(
+                "this request is {c} filter-weighted samples ({} x {} at spp {}{}), over the server's budget of {RENDER_BUDGET}; lower the size, spp or max_aniso, or pick a cheaper filter",
+                scene.output.width,
+                scene.output.height,
+                scene.output.spp,
+                if reference { ", with its reference" } else { "" }
+            ),
+        )
+            .into_response());
+    }
     Ok((scene, slot(state, &q).await?))
 }
 
@@ -584,13 +817,15 @@ async fn render_png(
     State(state): State<Arc<AppState>>,
     q: Result<Query<RenderQuery>, QueryRejection>,
 ) -> Response {
-    let (scene, _permit) = match prepare(&state, q).await {
+    let (scene, _permit) = match prepare(&state, q, false).await {
         Ok(p) => p,
         Err(r) => return r,
     };
-    let start = std::time::Instant::now();
-    match run(move || {
-        texkit::render(&scene, texkit::Aov::Color, &|_, _| {})?.encode_png(ColorSpace::Srgb)
+    let start = Instant::now();
+    let deadline = start + RENDER_TIME_LIMIT;
+    match run(&state, move || {
+        texkit::render_until(&scene, texkit::Aov::Color, deadline, &|_, _| {})?
+            .encode_png(ColorSpace::Srgb)
     })
     .await
     {
@@ -614,15 +849,16 @@ async fn render_error(
     State(state): State<Arc<AppState>>,
     q: Result<Query<RenderQuery>, QueryRejection>,
 ) -> Response {
-    let (scene, _permit) = match prepare(&state, q).await {
+    let (scene, _permit) = match prepare(&state, q, true).await {
         Ok(p) => p,
         Err(r) => return r,
     };
-    let result = run(move || {
-        let img = texkit::render(&scene, texkit::Aov::Color, &|_, _| {})?;
+    let deadline = Instant::now() + RENDER_TIME_LIMIT;
+    let result = run(&state, move || {
+        let img = texkit::render_until(&scene, texkit::Aov::Color, deadline, &|_, _| {})?;
         let mut r = scene.clone();
         r.output.spp = 4;
-        let reference = texkit::render_reference(&r, 16, &|_, _| {})?;
+        let reference = texkit::render::render_reference_until(&r, 16, Some(deadline), &|_, _| {})?;
         Ok((
             texkit::metrics::rmse(&img, &reference)?,
             texkit::metrics::psnr(&img, &reference)?,

@@ -10,6 +10,7 @@
 //! relative to the model, or buffer views), so image decoding goes through
 //! the same size limits as every other texture.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
@@ -20,6 +21,7 @@ use super::obj::compute_normals;
 use super::tangents::generate_tangents;
 use crate::error::{Error, Result};
 use crate::image::{decode_bytes, ColorSpace, Decoded, Limits};
+use crate::limits;
 use crate::texture::{Filter, MipFilter, MipMap, Texture2D, Wrap2, WrapMode};
 
 /// A glTF material (metallic-roughness).
@@ -70,8 +72,9 @@ fn bad(path: &Path, message: impl Into<String>) -> Error {
     }
 }
 
-/// Bytes of a URI: a base64 data URI or a file relative to the model.
-fn read_uri(path: &Path, uri: &str) -> Result<Vec<u8>> {
+/// Bytes of a URI: a base64 data URI or a file relative to the model
+/// (inside `root`, when given: [`load_gltf_within`]).
+fn read_uri(path: &Path, root: Option<&Path>, uri: &str) -> Result<Vec<u8>> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, data) = rest
             .split_once(";base64,")
@@ -81,7 +84,10 @@ fn read_uri(path: &Path, uri: &str) -> Result<Vec<u8>> {
             .map_err(|e| bad(path, format!("invalid base64 in a data URI: {e}")));
     }
     let file = path.parent().unwrap_or(Path::new(".")).join(uri);
-    crate::limits::read_input(&file)
+    match root {
+        Some(root) => crate::limits::read_input(&crate::limits::within(root, &file, uri)?),
+        None => crate::limits::read_input(&file),
+    }
 }
 
 /// Reads a glTF 2.0 model.
@@ -94,12 +100,22 @@ fn read_uri(path: &Path, uri: &str) -> Result<Vec<u8>> {
 /// caught here and reported as errors naming the file
 /// ([`crate::limits::guard`]).
 pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
-    let path = path.as_ref();
-    let bytes = crate::limits::read_input(path)?;
-    crate::limits::guard(path, "glTF", || parse_gltf(path, &bytes))
+    load_gltf_within(path.as_ref(), None)
 }
 
-fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<GltfModel> {
+/// [`load_gltf`] whose external buffers and images must resolve inside the
+/// canonical folder `root`, when given (untrusted scenes).
+pub fn load_gltf_within(path: &Path, root: Option<&Path>) -> Result<GltfModel> {
+    parse_gltf_bytes(&crate::limits::read_input(path)?, path, root)
+}
+
+/// A glTF or GLB model from bytes in memory; `path` names them in errors
+/// and external URIs are relative to it (inside `root`, when given).
+pub fn parse_gltf_bytes(bytes: &[u8], path: &Path, root: Option<&Path>) -> Result<GltfModel> {
+    crate::limits::guard(path, "glTF", || parse_gltf(path, root, bytes))
+}
+
+fn parse_gltf(path: &Path, root: Option<&Path>, bytes: &[u8]) -> Result<GltfModel> {
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(path, e.to_string()))?;
     let doc = &gltf.document;
     let buffers: Vec<Vec<u8>> = doc
@@ -112,7 +128,7 @@ fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<GltfModel> {
                         "a buffer refers to the GLB binary chunk, which is missing",
                     )
                 })?,
-                gltf::buffer::Source::Uri(uri) => read_uri(path, uri)?,
+                gltf::buffer::Source::Uri(uri) => read_uri(path, root, uri)?,
             };
             if data.len() < b.length() {
                 return Err(bad(
@@ -130,13 +146,13 @@ fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<GltfModel> {
         .collect::<Result<_>>()?;
     let textures = doc
         .textures()
-        .map(|t| texture(path, &buffers, &t, ColorSpace::Srgb))
+        .map(|t| texture(path, root, &buffers, &t, ColorSpace::Srgb))
         .collect::<Result<Vec<_>>>()?;
     // Normal and metallic-roughness textures hold data: read again without
     // the sRGB decode.
     let mut data_maps = Vec::new();
     let mut data = |t: &gltf::Texture| -> Result<usize> {
-        data_maps.push(texture(path, &buffers, t, ColorSpace::Linear)?);
+        data_maps.push(texture(path, root, &buffers, t, ColorSpace::Linear)?);
         Ok(data_maps.len() - 1)
     };
     let materials = doc
@@ -175,39 +191,65 @@ fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<GltfModel> {
         .default_scene()
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| bad(path, "the file has no scene"))?;
-    let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
-    let mut visited = 0usize;
-    while let Some((node, parent)) = stack.pop() {
-        visited += 1;
-        if visited > 1_000_000 {
-            return Err(bad(path, "the node hierarchy is too deep or cyclic"));
+    // The node graph is flattened depth first. A node may be instanced
+    // under several parents (a DAG), but a node that is its own ancestor
+    // is an error, and the visits and the instanced triangles are bounded
+    // before any copy is made. Each mesh is read once and copied per
+    // instance.
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+        scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    let mut ancestors: Vec<usize> = Vec::new();
+    let mut read: HashMap<usize, Vec<(Mesh, Option<usize>)>> = HashMap::new();
+    let (mut visits, mut triangles, mut bytes) = (0usize, 0u64, 0u64);
+    while let Some((node, parent, depth)) = stack.pop() {
+        ancestors.truncate(depth);
+        if ancestors.contains(&node.index()) {
+            return Err(bad(
+                path,
+                format!(
+                    "node {} is its own ancestor (the node graph has a cycle)",
+                    node.index()
+                ),
+            ));
+        }
+        ancestors.push(node.index());
+        visits += 1;
+        if visits > limits::MAX_NODE_VISITS {
+            return Err(bad(
+                path,
+                format!(
+                    "its node graph has more than {} node instances",
+                    limits::MAX_NODE_VISITS
+                ),
+            ));
         }
         let m = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
-            for prim in mesh.primitives() {
-                if prim.mode() != gltf::mesh::Mode::Triangles {
+            let parts = match read.entry(mesh.index()) {
+                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(mesh_parts(path, &buffers, &materials, &mesh)?)
+                }
+            };
+            for (part, material) in parts.iter() {
+                triangles += part.triangles.len() as u64;
+                bytes += limits::bytes_of::<Vertex>(part.vertices.len() as u64)
+                    + limits::bytes_of::<[u32; 3]>(part.triangles.len() as u64)
+                    + limits::bytes_of::<Vec4>(part.tangents.len() as u64);
+                if triangles > limits::MAX_TRIANGLES {
                     return Err(bad(
                         path,
                         format!(
-                            "mesh {} has a {:?} primitive; texkit draws triangles only",
-                            mesh.index(),
-                            prim.mode()
+                            "its meshes, instanced by its node graph, have more than {} triangles",
+                            limits::MAX_TRIANGLES
                         ),
                     ));
                 }
-                let mut part = primitive(path, &buffers, &prim)?;
-                let normal_mapped = prim
-                    .material()
-                    .index()
-                    .and_then(|i| materials.get(i))
-                    .is_some_and(|m: &GltfMaterial| m.normal.is_some());
-                if normal_mapped && part.tangents.is_empty() {
-                    generate_tangents(&mut part);
-                }
-                meshes.push((part.transformed(m), prim.material().index()));
+                limits::check_memory(format_args!("{}'s instanced meshes", path.display()), bytes)?;
+                meshes.push((part.transformed(m), *material));
             }
         }
-        stack.extend(node.children().map(|c| (c, m)));
+        stack.extend(node.children().map(|c| (c, m, depth + 1)));
     }
     Ok(GltfModel {
         meshes,
@@ -215,6 +257,39 @@ fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<GltfModel> {
         textures,
         data_maps,
     })
+}
+
+/// A mesh's primitives, read once, each with its material: triangles only.
+fn mesh_parts(
+    path: &Path,
+    buffers: &[Vec<u8>],
+    materials: &[GltfMaterial],
+    mesh: &gltf::Mesh,
+) -> Result<Vec<(Mesh, Option<usize>)>> {
+    let mut parts = Vec::new();
+    for prim in mesh.primitives() {
+        if prim.mode() != gltf::mesh::Mode::Triangles {
+            return Err(bad(
+                path,
+                format!(
+                    "mesh {} has a {:?} primitive; texkit draws triangles only",
+                    mesh.index(),
+                    prim.mode()
+                ),
+            ));
+        }
+        let mut part = primitive(path, buffers, &prim)?;
+        let normal_mapped = prim
+            .material()
+            .index()
+            .and_then(|i| materials.get(i))
+            .is_some_and(|m| m.normal.is_some());
+        if normal_mapped && part.tangents.is_empty() {
+            generate_tangents(&mut part);
+        }
+        parts.push((part, prim.material().index()));
+    }
+    Ok(parts)
 }
 
 fn primitive(path: &Path, buffers: &[Vec<u8>], prim: &gltf::Primitive) -> Result<Mesh> {
@@ -275,13 +350,14 @@ fn wrap(mode: gltf::texture::WrappingMode) -> WrapMode {
 
 fn texture(
     path: &Path,
+    root: Option<&Path>,
     buffers: &[Vec<u8>],
     t: &gltf::Texture,
     space: ColorSpace,
 ) -> Result<Texture2D> {
     let (bytes, name): (Vec<u8>, PathBuf) = match t.source().source() {
         gltf::image::Source::Uri { uri, .. } => (
-            read_uri(path, uri)?,
+            read_uri(path, root, uri)?,
             path.with_extension(format!("image{}", t.source().index())),
         ),
         gltf::image::Source::View { view, .. } => {
@@ -321,10 +397,10 @@ mod tests {
     fn data_uris_decode() {
         let p = Path::new("m.gltf");
         assert_eq!(
-            read_uri(p, "data:application/octet-stream;base64,AAEC").unwrap(),
+            read_uri(p, None, "data:application/octet-stream;base64,AAEC").unwrap(),
             [0, 1, 2]
         );
-        assert!(read_uri(p, "data:text/plain,abc").is_err());
-        assert!(read_uri(p, "data:;base64,@@@").is_err());
+        assert!(read_uri(p, None, "data:text/plain,abc").is_err());
+        assert!(read_uri(p, None, "data:;base64,@@@").is_err());
     }
 }

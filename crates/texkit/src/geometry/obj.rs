@@ -13,12 +13,16 @@ use crate::error::{Error, Result};
 /// Reads every object of an OBJ file into one mesh.
 pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
     let path = path.as_ref();
+    parse_obj(&crate::limits::read_input(path)?, path)
+}
+
+/// [`load_obj`] of bytes in memory; `path` names them in errors.
+pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Mesh> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let bytes = crate::limits::read_input(path)?;
     // Materials are not used (scene files assign them), so `mtllib` files
     // are never opened: `mtllib /dev/zero` reads nothing.
     let no_materials = |_: &Path| Ok((Vec::new(), Default::default()));

@@ -24,8 +24,11 @@ use crate::error::{Error, Result};
 use crate::image::{Image, Limits};
 use crate::texture::{TexCoord, Texture2D, WrapMode};
 
-fn check(m: &DMat3, width: u32, height: u32) -> Result<DMat3> {
+/// Checks the output size and the matrix; `bytes` is what the method holds
+/// at its peak, checked against the memory budget before it is allocated.
+fn check(m: &DMat3, width: u32, height: u32, bytes: u64) -> Result<DMat3> {
     Limits::DEFAULT.check("warp output", width.into(), height.into())?;
+    crate::limits::check_memory(format_args!("a {width} x {height} warp"), bytes)?;
     if !m.to_cols_array().iter().all(|v| v.is_finite()) {
         return Err(Error::invalid("matrix", "it holds NaN or infinite numbers"));
     }
@@ -48,15 +51,23 @@ fn apply(m: &DMat3, p: DVec2) -> Option<DVec2> {
 /// centre, with the Jacobian of M^-1 as its footprint. Outside the source
 /// the texture's wrap mode applies (border: transparent).
 pub fn inverse(tex: &Texture2D, m: DMat3, width: u32, height: u32) -> Result<Image<Rgba>> {
-    let inv = check(&m, width, height)?;
+    let pixels = u64::from(width) * u64::from(height);
+    // The output (a band of footprints beside it is small).
+    let inv = check(&m, width, height, pixels.saturating_mul(16))?;
     let (sw, sh) = (f64::from(tex.width()), f64::from(tex.height()));
     let r = inv.transpose(); // rows of M^-1
-    let coords: Vec<TexCoord> = (0..width as usize * height as usize)
-        .map(|k| {
-            let (x, y) = (
-                (k % width as usize) as f64 + 0.5,
-                (k / width as usize) as f64 + 0.5,
-            );
+    let w = width as usize;
+    let mut out = vec![Rgba::TRANSPARENT; w * height as usize];
+    // A band of rows at a time: the footprints of a whole output would take
+    // 24 bytes a pixel more than the output itself.
+    const BAND: usize = 1 << 16;
+    let rows = (BAND / w).max(1);
+    let mut coords = Vec::with_capacity(rows * w);
+    for (band, out) in out.chunks_mut(rows * w).enumerate() {
+        coords.clear();
+        coords.extend((0..out.len()).map(|i| {
+            let k = band * rows * w + i;
+            let (x, y) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
             let d = r.z_axis.x * x + r.z_axis.y * y + r.z_axis.z;
             let px = (r.x_axis.x * x + r.x_axis.y * y + r.x_axis.z) / d;
             let py = (r.y_axis.x * x + r.y_axis.y * y + r.y_axis.z) / d;
@@ -75,10 +86,9 @@ pub fn inverse(tex: &Texture2D, m: DMat3, width: u32, height: u32) -> Result<Ima
                 (jx / s).as_vec2(),
                 (jy / s).as_vec2(),
             )
-        })
-        .collect();
-    let mut out = vec![Rgba::TRANSPARENT; coords.len()];
-    tex.sample_many(&coords, &mut out)?;
+        }));
+        tex.sample_many(&coords, out)?;
+    }
     Image::from_vec(width, height, out)
 }
 
@@ -101,7 +111,9 @@ pub fn forward(
     width: u32,
     height: u32,
 ) -> Result<(Image<Rgba>, ForwardStats)> {
-    let inv = check(&m, width, height)?;
+    // The output and a count a pixel.
+    let pixels = u64::from(width) * u64::from(height);
+    let inv = check(&m, width, height, pixels.saturating_mul(20))?;
     let mut out = Image::new(width, height, Rgba::TRANSPARENT)?;
     let mut count = vec![0u32; width as usize * height as usize];
     for j in 0..src.height() {
@@ -168,7 +180,11 @@ fn resample_line(values: &[Vec4], edges: &[f64], out: &mut [Vec4]) {
 
 /// Catmull-Smith two-pass warp with 1-D area filtering (see the module docs).
 pub fn two_pass(src: &Image<Rgba>, m: DMat3, width: u32, height: u32) -> Result<Image<Rgba>> {
-    check(&m, width, height)?;
+    // The intermediate image (at most as tall as the source or the output
+    // allow), the output in Vec4 and again in Rgba.
+    let pixels = u64::from(width) * u64::from(height);
+    let mid = u64::from(width) * u64::from(src.width().max(src.height()));
+    check(&m, width, height, (mid + 2 * pixels).saturating_mul(16))?;
     // The horizontal pass moves source texels along their rows to their
     // final x; it collapses when x' hardly depends on x (rotations near 90
     // degrees). Then the source is transposed first, so that its rows run

@@ -75,7 +75,19 @@ pub fn render(
     aov: Aov,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Image<Rgba>> {
-    render_with(scene, aov, 1, progress)
+    render_with(scene, aov, 1, None, progress)
+}
+
+/// [`render`] that gives up at `deadline`: no tile starts after it, and
+/// the render returns [`Error::TimeLimit`] (a server frees its render slot
+/// this way).
+pub fn render_until(
+    scene: &Scene,
+    aov: Aov,
+    deadline: std::time::Instant,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Image<Rgba>> {
+    render_with(scene, aov, 1, Some(deadline), progress)
 }
 
 /// Largest total samples a pixel side of [`render_reference`].
@@ -92,6 +104,16 @@ pub const MAX_REFERENCE_SAMPLES: u32 = 256;
 pub fn render_reference(
     scene: &Scene,
     max_samples: u32,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Image<Rgba>> {
+    render_reference_until(scene, max_samples, None, progress)
+}
+
+/// [`render_reference`] that gives up at `deadline`, as [`render_until`].
+pub fn render_reference_until(
+    scene: &Scene,
+    max_samples: u32,
+    deadline: Option<std::time::Instant>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Image<Rgba>> {
     if !(1..=MAX_REFERENCE_SAMPLES).contains(&max_samples) {
@@ -113,16 +135,20 @@ pub fn render_reference(
         });
     }
     let inner = (max_samples / s.output.spp.max(1)).max(1);
-    render_with(&s, Aov::Color, inner, progress)
+    render_with(&s, Aov::Color, inner, deadline, progress)
 }
 
-/// Renders with up to `inner` x `inner` texture samples a sub-pixel.
+/// Renders with up to `inner` x `inner` texture samples a sub-pixel,
+/// starting no tile after `deadline`.
 fn render_with(
     scene: &Scene,
     aov: Aov,
     inner: u32,
+    deadline: Option<std::time::Instant>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Image<Rgba>> {
+    let started = std::time::Instant::now();
+    let late = std::sync::atomic::AtomicBool::new(false);
     check(scene)?;
     let displaced = displace(scene)?;
     let scene = displaced.as_ref();
@@ -146,6 +172,12 @@ fn render_with(
         .enumerate()
         .for_each(|(r, (band, bins))| {
             for (c, bin) in bins.iter().enumerate() {
+                if deadline
+                    .is_some_and(|d| late.load(Ordering::Relaxed) || std::time::Instant::now() > d)
+                {
+                    late.store(true, Ordering::Relaxed);
+                    return;
+                }
                 let (x0, y0) = (c as u32 * TILE, r as u32 * TILE);
                 let tile = Target {
                     pixels: &mut band[x0 as usize..],
@@ -155,7 +187,13 @@ fn render_with(
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
         });
-    // SAFETY: every pixel was written above (a panic there never gets here).
+    if late.load(Ordering::Relaxed) {
+        // Some tiles were never written: the buffer stays empty.
+        let limit = deadline.map_or(0.0, |d| d.saturating_duration_since(started).as_secs_f64());
+        return Err(Error::TimeLimit { seconds: limit });
+    }
+    // SAFETY: every pixel was written above (a panic there never gets here,
+    // and a render past its deadline returned above).
     unsafe { pixels.set_len(count) };
     let image = Image::from_vec(out.width, out.height, pixels)?;
     Ok(image)
@@ -233,6 +271,22 @@ pub(crate) fn check(scene: &Scene) -> Result<()> {
             }
         }
     }
+    // The frame, and each triangle set up for drawing (with its bins).
+    let triangles: u64 = scene
+        .objects
+        .iter()
+        .map(|o| o.mesh.triangles.len() as u64)
+        .sum();
+    let frame = u64::from(out.width) * u64::from(out.height);
+    crate::limits::check_memory(
+        format_args!(
+            "a {} x {} render of {triangles} triangles",
+            out.width, out.height
+        ),
+        crate::limits::bytes_of::<Rgba>(frame).saturating_add(
+            triangles.saturating_mul(std::mem::size_of::<DrawTriangle>() as u64 + 16),
+        ),
+    )?;
     for t in &scene.textures {
         if t.filter().filter == crate::texture::Filter::Sat {
             t.mipmap().summed_area_table()?;

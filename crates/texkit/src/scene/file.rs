@@ -638,7 +638,25 @@ impl Scene {
     pub fn from_toml(text: &str, dir: &Path) -> Result<Scene> {
         let file: FileScene =
             toml::from_str(text).map_err(|e| Error::invalid("scene file", e.to_string()))?;
-        build(file, dir)
+        build(file, &Files { dir, root: None })
+    }
+
+    /// [`Scene::from_toml`] for untrusted text (the playground's scenes):
+    /// every file it names (textures, models, volumes, environment maps,
+    /// and a glTF model's buffers and images) must resolve, after symbolic
+    /// links are followed, inside `dir`. Anything else is refused with an
+    /// error that names the file as written, never an absolute path.
+    pub fn from_toml_within(text: &str, dir: &Path) -> Result<Scene> {
+        let root = dir.canonicalize().map_err(|e| Error::io(dir, e))?;
+        let file: FileScene =
+            toml::from_str(text).map_err(|e| Error::invalid("scene file", e.to_string()))?;
+        build(
+            file,
+            &Files {
+                dir,
+                root: Some(&root),
+            },
+        )
     }
 }
 
@@ -696,7 +714,25 @@ fn texture_bombing(
     Ok(Source::TextureBombing(b))
 }
 
-fn build(f: FileScene, dir: &Path) -> Result<Scene> {
+/// Where a scene's files are found, and the folder they must stay inside
+/// when the scene is untrusted.
+struct Files<'a> {
+    dir: &'a Path,
+    root: Option<&'a Path>,
+}
+
+impl Files<'_> {
+    /// The path of `file` as a scene names it.
+    fn path(&self, file: &Path) -> Result<PathBuf> {
+        let path = self.dir.join(file);
+        match self.root {
+            None => Ok(path),
+            Some(root) => crate::limits::within(root, &path, &file.to_string_lossy()),
+        }
+    }
+}
+
+fn build(f: FileScene, dir: &Files) -> Result<Scene> {
     let o = &f.output;
     let output = Output {
         width: o.width.unwrap_or(512),
@@ -733,7 +769,7 @@ fn build(f: FileScene, dir: &Path) -> Result<Scene> {
     let mut rasters = Vec::new();
     for (i, t) in f.textures.iter().enumerate() {
         if let Some(file) = &t.volume {
-            texture_colors[i] = volume(&mut scene, t, &dir.join(file))?;
+            texture_colors[i] = volume(&mut scene, t, &dir.path(file)?)?;
             continue;
         }
         if t.region.is_some() {
@@ -1184,7 +1220,7 @@ fn detail(
 
 /// Environment `e`, loaded or made from `scene` as it stands (which holds
 /// the environments before it).
-fn environment(scene: &Scene, e: &FileEnvironment, dir: &Path) -> Result<EnvironmentMap> {
+fn environment(scene: &Scene, e: &FileEnvironment, dir: &Files) -> Result<EnvironmentMap> {
     use crate::envmap::generate::{generate, readers, Generate};
     let filter: Option<FilterOptions> = e.filter.as_deref().map(str::parse).transpose()?;
     let map = match (&e.file, &e.generate) {
@@ -1195,7 +1231,7 @@ fn environment(scene: &Scene, e: &FileEnvironment, dir: &Path) -> Result<Environ
                 .map(str::parse)
                 .transpose()?
                 .unwrap_or_default();
-            EnvironmentMap::load(dir.join(file), kind)?
+            EnvironmentMap::load(dir.path(file)?, kind)?
         }
         (None, Some(g)) => {
             if e.kind.is_some() {
@@ -1315,7 +1351,7 @@ fn volume(scene: &mut Scene, t: &FileTexture, file: &Path) -> Result<Source> {
     }))
 }
 
-fn texture(t: &FileTexture, dir: &Path) -> Result<Texture2D> {
+fn texture(t: &FileTexture, dir: &Files) -> Result<Texture2D> {
     let filter: FilterOptions = match &t.filter {
         Some(f) => f.parse()?,
         None => FilterOptions::default(),
@@ -1343,7 +1379,7 @@ fn texture(t: &FileTexture, dir: &Path) -> Result<Texture2D> {
         ColorSpace::Linear
     };
     let tex = match (&t.file, &t.pattern) {
-        (Some(file), None) => Texture2D::load(dir.join(file), space, mip_filter, wrap)?,
+        (Some(file), None) => Texture2D::load(dir.path(file)?, space, mip_filter, wrap)?,
         (None, Some(p)) => {
             let size = t.size.unwrap_or(256);
             if !(1..=4096).contains(&size) {
@@ -1499,12 +1535,12 @@ fn mesh_object(
     scene: &mut Scene,
     o: &FileObject,
     material: Option<usize>,
-    dir: &Path,
+    dir: &Files,
 ) -> Result<()> {
     let file = o.file.as_ref().ok_or_else(|| {
         Error::invalid("file", "missing; a mesh needs a .obj, .gltf or .glb file")
     })?;
-    let path = dir.join(file);
+    let path = dir.path(file)?;
     let m = transform(&o.transform)?.matrix();
     let lighting = o
         .lighting
@@ -1526,7 +1562,7 @@ fn mesh_object(
             scene.add_placed_object(mesh.transformed(m), mat, m);
         }
         Some("gltf" | "glb") => {
-            let model = crate::geometry::gltf::load_gltf(&path)?;
+            let model = crate::geometry::gltf::load_gltf_within(&path, dir.root)?;
             let first_texture = scene.textures.len();
             scene.textures.extend(model.textures);
             let first_data = scene.textures.len();

@@ -120,6 +120,11 @@ impl MipMap {
                 "it holds NaN or infinite texels; texel values must be finite",
             ));
         }
+        // The levels above the base: a third of its size.
+        crate::limits::check_memory(
+            format_args!("a {} x {} mip-map", base.width(), base.height()),
+            crate::limits::bytes_of::<Rgba>(base.texels().len() as u64 / 3),
+        )?;
         Ok(MipMap {
             levels: Levels::Float(build(base, filter, wrap)),
             filter,
@@ -175,6 +180,11 @@ impl MipMap {
             ColorSpace::Linear => lin,
         };
         crate::image::Limits::DEFAULT.check("image", width.into(), height.into())?;
+        // Level 0 at 8 bytes a texel, the levels above a third more.
+        crate::limits::check_memory(
+            format_args!("a {width} x {height} mip-map"),
+            crate::limits::bytes_of::<[u16; 4]>(n as u64 / 3 * 4),
+        )?;
         let mut texels = vec![[0u16; 4]; n];
         crate::image::advise_huge_pages(&texels);
         texels

@@ -1,0 +1,80 @@
+//! The entry points the fuzz targets (`fuzz/`, cargo-fuzz) and their
+//! stable-Rust replay (`tests/fuzz_corpus.rs`) drive: each loader run on
+//! bytes in memory, as a hostile file would reach it. An error is a
+//! correct answer; a panic, an abort or a hang is a bug.
+//!
+//! Every entry point runs under a 512 MiB memory budget, and files a
+//! scene or model names must lie inside an empty folder: inputs reach no
+//! other file.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use crate::error::Result;
+use crate::image::{decode_bytes, ColorSpace, Limits};
+
+/// The fuzz targets, by name: `texkit::fuzz::run(name, bytes)`.
+pub const TARGETS: [&str; 4] = ["scene", "obj", "gltf", "image"];
+
+fn sandbox() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let _ = crate::limits::set_memory_budget(512 << 20);
+        let d = std::env::temp_dir().join(format!("texkit-fuzz-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&d);
+        d.canonicalize().unwrap_or(d)
+    })
+}
+
+/// A scene file's text, parsed and built (procedural textures are made;
+/// files must lie in the empty sandbox).
+pub fn scene(bytes: &[u8]) -> Result<()> {
+    let dir = sandbox();
+    let text = String::from_utf8_lossy(bytes);
+    crate::Scene::from_toml_within(&text, dir).map(drop)
+}
+
+/// An OBJ file.
+pub fn obj(bytes: &[u8]) -> Result<()> {
+    crate::geometry::obj::parse_obj(bytes, &sandbox().join("input.obj")).map(drop)
+}
+
+/// A glTF or GLB file (external URIs resolve inside the sandbox only).
+pub fn gltf(bytes: &[u8]) -> Result<()> {
+    let dir = sandbox();
+    crate::geometry::gltf::parse_gltf_bytes(bytes, &dir.join("input.gltf"), Some(dir)).map(drop)
+}
+
+/// An image file of any format texkit decodes, then its pyramid.
+pub fn image(bytes: &[u8]) -> Result<()> {
+    let path = sandbox().join("input");
+    let decoded = decode_bytes(bytes, &path, ColorSpace::Srgb, &Limits::DEFAULT)?;
+    let mip = match decoded {
+        crate::image::Decoded::Rgba8(img) => crate::MipMap::from_rgba8(
+            &img,
+            ColorSpace::Srgb,
+            crate::MipFilter::Box,
+            crate::WrapMode::Repeat.into(),
+        ),
+        crate::image::Decoded::Float(img) => {
+            crate::MipMap::from_image(img, crate::MipFilter::Box, crate::WrapMode::Repeat.into())?
+        }
+    };
+    drop(mip);
+    Ok(())
+}
+
+/// Runs the target `name` (one of [`TARGETS`]) on `bytes`.
+pub fn run(name: &str, bytes: &[u8]) -> Result<()> {
+    match name {
+        "scene" => scene(bytes),
+        "obj" => obj(bytes),
+        "gltf" => gltf(bytes),
+        "image" => image(bytes),
+        other => Err(crate::Error::UnknownValue {
+            kind: "fuzz target",
+            value: other.to_string(),
+            expected: TARGETS.join(", "),
+        }),
+    }
+}
