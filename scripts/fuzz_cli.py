@@ -8,8 +8,9 @@ texkit on each under an address-space cap and a timeout; classifies every
 run:
 
   ok          exit 0 and a well-formed output
-  error       exit 1 with one printable line on stderr
-  bad-error   exit 1 but a multi-line or unprintable message
+  error       exit 1 (or 2, a usage error) with one printable line on stderr
+  bad-error   exit 1 or 2 but a multi-line or unprintable message, or
+              another status
   panic       exit 101 or "panicked" on stderr
   abort       killed by a signal (the memory cap, a stack overflow)
   hang        still running at the timeout
@@ -350,7 +351,7 @@ def case(rng, work, box_text):
             argv = ["warp", "tex.png", "-o", "out.png", "--matrix",
                     " ".join(rng.choice(HUGE + ["1", "0", "2"]) for _ in range(3)) + "; 0 1 0; 0 0 1",
                     "--size", rng.choice(["16x16", "x", "0x0", "1x99999999", "65536x65536",
-                                          "16384x16384", "4096x4096", "-1x5", "nanxnan"]),
+                                          "8192x8192", "4096x4096", "-1x5", "nanxnan"]),
                     "--method", rng.choice(["inverse", "forward", "two-pass"])]
         elif pick == 2:
             argv = ["--max-memory", rng.choice(["1K", "16M", "64M", "8G", "lots", "-1", "1e3", "1T"]),
@@ -398,7 +399,7 @@ def run_one(args, index):
                     data = f.read()
                 if out.endswith(".png") and not data.startswith(b"\x89PNG"):
                     cls = "damaged"
-        elif p.returncode == 1:
+        elif p.returncode in (1, 2):
             lines = err.rstrip("\n").split("\n")
             printable = all(c == "\t" or c >= " " for c in err.rstrip("\n"))
             cls = "error" if len(lines) == 1 and printable and len(err) < 2000 else "bad-error"
@@ -442,6 +443,7 @@ def main():
     args = ap.parse_args()
     if not os.path.exists(args.texkit):
         sys.exit(f"fuzz_cli.py: {args.texkit} not found; build it with cargo build -p texkit-cli")
+    shutil.rmtree(args.keep, ignore_errors=True)
     os.makedirs(args.keep, exist_ok=True)
     counts = collections.Counter()
     by_kind = collections.defaultdict(collections.Counter)

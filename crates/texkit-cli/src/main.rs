@@ -57,7 +57,10 @@ fn main() -> std::process::ExitCode {
         eprintln!("texkit: error: {e}");
         return std::process::ExitCode::FAILURE;
     }
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => return usage_error(e),
+    };
     let budget = match &cli.max_memory {
         Some(m) => texkit::limits::parse_bytes(m).and_then(texkit::limits::set_memory_budget),
         None => texkit::limits::memory_budget().map(drop),
@@ -99,6 +102,39 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// Help and version as clap prints them; a usage error as one line (what
+/// is wrong and the valid values, without the usage block), status 2.
+fn usage_error(e: clap::Error) -> std::process::ExitCode {
+    use clap::error::ErrorKind as K;
+    if matches!(
+        e.kind(),
+        K::DisplayHelp | K::DisplayVersion | K::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let parts: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("Usage:") && !l.starts_with("For more information")
+        })
+        .map(|l| l.trim_start_matches("error: "))
+        .collect();
+    let mut line = String::new();
+    for p in parts {
+        if !line.is_empty() {
+            line.push_str(if line.ends_with(':') { " " } else { "; " });
+        }
+        line.push_str(p);
+    }
+    eprintln!(
+        "texkit: error: {} (texkit --help lists the commands and options)",
+        texkit::error::one_line(&line)
+    );
+    std::process::ExitCode::from(2)
 }
 
 /// An error and its causes, each cause added only when the text so far

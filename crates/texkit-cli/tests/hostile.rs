@@ -206,3 +206,24 @@ fn work_over_the_memory_budget_is_refused_before_it_starts() {
     let o = texkit(&["--max-memory", "256M", "render", s(&scene), "-o", s(&out)]);
     fails_cleanly(&o, "over the memory budget of 256.0 MiB");
 }
+
+/// A usage error is one line with the valid values, status 2; help and
+/// version print as before.
+#[test]
+fn usage_errors_are_one_line() {
+    let o = texkit(&[
+        "warp", "a.png", "-o", "b.png", "--matrix", "1", "--method", "x",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("[possible values: inverse, forward, two-pass]"),
+        "{err}"
+    );
+    let o = texkit(&["--threads", "nan", "noise", "--input", "-"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'nan' for '--threads"));
+    let o = texkit(&["--help"]);
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("Usage:"));
+}

@@ -1,5 +1,6 @@
 """render, compare, noise, solid textures and environment maps."""
 
+import os
 import numpy as np
 import pytest
 
@@ -99,3 +100,23 @@ def test_images_round_trip_and_the_example_runs(tmp_path):
     finally:
         sys.argv = argv
     assert out.stat().st_size > 1000
+
+
+def test_memory_budget_refuses_before_allocating():
+    """TEXKIT_MAX_MEMORY bounds the library in Python too: a texture over
+    the budget is a SizeError naming the estimate and the variable."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np, texkit\n"
+        "try:\n"
+        "    texkit.Texture(np.zeros((4096, 4096, 4), np.float32))\n"
+        "except texkit.errors.SizeError as e:\n"
+        "    print('refused:', e)\n"
+    )
+    env = dict(os.environ, TEXKIT_MAX_MEMORY="16M")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert "refused:" in out.stdout, out.stdout + out.stderr
+    assert "over the memory budget of 16.0 MiB" in out.stdout
+    assert "TEXKIT_MAX_MEMORY" in out.stdout

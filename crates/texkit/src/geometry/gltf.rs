@@ -115,7 +115,124 @@ pub fn parse_gltf_bytes(bytes: &[u8], path: &Path, root: Option<&Path>) -> Resul
     crate::limits::guard(path, "glTF", || parse_gltf(path, root, bytes))
 }
 
+/// Checks what gltf-json's validation and the gltf crate trust: it indexes
+/// the accessor of a primitive's POSITION before checking that it exists
+/// (gltf-json 1.4.1, `mesh.rs:151`), and unwraps optional image fields.
+fn check_before_validation(path: &Path, bytes: &[u8]) -> Result<()> {
+    let Ok(raw) = gltf::Gltf::from_slice_without_validation(bytes) else {
+        // The validating parse below reports what is wrong.
+        return Ok(());
+    };
+    let json = raw.document.as_json();
+    // gltf 1.4.1 `image.rs:125-128` unwraps the MIME type of an image in a
+    // buffer view, and the URI of one that is not.
+    for (i, image) in json.images.iter().enumerate() {
+        let ok = match image.buffer_view {
+            Some(_) => image.mime_type.is_some(),
+            None => image.uri.is_some(),
+        };
+        if !ok {
+            return Err(bad(
+                path,
+                format!("image {i} needs a uri, or a bufferView with a mimeType"),
+            ));
+        }
+    }
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for prim in &mesh.primitives {
+            let named = prim.attributes.values().chain(prim.indices.as_ref());
+            if let Some(i) = named
+                .map(|i| i.value())
+                .find(|&i| i >= json.accessors.len())
+            {
+                return Err(bad(
+                    path,
+                    format!(
+                        "mesh {m} names accessor {i}, but the file has {}",
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks an accessor's component type and shape before the `gltf` crate
+/// reads it: its readers reach `unreachable!()` on a component type the
+/// specification forbids for the attribute (gltf 1.4.1, `mesh/mod.rs:396`
+/// and `:430`).
+/// Its readers also assert a view's stride against the element size and
+/// compute extents with unchecked arithmetic (`count - 1` of a count of 0), so every element must lie
+/// inside its view and every view inside its buffer.
+fn check_accessor(
+    path: &Path,
+    buffers: &[Vec<u8>],
+    what: &str,
+    a: &gltf::Accessor,
+    types: &[gltf::accessor::DataType],
+    dims: gltf::accessor::Dimensions,
+) -> Result<()> {
+    let i = a.index();
+    if !types.contains(&a.data_type()) || a.dimensions() != dims {
+        return Err(bad(
+            path,
+            format!(
+                "accessor {i} ({what}) is {:?} {:?}; glTF requires {dims:?} of {types:?}",
+                a.dimensions(),
+                a.data_type()
+            ),
+        ));
+    }
+    if a.count() == 0 {
+        // The readers compute count - 1 (gltf 1.4.1, accessor/util.rs:384).
+        return Err(bad(
+            path,
+            format!("accessor {i} ({what}) has count 0; glTF requires at least 1"),
+        ));
+    }
+    if a.sparse().is_some() {
+        return Err(bad(
+            path,
+            format!("accessor {i} is sparse; texkit reads dense accessors only"),
+        ));
+    }
+    let Some(view) = a.view() else {
+        return Err(bad(
+            path,
+            format!("accessor {i} ({what}) has no buffer view"),
+        ));
+    };
+    let size = a.size();
+    let stride = view.stride().unwrap_or(size);
+    let buffer = buffers.get(view.buffer().index()).map_or(0, Vec::len);
+    let view_end = view.offset().checked_add(view.length());
+    let last = a.count().checked_sub(1).map_or(Some(0), |n| {
+        n.checked_mul(stride)?
+            .checked_add(a.offset())?
+            .checked_add(size)
+    });
+    match (view_end, last) {
+        _ if stride < size => Err(bad(
+            path,
+            format!("accessor {i}: its view's stride {stride} is less than its element size {size}"),
+        )),
+        (Some(end), Some(last)) if end <= buffer && last <= view.length() => Ok(()),
+        _ => Err(bad(
+            path,
+            format!(
+                "accessor {i} ({what}): {} elements of {size} bytes at offset {} do not fit its view of {} bytes at {} in a buffer of {buffer}",
+                a.count(),
+                a.offset(),
+                view.length(),
+                view.offset()
+            ),
+        )),
+    }
+}
+
 fn parse_gltf(path: &Path, root: Option<&Path>, bytes: &[u8]) -> Result<GltfModel> {
+    check_before_validation(path, bytes)?;
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| bad(path, e.to_string()))?;
     let doc = &gltf.document;
     let buffers: Vec<Vec<u8>> = doc
@@ -293,6 +410,37 @@ fn mesh_parts(
 }
 
 fn primitive(path: &Path, buffers: &[Vec<u8>], prim: &gltf::Primitive) -> Result<Mesh> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    use gltf::Semantic as S;
+    if let Some(a) = prim.indices() {
+        check_accessor(
+            path,
+            buffers,
+            "indices",
+            &a,
+            &[T::U8, T::U16, T::U32],
+            D::Scalar,
+        )?;
+    }
+    for (semantic, a) in prim.attributes() {
+        match semantic {
+            S::Positions | S::Normals => {
+                check_accessor(path, buffers, "a vec3 attribute", &a, &[T::F32], D::Vec3)?
+            }
+            S::Tangents => check_accessor(path, buffers, "TANGENT", &a, &[T::F32], D::Vec4)?,
+            S::TexCoords(_) => {
+                check_accessor(
+                    path,
+                    buffers,
+                    "TEXCOORD",
+                    &a,
+                    &[T::U8, T::U16, T::F32],
+                    D::Vec2,
+                )?;
+            }
+            _ => {}
+        }
+    }
     let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let positions: Vec<[f32; 3]> = reader
         .read_positions()

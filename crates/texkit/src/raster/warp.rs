@@ -21,6 +21,8 @@ use glam::{DMat3, DVec2, DVec3, Vec4};
 
 use crate::color::Rgba;
 use crate::error::{Error, Result};
+use rayon::prelude::*;
+
 use crate::image::{Image, Limits};
 use crate::texture::{TexCoord, Texture2D, WrapMode};
 
@@ -62,33 +64,35 @@ pub fn inverse(tex: &Texture2D, m: DMat3, width: u32, height: u32) -> Result<Ima
     // 24 bytes a pixel more than the output itself.
     const BAND: usize = 1 << 16;
     let rows = (BAND / w).max(1);
-    let mut coords = Vec::with_capacity(rows * w);
-    for (band, out) in out.chunks_mut(rows * w).enumerate() {
-        coords.clear();
-        coords.extend((0..out.len()).map(|i| {
-            let k = band * rows * w + i;
-            let (x, y) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
-            let d = r.z_axis.x * x + r.z_axis.y * y + r.z_axis.z;
-            let px = (r.x_axis.x * x + r.x_axis.y * y + r.x_axis.z) / d;
-            let py = (r.y_axis.x * x + r.y_axis.y * y + r.y_axis.z) / d;
-            // Jacobian of (px, py) with respect to (x, y).
-            let jx = DVec2::new(
-                (r.x_axis.x - px * r.z_axis.x) / d,
-                (r.y_axis.x - py * r.z_axis.x) / d,
-            );
-            let jy = DVec2::new(
-                (r.x_axis.y - px * r.z_axis.y) / d,
-                (r.y_axis.y - py * r.z_axis.y) / d,
-            );
-            let s = DVec2::new(sw, sh);
-            TexCoord::new(
-                (DVec2::new(px, py) / s).as_vec2(),
-                (jx / s).as_vec2(),
-                (jy / s).as_vec2(),
-            )
-        }));
-        tex.sample_many(&coords, out)?;
-    }
+    out.par_chunks_mut(rows * w)
+        .enumerate()
+        .try_for_each(|(band, out)| {
+            let coords: Vec<TexCoord> = (0..out.len())
+                .map(|i| {
+                    let k = band * rows * w + i;
+                    let (x, y) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
+                    let d = r.z_axis.x * x + r.z_axis.y * y + r.z_axis.z;
+                    let px = (r.x_axis.x * x + r.x_axis.y * y + r.x_axis.z) / d;
+                    let py = (r.y_axis.x * x + r.y_axis.y * y + r.y_axis.z) / d;
+                    // Jacobian of (px, py) with respect to (x, y).
+                    let jx = DVec2::new(
+                        (r.x_axis.x - px * r.z_axis.x) / d,
+                        (r.y_axis.x - py * r.z_axis.x) / d,
+                    );
+                    let jy = DVec2::new(
+                        (r.x_axis.y - px * r.z_axis.y) / d,
+                        (r.y_axis.y - py * r.z_axis.y) / d,
+                    );
+                    let s = DVec2::new(sw, sh);
+                    TexCoord::new(
+                        (DVec2::new(px, py) / s).as_vec2(),
+                        (jx / s).as_vec2(),
+                        (jy / s).as_vec2(),
+                    )
+                })
+                .collect();
+            tex.sample_many(&coords, out)
+        })?;
     Image::from_vec(width, height, out)
 }
 
