@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs every test of texkit on a fresh machine: formatting, lints, a check
 # that the workspace builds for aarch64, unit, property, integration (CLI,
-# HTTP) and documentation tests (again on the portable lookup path,
-# TEXKIT_SIMD=off), then the
+# HTTP, the server's load test, the fuzz corpus replay) and documentation
+# tests (again on the portable lookup path, TEXKIT_SIMD=off), a short run
+# of the CLI mutation driver, then the
 # Python package (built by maturin into a virtual environment under
 # target/, reusing cargo test's artifacts) and its pytest suite, then the
 # playground in headless chromium driven by Selenium. Needs a Rust toolchain (cargo) and Python 3.9+ with
@@ -51,6 +52,13 @@ step "cargo test on the portable path (TEXKIT_SIMD=off)"
 # renderer's goldens and the CLI included: the path every CPU without AVX2
 # takes. The whole workspace, so that the build above is reused.
 TEXKIT_SIMD=off cargo test --workspace --locked --lib --tests
+
+step "CLI mutation driver, a short fixed-seed run (docs/RELIABILITY.md has the full one)"
+# Mutated scenes, models, textures, tables and arguments under a memory cap
+# and a timeout: any panic, abort, hang, damaged output or multi-line error
+# fails the run (failing inputs are kept in target/fuzz-cli/failures).
+cargo build --locked -p texkit-cli
+"${PYTHON:-python3}" scripts/fuzz_cli.py --runs 300 --jobs 2 --seed 7 --timeout 60
 
 step "Python package: maturin develop into target/py-venv, then pytest"
 PYTHON="${PYTHON:-python3}"

@@ -603,7 +603,7 @@ fn noise_reproduces_perlins_reference_values() {
     std::fs::write(&input, "x,y,z\n1,nan,2\n").unwrap();
     texkit_fails_with(
         &["noise", "--input", s(&input)],
-        "p.csv:2: 'nan' is not a finite number",
+        "p.csv:2: not a valid CSV file: 'nan' in column y is not a finite number",
     );
     texkit_fails_with(
         &["noise", "--kind", "simplex", "--input", s(&input)],

@@ -14,7 +14,7 @@ use crate::error::Result;
 use crate::image::{decode_bytes, ColorSpace, Limits};
 
 /// The fuzz targets, by name: `texkit::fuzz::run(name, bytes)`.
-pub const TARGETS: [&str; 4] = ["scene", "obj", "gltf", "image"];
+pub const TARGETS: [&str; 5] = ["scene", "obj", "gltf", "image", "csv"];
 
 fn sandbox() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -64,6 +64,17 @@ pub fn image(bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// A CSV table as `texkit sample` and `texkit noise` read it; the first
+/// byte picks the lookup filter (derivatives or not).
+pub fn csv(bytes: &[u8]) -> Result<()> {
+    let filters = [crate::Filter::Bilinear, crate::Filter::Ewa];
+    let filter = filters[usize::from(bytes.first().copied().unwrap_or(0) & 1)];
+    let text = String::from_utf8_lossy(bytes.get(1..).unwrap_or_default());
+    let lookups = crate::table::read_lookups(&text, "input.csv", filter);
+    let points = crate::table::read_points(&text, "input.csv");
+    lookups.and(points).map(drop)
+}
+
 /// Runs the target `name` (one of [`TARGETS`]) on `bytes`.
 pub fn run(name: &str, bytes: &[u8]) -> Result<()> {
     match name {
@@ -71,6 +82,7 @@ pub fn run(name: &str, bytes: &[u8]) -> Result<()> {
         "obj" => obj(bytes),
         "gltf" => gltf(bytes),
         "image" => image(bytes),
+        "csv" => csv(bytes),
         other => Err(crate::Error::UnknownValue {
             kind: "fuzz target",
             value: other.to_string(),

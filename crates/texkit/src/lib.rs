@@ -39,6 +39,7 @@ mod raytrace;
 pub mod render;
 pub mod scene;
 pub mod surface;
+pub mod table;
 pub mod texture;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear, Rgba};

@@ -62,9 +62,9 @@ fn every_corpus_file_is_a_result_or_an_error() {
 
 #[test]
 fn an_unknown_target_lists_the_targets() {
-    let e = texkit::fuzz::run("csv", b"").unwrap_err().to_string();
+    let e = texkit::fuzz::run("query", b"").unwrap_err().to_string();
     assert!(
-        e.contains("expected one of: scene, obj, gltf, image"),
+        e.contains("expected one of: scene, obj, gltf, image, csv"),
         "{e}"
     );
 }

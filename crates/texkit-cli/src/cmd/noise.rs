@@ -3,8 +3,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
-use texkit::glam::DVec3;
+use anyhow::Result;
 use texkit::procedural::noise::{fbm_with_gradient, turbulence_with_gradient, Noise};
 
 use crate::args::{read_input, write_output};
@@ -55,7 +54,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let text = read_input(&a.input)?;
-    let points = parse(&text, &a.input.display().to_string())?;
+    let points = texkit::table::read_points(&text, &a.input.display().to_string())?;
     let noise = match (a.kind, a.seed) {
         (Kind::Perlin1985, seed) => Noise::classic(seed.unwrap_or(0)),
         (_, None) => Noise::improved(),
@@ -82,37 +81,4 @@ pub fn run(a: Args) -> Result<()> {
     }
     write_output(a.output.as_ref(), &csv)?;
     Ok(())
-}
-
-/// Parses `x,y,z` rows; errors name the file and line.
-fn parse(text: &str, name: &str) -> Result<Vec<DVec3>> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty());
-    let Some((hline, header)) = lines.next() else {
-        bail!("{name}: empty file; expected the header x,y,z");
-    };
-    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    if columns != ["x", "y", "z"] {
-        bail!("{name}:{hline}: header '{header}'; expected x,y,z");
-    }
-    let mut points = Vec::new();
-    for (line, row) in lines {
-        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
-        if fields.len() != 3 {
-            bail!("{name}:{line}: {} values; expected 3 (x,y,z)", fields.len());
-        }
-        let mut p = [0f64; 3];
-        for (v, f) in p.iter_mut().zip(&fields) {
-            *v = f
-                .parse()
-                .ok()
-                .filter(|v: &f64| v.is_finite())
-                .with_context(|| format!("{name}:{line}: '{f}' is not a finite number"))?;
-        }
-        points.push(DVec3::from(p));
-    }
-    Ok(points)
 }

@@ -3,15 +3,10 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
-use texkit::glam::Vec2;
-use texkit::{
-    ColorSpace, Filter, FilterOptions, LodRule, MipFilter, Rgba, TexCoord, Texture2D, WrapMode,
-};
+use anyhow::Result;
+use texkit::{ColorSpace, Filter, FilterOptions, LodRule, MipFilter, Rgba, Texture2D, WrapMode};
 
 use crate::args::{library, read_input, write_output};
-
-const FULL_HEADER: [&str; 6] = ["u", "v", "dudx", "dvdx", "dudy", "dvdy"];
 
 /// Sample a texture at the coordinates in a CSV file.
 ///
@@ -58,7 +53,7 @@ pub fn run(a: Args) -> Result<()> {
         format_args!("sampling {rows} rows of {name}"),
         (text.len() as u64).saturating_add(rows.saturating_mul(24 + 16 + 48)),
     )?;
-    let coords = parse(&text, &name, a.filter)?;
+    let coords = texkit::table::read_lookups(&text, &name, a.filter)?;
     let space = if a.linear {
         ColorSpace::Linear
     } else {
@@ -78,94 +73,4 @@ pub fn run(a: Args) -> Result<()> {
     }
     write_output(a.output.as_ref(), &csv)?;
     Ok(())
-}
-
-/// Parses the coordinate file; errors name the file and line.
-fn parse(text: &str, name: &str, filter: Filter) -> Result<Vec<TexCoord>> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty());
-    let Some((hline, header)) = lines.next() else {
-        bail!(
-            "{name}: empty file; expected the header {}",
-            FULL_HEADER.join(",")
-        );
-    };
-    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    let n = if columns == FULL_HEADER {
-        6
-    } else if columns == FULL_HEADER[..2] {
-        if filter.uses_derivatives() {
-            bail!(
-                "{name}:{hline}: the {filter} filter needs derivatives; expected the header {}",
-                FULL_HEADER.join(",")
-            );
-        }
-        2
-    } else {
-        bail!(
-            "{name}:{hline}: header '{header}'; expected {} (or u,v for nearest and bilinear)",
-            FULL_HEADER.join(",")
-        );
-    };
-    let mut coords = Vec::new();
-    for (line, row) in lines {
-        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
-        if fields.len() != n {
-            bail!(
-                "{name}:{line}: {} values; expected {n} ({})",
-                fields.len(),
-                FULL_HEADER[..n].join(",")
-            );
-        }
-        let mut v = [0f32; 6];
-        for (k, f) in fields.iter().enumerate() {
-            v[k] = f.parse().map_err(|_| {
-                anyhow::anyhow!(
-                    "{name}:{line}: '{f}' in column {} is not a number",
-                    FULL_HEADER[k]
-                )
-            })?;
-        }
-        coords.push(TexCoord::new(
-            Vec2::new(v[0], v[1]),
-            Vec2::new(v[2], v[3]),
-            Vec2::new(v[4], v[5]),
-        ));
-    }
-    Ok(coords)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parses_both_headers_and_special_values() {
-        let c = parse("u,v\n0.5, 0.25\n\nnan,inf\n", "x", Filter::Bilinear).unwrap();
-        assert_eq!(c.len(), 2);
-        assert_eq!(c[0].uv, Vec2::new(0.5, 0.25));
-        assert!(c[1].uv.x.is_nan());
-        let c = parse(
-            "u,v,dudx,dvdx,dudy,dvdy\r\n1,2,3,4,5,6\r\n",
-            "x",
-            Filter::Trilinear,
-        )
-        .unwrap();
-        assert_eq!(c[0].dy, Vec2::new(5.0, 6.0));
-    }
-
-    #[test]
-    fn errors_name_the_line() {
-        let e = parse("u,v\n1,2\n1,x\n", "c.csv", Filter::Nearest).unwrap_err();
-        assert_eq!(e.to_string(), "c.csv:3: 'x' in column v is not a number");
-        let e = parse("u,v\n1,2,3\n", "c.csv", Filter::Nearest).unwrap_err();
-        assert!(e.to_string().starts_with("c.csv:2: 3 values; expected 2"));
-        let e = parse("u,v\n", "c.csv", Filter::Trilinear).unwrap_err();
-        assert!(e.to_string().contains("needs derivatives"));
-        assert!(parse("", "c.csv", Filter::Nearest).is_err());
-        assert!(parse("x,y\n", "c.csv", Filter::Nearest).is_err());
-    }
 }
