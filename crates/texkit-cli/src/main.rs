@@ -1,12 +1,7 @@
 //! `texkit`: the command line of the texkit texturing engine.
 
-mod args;
-mod cmd;
-mod gallery;
-mod progress;
-mod serve;
-
 use clap::{Parser, Subcommand};
+use texkit_cli::cmd;
 
 /// texkit: texture mapping, filtering and mip-mapping on the CPU.
 #[derive(Parser)]

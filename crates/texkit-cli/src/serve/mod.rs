@@ -326,6 +326,38 @@ async fn refuse(mut stream: tokio::net::TcpStream) {
     .await;
 }
 
+/// Parses a render query string and builds its scene exactly as
+/// `/api/render` does, without rendering: the status the server would
+/// answer with before a render starts (200 when it would render), and
+/// its message. For the `query` fuzz target; the built-in scenes only.
+#[doc(hidden)]
+pub fn check_query(query: &str) -> (u16, String) {
+    static STATE: std::sync::OnceLock<AppState> = std::sync::OnceLock::new();
+    let state = STATE.get_or_init(|| AppState {
+        scenes: scenes(None).unwrap_or_default(),
+        renders: Semaphore::new(RENDERS),
+        latest: Mutex::new(HashMap::new()),
+        cache: Mutex::new(HashMap::new()),
+        hidden: vec![builtin_root().display().to_string()],
+    });
+    let answer = |r: Response| (r.status().as_u16(), String::new());
+    let Ok(uri) = format!("/api/render?{query}").parse::<axum::http::Uri>() else {
+        return (400, "not a valid URI".into());
+    };
+    let q = match Query::<RenderQuery>::try_from_uri(&uri) {
+        Ok(Query(q)) => q,
+        Err(e) => return (400, e.body_text()),
+    };
+    match build(state, &q) {
+        Ok(scene) if cost(&scene, false) > RENDER_BUDGET => (413, "over the budget".into()),
+        Ok(scene) => match texkit::render::check(&scene) {
+            Ok(()) => (200, String::new()),
+            Err(e) => (400, e.to_string()),
+        },
+        Err(r) => answer(r),
+    }
+}
+
 fn router(state: Arc<AppState>) -> Router {
     let asset = |body: &'static str, kind: &'static str| {
         move || async move { ([(header::CONTENT_TYPE, kind)], body) }

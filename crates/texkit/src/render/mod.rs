@@ -200,7 +200,7 @@ fn render_with(
 }
 
 /// Checks what [`render`] needs of a scene: sizes, sample counts, indices.
-pub(crate) fn check(scene: &Scene) -> Result<()> {
+pub fn check(scene: &Scene) -> Result<()> {
     let out = &scene.output;
     Limits::DEFAULT.check("output image", out.width.into(), out.height.into())?;
     if !(1..=MAX_SPP).contains(&out.spp) {
