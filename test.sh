@@ -57,7 +57,7 @@ step "CLI mutation driver, a short fixed-seed run (docs/RELIABILITY.md has the f
 # Mutated scenes, models, textures, tables and arguments under a memory cap
 # and a timeout: any panic, abort, hang, damaged output or multi-line error
 # fails the run (failing inputs are kept in target/fuzz-cli/failures).
-cargo build --locked -p texkit-cli
+cargo build --workspace --locked --bins  # the workspace, as cargo test built it: no rebuild
 "${PYTHON:-python3}" scripts/fuzz_cli.py --runs 300 --jobs 2 --seed 7 --timeout 60
 
 step "Python package: maturin develop into target/py-venv, then pytest"

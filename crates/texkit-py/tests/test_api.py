@@ -111,7 +111,7 @@ def test_memory_budget_refuses_before_allocating():
     code = (
         "import numpy as np, texkit\n"
         "try:\n"
-        "    texkit.Texture(np.zeros((4096, 4096, 4), np.float32))\n"
+        "    texkit.Texture.from_array(np.zeros((4096, 4096, 4), np.float32))\n"
         "except texkit.errors.SizeError as e:\n"
         "    print('refused:', e)\n"
     )
