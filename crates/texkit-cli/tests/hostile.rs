@@ -227,3 +227,18 @@ fn usage_errors_are_one_line() {
     let o = texkit(&["--help"]);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("Usage:"));
 }
+
+/// A scene file's TOML errors are one line with the line and column,
+/// not the toml crate's multi-line quote of the source.
+#[test]
+fn scene_syntax_errors_name_the_line_and_column() {
+    let dir = scratch("toml");
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, "[output]\nwidth = 8\n[[object]]\nx = 1\n").unwrap();
+    let o = texkit(&["render", s(&scene), "-o", s(&dir.join("o.png"))]);
+    fails_cleanly(
+        &o,
+        "s.toml: line 3, column 3: unknown field `object`, expected one of `output`, `camera`",
+    );
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("\\n"));
+}

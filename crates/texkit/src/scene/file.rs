@@ -637,7 +637,7 @@ impl Scene {
     /// Parses a scene from TOML text; relative texture paths start at `dir`.
     pub fn from_toml(text: &str, dir: &Path) -> Result<Scene> {
         let file: FileScene =
-            toml::from_str(text).map_err(|e| Error::invalid("scene file", e.to_string()))?;
+            toml::from_str(text).map_err(|e| Error::invalid("scene file", toml_error(text, &e)))?;
         build(file, &Files { dir, root: None })
     }
 
@@ -649,7 +649,7 @@ impl Scene {
     pub fn from_toml_within(text: &str, dir: &Path) -> Result<Scene> {
         let root = dir.canonicalize().map_err(|e| Error::io(dir, e))?;
         let file: FileScene =
-            toml::from_str(text).map_err(|e| Error::invalid("scene file", e.to_string()))?;
+            toml::from_str(text).map_err(|e| Error::invalid("scene file", toml_error(text, &e)))?;
         build(
             file,
             &Files {
@@ -657,6 +657,21 @@ impl Scene {
                 root: Some(&root),
             },
         )
+    }
+}
+
+/// A TOML error as one line: `line L, column C: message`. The toml
+/// crate's own text quotes the source over several lines.
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim().replace('\n', "; ");
+    match e.span() {
+        Some(span) => {
+            let before = text.get(..span.start).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
     }
 }
 
