@@ -5,12 +5,9 @@ use std::process::{Command, Output};
 
 use texkit::{ColorSpace, Image, Rgba};
 
-fn texkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_texkit"))
-        .args(args)
-        .output()
-        .expect("the texkit binary runs")
-}
+mod common;
+
+use common::{s, scratch, texkit};
 
 /// Runs texkit and fails the test, with its stderr, unless it succeeds.
 fn texkit_ok(args: &[&str]) -> Output {
@@ -33,17 +30,6 @@ fn texkit_fails_with(args: &[&str], text: &str) {
         "expected '{text}' in: {}",
         stderr(&o)
     );
-}
-
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("texkit-cli-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 fn stderr(o: &Output) -> String {

@@ -2,28 +2,13 @@
 //! gives a one-line error or a defined result, never a panic, and leaves
 //! existing outputs alone.
 
-use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use texkit::{ColorSpace, Image, Rgba};
 
-fn texkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_texkit"))
-        .args(args)
-        .output()
-        .expect("the texkit binary runs")
-}
+mod common;
 
-fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("texkit-hostile-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use common::{s, scratch, texkit};
 
 /// Fails unless texkit failed cleanly (status 1, not a panic's 101) with
 /// `text` in a one-line, printable stderr.

@@ -1,10 +1,33 @@
-//! A real `texkit serve` process for the HTTP tests, and raw HTTP/1.1
-//! requests to it.
+//! What the CLI's integration tests share: running the binary, scratch
+//! folders, and a real `texkit serve` process with raw HTTP/1.1 requests.
 #![allow(dead_code)]
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+
+/// Runs the texkit binary with `args`.
+pub fn texkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_texkit"))
+        .args(args)
+        .output()
+        .expect("the texkit binary runs")
+}
+
+/// An empty folder for one test (the process id keeps test binaries
+/// apart).
+pub fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("texkit-cli-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A path as the `&str` an argument list takes.
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
 
 pub struct Server {
     pub child: Child,
