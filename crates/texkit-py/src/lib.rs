@@ -376,6 +376,7 @@ fn render_toml<'py>(
     let img = py
         .detach(|| {
             let mut s = Scene::from_toml(&text, Path::new(&base))?;
+            texkit::render::bake_environments(&mut s)?;
             if let Some(w) = width {
                 s.output.width = w;
             }
@@ -407,7 +408,8 @@ fn compare_toml<'py>(
     let (filters, details) = (filters.map(str::to_owned), details.map(str::to_owned));
     let rows = py
         .detach(move || {
-            let scene = Scene::from_toml(&text, Path::new(&base))?;
+            let mut scene = Scene::from_toml(&text, Path::new(&base))?;
+            texkit::render::bake_environments(&mut scene)?;
             let (variants, reference) = match &details {
                 Some(d) => (
                     parse_details(d)?

@@ -58,8 +58,8 @@ pub enum Error {
     /// ([`crate::limits::check_memory`]).
     #[error(
         "{what} needs about {}, over the memory budget of {}; raise it with --max-memory or TEXKIT_MAX_MEMORY",
-        crate::limits::bytes_in_words(*bytes),
-        crate::limits::bytes_in_words(*budget)
+        bytes_in_words(*bytes),
+        bytes_in_words(*budget)
     )]
     OverBudget {
         /// The work refused.
@@ -158,3 +158,20 @@ impl Error {
 
 /// `std::result::Result` with the library's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// A byte count in words: `512 MiB`, `8.0 GiB`.
+#[must_use]
+pub fn bytes_in_words(n: u64) -> String {
+    const UNITS: [&str; 5] = ["bytes", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = n as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u < UNITS.len() - 1 {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{n} bytes")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
+}

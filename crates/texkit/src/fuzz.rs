@@ -31,7 +31,7 @@ fn sandbox() -> &'static Path {
 pub fn scene(bytes: &[u8]) -> Result<()> {
     let dir = sandbox();
     let text = String::from_utf8_lossy(bytes);
-    crate::Scene::from_toml_within(&text, dir).map(drop)
+    crate::scene::Scene::from_toml_within(&text, dir).map(drop)
 }
 
 /// An OBJ file.
@@ -50,15 +50,17 @@ pub fn image(bytes: &[u8]) -> Result<()> {
     let path = sandbox().join("input");
     let decoded = decode_bytes(bytes, &path, ColorSpace::Srgb, &Limits::DEFAULT)?;
     let mip = match decoded {
-        crate::image::Decoded::Rgba8(img) => crate::MipMap::from_rgba8(
+        crate::image::Decoded::Rgba8(img) => crate::texture::MipMap::from_rgba8(
             &img,
             ColorSpace::Srgb,
-            crate::MipFilter::Box,
-            crate::WrapMode::Repeat.into(),
+            crate::texture::MipFilter::Box,
+            crate::texture::WrapMode::Repeat.into(),
         ),
-        crate::image::Decoded::Float(img) => {
-            crate::MipMap::from_image(img, crate::MipFilter::Box, crate::WrapMode::Repeat.into())?
-        }
+        crate::image::Decoded::Float(img) => crate::texture::MipMap::from_image(
+            img,
+            crate::texture::MipFilter::Box,
+            crate::texture::WrapMode::Repeat.into(),
+        )?,
     };
     drop(mip);
     Ok(())
@@ -67,7 +69,10 @@ pub fn image(bytes: &[u8]) -> Result<()> {
 /// A CSV table as `texkit sample` and `texkit noise` read it; the first
 /// byte picks the lookup filter (derivatives or not).
 pub fn csv(bytes: &[u8]) -> Result<()> {
-    let filters = [crate::Filter::Bilinear, crate::Filter::Ewa];
+    let filters = [
+        crate::texture::Filter::Bilinear,
+        crate::texture::Filter::Ewa,
+    ];
     let filter = filters[usize::from(bytes.first().copied().unwrap_or(0) & 1)];
     let text = String::from_utf8_lossy(bytes.get(1..).unwrap_or_default());
     let lookups = crate::table::read_lookups(&text, "input.csv", filter);
@@ -83,7 +88,7 @@ pub fn run(name: &str, bytes: &[u8]) -> Result<()> {
         "gltf" => gltf(bytes),
         "image" => image(bytes),
         "csv" => csv(bytes),
-        other => Err(crate::Error::UnknownValue {
+        other => Err(crate::error::Error::UnknownValue {
             kind: "fuzz target",
             value: other.to_string(),
             expected: TARGETS.join(", "),

@@ -31,11 +31,11 @@ pub mod fuzz;
 pub mod geometry;
 pub mod image;
 pub mod limits;
+pub mod material;
 pub mod metrics;
 mod names;
 pub mod procedural;
 pub mod raster;
-mod raytrace;
 pub mod render;
 pub mod scene;
 pub mod surface;
@@ -46,9 +46,10 @@ pub use crate::color::{linear_to_srgb, srgb_to_linear, Rgba};
 pub use crate::error::{Error, Result};
 pub use crate::geometry::{Mesh, Transform, Vertex};
 pub use crate::image::{ColorSpace, Image, Limits};
+pub use crate::material::{Lighting, Material};
 pub use crate::raster::Interp;
 pub use crate::render::{render, render_reference, render_until, Aov};
-pub use crate::scene::{Camera, Light, Lighting, Material, Scene};
+pub use crate::scene::{Camera, Light, Scene};
 pub use crate::texture::{
     simd_path, Filter, FilterOptions, LodRule, MipFilter, MipMap, SimdPath, TexCoord, Texture2D,
     Wrap2, WrapMode,

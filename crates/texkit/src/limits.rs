@@ -24,7 +24,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
-use crate::error::{Error, Result};
+use crate::error::{bytes_in_words, Error, Result};
 
 /// The largest input file read whole: 4 GiB.
 pub const MAX_INPUT_BYTES: u64 = 4 << 30;
@@ -74,23 +74,6 @@ pub fn parse_bytes(text: &str) -> Result<u64> {
     };
     let n: u64 = digits.parse().map_err(|_| bad())?;
     n.checked_mul(1 << shift).ok_or_else(bad)
-}
-
-/// A byte count in words: `512 MiB`, `8.0 GiB`.
-#[must_use]
-pub fn bytes_in_words(n: u64) -> String {
-    const UNITS: [&str; 5] = ["bytes", "KiB", "MiB", "GiB", "TiB"];
-    let mut v = n as f64;
-    let mut u = 0;
-    while v >= 1024.0 && u < UNITS.len() - 1 {
-        v /= 1024.0;
-        u += 1;
-    }
-    if u == 0 {
-        format!("{n} bytes")
-    } else {
-        format!("{v:.1} {}", UNITS[u])
-    }
 }
 
 /// Sets the memory budget for this process (the CLI's `--max-memory`).

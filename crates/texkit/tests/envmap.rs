@@ -305,7 +305,9 @@ fn cube_cross_round_trip() {
 }
 
 fn scene(text: &str) -> texkit::Scene {
-    texkit::Scene::from_toml(text, std::path::Path::new(".")).unwrap()
+    let mut s = texkit::Scene::from_toml(text, std::path::Path::new(".")).unwrap();
+    texkit::render::bake_environments(&mut s).unwrap();
+    s
 }
 
 fn no_progress(_: usize, _: usize) {}
@@ -623,4 +625,32 @@ fn latlong_poles_are_filtered_by_their_true_footprint() {
             assert!((got - want).abs() < 0.01, "{filter} {dir}: {got} vs {want}");
         }
     }
+}
+
+#[test]
+fn loading_only_parses_and_baking_makes_the_maps() {
+    let mut s = texkit::Scene::from_toml(ROOM, std::path::Path::new(".")).unwrap();
+    // Loading describes the map; rendering before baking names the fix.
+    assert!(s.environments.is_empty());
+    assert_eq!(s.pending_environments.len(), 1);
+    assert_eq!(s.environment_count(), 1);
+    let e = texkit::render(&s, texkit::Aov::Color, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("environment 'room'") && e.contains("bake_environments"),
+        "{e}"
+    );
+    texkit::render::bake_environments(&mut s).unwrap();
+    assert!(s.pending_environments.is_empty());
+    assert_eq!(s.environments.len(), 1);
+    // Baking is the step the loader used to do: the same map as a scene
+    // baked by the helper every other test uses.
+    let again = scene(ROOM);
+    assert_eq!(
+        s.environments[0].to_image().texels(),
+        again.environments[0].to_image().texels()
+    );
+    let a = texkit::render(&s, texkit::Aov::Color, &|_, _| {}).unwrap();
+    assert!(a.texels().iter().all(|c| c.r.is_finite()));
 }

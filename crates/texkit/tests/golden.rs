@@ -12,6 +12,7 @@ const SIZE: u32 = 64;
 
 fn scene(text: &str) -> Scene {
     let mut s = Scene::from_toml(text, Path::new(".")).unwrap();
+    texkit::render::bake_environments(&mut s).unwrap();
     s.output.width = SIZE;
     s.output.height = SIZE;
     s

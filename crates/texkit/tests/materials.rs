@@ -5,7 +5,7 @@ use std::path::Path;
 
 use texkit::envmap::{EnvKind, EnvironmentMap};
 use texkit::glam::{Vec2, Vec3, Vec4};
-use texkit::scene::{AlphaMode, Channel, Reflect};
+use texkit::material::{AlphaMode, Channel, Reflect};
 use texkit::{
     render, Aov, Camera, Image, Light, Lighting, Material, MipFilter, MipMap, Rgba, Scene,
     Texture2D, Wrap2,
@@ -420,13 +420,13 @@ positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
     let s = Scene::from_toml(text, Path::new(".")).unwrap();
     let m = &s.materials[0];
     // The base colour reads its own copy of the texture.
-    let texkit::scene::Source::Texture(t) = m.base_color.source else {
+    let texkit::material::Source::Texture(t) = m.base_color.source else {
         panic!("{:?}", m.base_color.source)
     };
     assert_eq!(s.textures[t].filter().filter, texkit::Filter::Nearest);
     assert_eq!(s.textures[t].wrap().u, texkit::WrapMode::Clamp);
     assert!((m.base_color.transform.rotation - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
-    assert_eq!(m.gloss.component, texkit::scene::Component::G);
+    assert_eq!(m.gloss.component, texkit::material::Component::G);
     assert!(m.gloss.invert && m.gloss.factor == Vec4::splat(0.5));
     assert_eq!(m.alpha_mode, AlphaMode::Mask);
     assert_eq!(
@@ -460,13 +460,13 @@ positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
 
 #[test]
 fn gloss_maps_to_the_blinn_phong_exponent_and_back() {
-    use texkit::scene::material::{gloss_of_shininess, shininess};
+    use texkit::material::{gloss_of_shininess, shininess};
     for n in [0.0f32, 1.0, 8.0, 32.0, 200.0, 5000.0] {
         let back = shininess(gloss_of_shininess(n));
         assert!((back - n).abs() <= 1e-3 * n.max(1.0), "{n} -> {back}");
     }
     assert_eq!(shininess(0.0), 0.0);
-    assert!((shininess(1.0) - texkit::scene::material::MAX_SHININESS).abs() < 1.0);
+    assert!((shininess(1.0) - texkit::material::MAX_SHININESS).abs() < 1.0);
 }
 
 #[test]

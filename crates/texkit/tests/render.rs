@@ -344,7 +344,7 @@ positions = [[-3, -3, -1], [3, -3, -1], [3, 3, -1], [-3, 3, -1]]
     let s = Scene::from_toml(text, Path::new(".")).unwrap();
     let img = render(&s, Aov::Color, &|_, _| {}).unwrap();
     let texkit::procedural::solid::Solid::Bombing(b) = (match s.materials[0].base_color.source {
-        texkit::scene::Source::Solid(x) => x,
+        texkit::material::Source::Solid(x) => x,
         _ => unreachable!(),
     }) else {
         unreachable!()

@@ -6,7 +6,6 @@ use anyhow::{bail, Context, Result};
 use texkit::glam::Vec3;
 use texkit::procedural::pattern::{checker_image, test_card, zone_plate_image};
 use texkit::procedural::solid::Solid;
-use texkit::texture::volume::Volume;
 use texkit::{ColorSpace, Image, Rgba};
 
 use crate::args::parse_point;
@@ -97,7 +96,7 @@ pub fn run(a: Args) -> Result<()> {
                     a.output.display()
                 );
             }
-            Volume::bake(&solid, [w, h, d], min, max)?.write(&a.output)?;
+            solid.bake_volume([w, h, d], min, max)?.write(&a.output)?;
         }
         [w, h] => {
             // The slice halfway along z, row 0 at the box's high y.

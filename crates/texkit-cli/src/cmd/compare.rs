@@ -58,7 +58,8 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let scene = Scene::load(&a.scene)?;
+    let mut scene = Scene::load(&a.scene)?;
+    texkit::render::bake_environments(&mut scene)?;
     let variants: Vec<Variant> = match &a.details {
         Some(list) => parse_details(list)?
             .into_iter()

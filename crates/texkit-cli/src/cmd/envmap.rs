@@ -4,9 +4,10 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use texkit::envmap::generate::{generate, Generate};
 use texkit::envmap::irradiance::{irradiance_map, sh9_error, sphere_directions, IrradianceMethod};
+use texkit::envmap::Generate;
 use texkit::envmap::{EnvKind, EnvironmentMap};
+use texkit::render::environments::generate;
 use texkit::{ColorSpace, FilterOptions, Image, Scene};
 
 use crate::args::{library, parse_point};
@@ -164,7 +165,8 @@ pub fn run(a: Args) -> Result<()> {
             }
         }
         Command::Generate(g) => {
-            let scene = Scene::load(&g.scene)?;
+            let mut scene = Scene::load(&g.scene)?;
+            texkit::render::bake_environments(&mut scene)?;
             let exclude = match &g.exclude {
                 Some(list) => parse_objects(list, scene.objects.len())?,
                 None => (0..scene.objects.len())

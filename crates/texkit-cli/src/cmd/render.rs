@@ -46,6 +46,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let mut scene = Scene::load(&a.scene)?;
+    texkit::render::bake_environments(&mut scene)?;
     if let Some(i) = a.interp {
         scene.output.interp = i;
     }

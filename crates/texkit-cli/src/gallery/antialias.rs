@@ -180,7 +180,7 @@ const MARKED: [((u32, u32), Rgba); 4] = [
 const PERIOD: f32 = 256.0;
 
 fn footprint_scene() -> texkit::Result<Scene> {
-    Scene::from_toml(FIG20, std::path::Path::new("."))
+    super::loaded(FIG20)
 }
 
 /// The marked pixels' lookups: uv and exact derivatives.

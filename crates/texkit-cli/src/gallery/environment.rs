@@ -1,9 +1,10 @@
 //! Figures of the seed's section 2.3 (environment mapping), from the room
 //! of `scenes/fig09_reflection.toml`.
 
-use texkit::envmap::generate::{generate, readers, Generate};
 use texkit::envmap::EnvKind;
+use texkit::envmap::Generate;
 use texkit::glam::Vec3;
+use texkit::render::environments::{generate, readers};
 use texkit::{render, Aov, Image, Lighting, Rgba, Scene};
 
 use super::{row, Figure};
@@ -47,7 +48,7 @@ pub const FIG10_GENERATION: Figure = Figure {
 };
 
 fn room() -> texkit::Result<Scene> {
-    Scene::from_toml(FIG09, std::path::Path::new("."))
+    super::loaded(FIG09)
 }
 
 fn reflection() -> texkit::Result<Image<Rgba>> {

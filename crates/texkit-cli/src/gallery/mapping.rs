@@ -173,7 +173,7 @@ fn procedural_plane() -> texkit::Result<Image<Rgba>> {
     let filtered = scene(FIG19_PROCEDURAL)?;
     let mut point = filtered.clone();
     for m in &mut point.materials {
-        if let texkit::scene::Source::Procedural(p) = &mut m.base_color.source {
+        if let texkit::material::Source::Procedural(p) = &mut m.base_color.source {
             p.antialias = false;
         }
     }
@@ -184,20 +184,20 @@ fn procedural_plane() -> texkit::Result<Image<Rgba>> {
 }
 
 fn scene(text: &str) -> texkit::Result<Scene> {
-    Scene::from_toml(text, std::path::Path::new("."))
+    super::loaded(text)
 }
 
 fn baked() -> texkit::Result<Image<Rgba>> {
-    use texkit::scene::{Source, VolumeFilter, VolumeSource};
-    use texkit::texture::volume::{Texture3D, Volume};
-    let solid = Scene::from_toml(FIG07, std::path::Path::new("."))?;
+    use texkit::material::{Source, VolumeFilter, VolumeSource};
+    use texkit::texture::volume::Texture3D;
+    let solid = super::loaded(FIG07)?;
     let mut volume = solid.clone();
     let (min, max) = (texkit::glam::Vec3::splat(-1.0), texkit::glam::Vec3::ONE);
     for m in &mut volume.materials {
         if let Source::Solid(wood) = m.base_color.source {
             volume
                 .volumes
-                .push(Texture3D::new(Volume::bake(&wood, [64; 3], min, max)?));
+                .push(Texture3D::new(wood.bake_volume([64; 3], min, max)?));
             m.base_color.source = Source::Volume(VolumeSource {
                 volume: volume.volumes.len() - 1,
                 min,

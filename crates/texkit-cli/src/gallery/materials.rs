@@ -50,7 +50,7 @@ pub const FIG22_ALPHA_COVERAGE: Figure = Figure {
 };
 
 fn scene(text: &str) -> texkit::Result<Scene> {
-    Scene::from_toml(text, std::path::Path::new("."))
+    super::loaded(text)
 }
 
 fn channels() -> texkit::Result<Image<Rgba>> {

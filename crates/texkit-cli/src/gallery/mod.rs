@@ -175,3 +175,11 @@ pub fn magnify(img: &Image<Rgba>, k: u32) -> texkit::Result<Image<Rgba>> {
         img.get(x / k, y / k)
     })
 }
+
+/// A built-in scene file's text as a scene ready to render: parsed, with
+/// the environment maps it makes from itself baked.
+pub fn loaded(text: &str) -> texkit::Result<texkit::Scene> {
+    let mut s = texkit::Scene::from_toml(text, std::path::Path::new("."))?;
+    texkit::render::bake_environments(&mut s)?;
+    Ok(s)
+}

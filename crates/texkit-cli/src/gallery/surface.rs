@@ -110,7 +110,7 @@ pub const FIG17_COMPARISON: Figure = Figure {
 };
 
 fn scene(text: &str) -> texkit::Result<Scene> {
-    Scene::from_toml(text, std::path::Path::new("."))
+    super::loaded(text)
 }
 
 fn one(s: &Scene) -> texkit::Result<Image<Rgba>> {

@@ -43,8 +43,8 @@ use axum::Router;
 use serde::Deserialize;
 use texkit::envmap::EnvKind;
 use texkit::glam::Vec3;
+use texkit::material::Component;
 use texkit::procedural::solid::Solid;
-use texkit::scene::Component;
 use texkit::surface::DetailKind;
 use texkit::{ColorSpace, FilterOptions, Interp, LodRule, MipFilter, MipMap, Scene, Texture2D};
 use tokio::sync::Semaphore;
@@ -480,6 +480,7 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
                 Scene::from_toml_within(&src.text, &src.dir)
             };
             let mut s = parsed.map_err(failed)?;
+            texkit::render::bake_environments(&mut s).map_err(failed)?;
             if let Some(m) = mip {
                 for t in &mut s.textures {
                     let pyramid =
@@ -604,7 +605,7 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
     let turbulence = finite("turbulence", q.turbulence, 0.0, 20.0)?;
     let density = finite("density", q.density, 0.0, 1.0)?;
     for m in &mut s.materials {
-        if let texkit::scene::Source::Solid(solid) = &mut m.base_color.source {
+        if let texkit::material::Source::Solid(solid) = &mut m.base_color.source {
             match solid {
                 Solid::Wood {
                     ring_width: w,

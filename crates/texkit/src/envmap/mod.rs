@@ -47,7 +47,6 @@
 pub mod cube;
 pub(crate) mod cylinder;
 pub(crate) mod dual;
-pub mod generate;
 pub mod irradiance;
 pub(crate) mod sphere;
 
@@ -144,6 +143,19 @@ pub struct EnvironmentMap {
     data: Data,
     /// Its nine SH coefficients, projected on first use (diffuse lighting).
     sh9: Arc<OnceLock<Sh9>>,
+}
+
+/// An environment map to make from a scene
+/// (`render::bake_environments`): seen from `center`, without the objects
+/// that read it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Generate {
+    /// The parametrization.
+    pub kind: EnvKind,
+    /// The point the map is seen from (the mapped object's centre).
+    pub center: Vec3,
+    /// The map's size ([`EnvKind::image_size`]).
+    pub size: u32,
 }
 
 /// Largest map `size` ([`EnvKind::image_size`]) texkit makes.

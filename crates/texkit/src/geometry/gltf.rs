@@ -24,6 +24,9 @@ use crate::image::{decode_bytes, ColorSpace, Decoded, Limits};
 use crate::limits;
 use crate::texture::{Filter, MipFilter, MipMap, Texture2D, Wrap2, WrapMode};
 
+/// glTF's `alphaMode` values.
+pub use gltf::material::AlphaMode as GltfAlphaMode;
+
 /// A glTF material (metallic-roughness).
 #[derive(Clone, Debug)]
 pub struct GltfMaterial {
@@ -44,8 +47,9 @@ pub struct GltfMaterial {
     pub emissive: Vec3,
     /// Index into [`GltfModel::textures`] of `emissiveTexture`.
     pub emissive_texture: Option<usize>,
-    /// `alphaMode`.
-    pub alpha_mode: crate::scene::AlphaMode,
+    /// `alphaMode`, as the glTF crate reads it (the scene loader maps it to
+    /// `material::AlphaMode`, which sits above geometry in the module order).
+    pub alpha_mode: GltfAlphaMode,
     /// `alphaCutoff` (0.5 when absent).
     pub alpha_cutoff: f32,
 }
@@ -284,7 +288,6 @@ fn parse_gltf(path: &Path, root: Option<&Path>, bytes: &[u8]) -> Result<GltfMode
                 Some(t) => Some(data(&t.texture())?),
                 None => None,
             };
-            use crate::scene::AlphaMode;
             Ok(GltfMaterial {
                 factor: Vec4::from_array(pbr.base_color_factor()),
                 texture: pbr.base_color_texture().map(|t| t.texture().index()),
@@ -294,11 +297,7 @@ fn parse_gltf(path: &Path, root: Option<&Path>, bytes: &[u8]) -> Result<GltfMode
                 metallic_roughness,
                 emissive: Vec3::from_array(m.emissive_factor()),
                 emissive_texture: m.emissive_texture().map(|t| t.texture().index()),
-                alpha_mode: match m.alpha_mode() {
-                    gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
-                    gltf::material::AlphaMode::Mask => AlphaMode::Mask,
-                    gltf::material::AlphaMode::Blend => AlphaMode::Blend,
-                },
+                alpha_mode: m.alpha_mode(),
                 alpha_cutoff: m.alpha_cutoff().unwrap_or(0.5),
             })
         })

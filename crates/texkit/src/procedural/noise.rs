@@ -317,10 +317,10 @@ impl Noise {
     /// Noise at many points, in parallel, in f32 arithmetic eight points at
     /// a time ([`super::batch`]): `out[i]` is the noise at `points[i]`,
     /// within 2e-6 of [`Noise::noise3`] there.
-    pub fn noise3_many(&self, points: &[[f32; 3]], out: &mut [f32]) -> crate::Result<()> {
+    pub fn noise3_many(&self, points: &[[f32; 3]], out: &mut [f32]) -> crate::error::Result<()> {
         use rayon::prelude::*;
         if points.len() != out.len() {
-            return Err(crate::Error::invalid(
+            return Err(crate::error::Error::invalid(
                 "output",
                 format!(
                     "{} points need an output of the same length, not {}",

@@ -26,6 +26,8 @@
 use glam::{DVec3, Vec3, Vec4};
 
 use super::noise::{splitmix, turbulence, Noise};
+use crate::error::{Error, Result};
+use crate::texture::volume::Volume;
 
 fn improved() -> &'static Noise {
     static N: std::sync::OnceLock<Noise> = std::sync::OnceLock::new();
@@ -177,6 +179,23 @@ impl Bombing {
 }
 
 impl Solid {
+    /// The solid sampled at the texel centres of the box [`min`, `max`] of
+    /// its space, as a volume texture (seed section 2: a solid texture
+    /// baked into a 3D raster).
+    pub fn bake_volume(&self, size: [u32; 3], min: Vec3, max: Vec3) -> Result<Volume> {
+        if !(min.is_finite() && max.is_finite()) || min.cmpge(max).any() {
+            return Err(Error::invalid(
+                "bake box",
+                format!("{min} to {max}; expected finite corners with min < max on every axis"),
+            ));
+        }
+        let s = Vec3::new(size[0] as f32, size[1] as f32, size[2] as f32);
+        Volume::from_fn(size, |i, j, k| {
+            let t = (Vec3::new(i as f32, j as f32, k as f32) + 0.5) / s;
+            self.eval_rgba(min + (max - min) * t).into()
+        })
+    }
+
     /// The seed's wood: unit rings about z, no noise.
     #[must_use]
     pub fn wood() -> Self {
@@ -325,5 +344,25 @@ mod tests {
             let (a, b) = (Vec3::new(0.15, 0.15, 0.2), Vec3::new(0.9, 0.88, 0.85));
             assert!(c.cmpge(a.min(b) - 1e-5).all() && c.cmple(a.max(b) + 1e-5).all());
         }
+    }
+
+    #[test]
+    fn baked_wood_matches_the_solid() {
+        use crate::texture::volume::Texture3D;
+        use crate::texture::WrapMode;
+        let wood = Solid::wood();
+        let (min, max) = (Vec3::splat(-2.0), Vec3::splat(2.0));
+        let v = wood.bake_volume([32, 32, 4], min, max).unwrap();
+        let t = Texture3D::new(v).with_wrap([WrapMode::Clamp; 3]);
+        let (mut same, mut total) = (0, 0);
+        for n in 0..500 {
+            let q = Vec3::new((n as f32 * 0.618).fract(), (n as f32 * 0.414).fract(), 0.5);
+            total += 1;
+            same +=
+                usize::from(t.nearest(q).to_vec4().truncate() == wood.eval(min + (max - min) * q));
+        }
+        // Only points within a texel of a ring boundary may differ.
+        assert!(same * 10 > total * 7, "{same} of {total}");
+        assert!(wood.bake_volume([4, 4, 4], max, min).is_err());
     }
 }

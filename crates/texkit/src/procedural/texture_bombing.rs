@@ -106,7 +106,9 @@ impl TextureBombing {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Filter, Image, Rgba};
+    use crate::color::Rgba;
+    use crate::image::Image;
+    use crate::texture::Filter;
 
     /// `uv` in a stamp placed at `corner` with side `size`, if inside it.
     fn inside(uv: Vec2, corner: Vec2, size: f32) -> Option<Vec2> {

@@ -6,8 +6,9 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use super::Fragment;
+use crate::material::{Channel, Material, Source, VolumeFilter};
 use crate::procedural::filtered::Space;
-use crate::scene::{Channel, Material, Scene, Source, VolumeFilter};
+use crate::scene::Scene;
 use crate::texture::TexCoord;
 
 /// How one material gives a channel.

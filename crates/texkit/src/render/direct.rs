@@ -20,7 +20,8 @@ use glam::Vec4;
 
 use super::{DrawTriangle, NONE};
 use crate::color::Rgba;
-use crate::scene::{AlphaMode, Lighting, Material, Scene, Source};
+use crate::material::{AlphaMode, Lighting, Material, Source};
+use crate::scene::Scene;
 use crate::surface::DetailKind;
 use crate::texture::simd::{RowPlanes, Sampler};
 use crate::texture::Filter;

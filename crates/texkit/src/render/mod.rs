@@ -19,6 +19,8 @@ use crate::color::Rgba;
 use crate::envmap::EnvCoord;
 use crate::error::{Error, Result};
 use crate::image::{Image, Limits};
+use crate::material::shininess;
+use crate::material::{AlphaMode, Lighting, Material, Source};
 use crate::names::names;
 use crate::procedural::solid::Solid;
 use crate::raster::clip::{clip_triangle, ClipVertex};
@@ -26,15 +28,18 @@ use crate::raster::depth::depth_span;
 use crate::raster::interp::{affine_planes, perspective_planes, with_derivatives, Planes};
 use crate::raster::scanline::{ScanTriangle, MAX_COORD};
 use crate::raster::Interp;
-use crate::raytrace::SceneBvh;
-use crate::scene::material::shininess;
-use crate::scene::{opaque, AlphaMode, Light, Lighting, Material, Scene, Source, View};
+use crate::scene::{opaque, Light, Scene, View};
 use crate::surface::{self, DetailKind};
 use crate::texture::{level_of_detail, Ellipse, TexCoord, Texture2D};
 
 mod channels;
 mod direct;
+pub mod environments;
 mod layers;
+mod raytrace;
+
+pub use environments::bake_environments;
+use raytrace::SceneBvh;
 
 /// Output pixels on a side of a tile.
 const TILE: u32 = 32;
@@ -228,6 +233,17 @@ pub fn check(scene: &Scene) -> Result<()> {
     }
     if !out.background.is_finite() {
         return Err(Error::invalid("background", "it must be finite"));
+    }
+    if let Some(p) = scene.pending_environments.iter().find_map(|p| match p {
+        crate::scene::PendingEnvironment::Generate { name, .. } => Some(name),
+        crate::scene::PendingEnvironment::Loaded(_) => None,
+    }) {
+        return Err(Error::invalid(
+            "scene",
+            format!(
+                "environment '{p}' is made from the scene and not made yet; call render::bake_environments (texkit.Scene and texkit render do) before rendering"
+            ),
+        ));
     }
     for (i, o) in scene.objects.iter().enumerate() {
         o.mesh.validate()?;
@@ -1413,7 +1429,7 @@ fn reflections(scene: &Scene, eye: Vec3, frags: &[Fragment], gloss: Option<&[f32
                 let (mut dx, mut dy) = (reflect_d(ddx, dnx), reflect_d(ddy, dny));
                 let width = gloss.map_or(0.0, |g| {
                     if g[k] < 1.0 {
-                        crate::scene::material::lobe_width(g[k])
+                        crate::material::lobe_width(g[k])
                     } else {
                         0.0
                     }

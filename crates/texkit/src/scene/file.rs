@@ -112,14 +112,16 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use serde::Deserialize;
 
-use super::{Camera, Light, Lighting, Material, Output, Scene};
+use super::{Camera, Light, Output, PendingEnvironment, Scene};
 use crate::color::Rgba;
-use crate::envmap::EnvironmentMap;
+use crate::envmap::{EnvironmentMap, Generate};
 use crate::error::{Error, Result};
 use crate::geometry::{primitives, Mesh, Transform};
 use crate::image::ColorSpace;
+use crate::material::{AlphaMode, Channel, Component, Source};
+use crate::material::{Lighting, Material};
 use crate::raster::Interp;
-use crate::scene::{AlphaMode, Channel, Component, Source, UvTransform};
+use crate::texture::UvTransform;
 use crate::texture::{FilterOptions, MipFilter, MipMap, Texture2D, Wrap2};
 
 type V3 = [f32; 3];
@@ -863,7 +865,7 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
                         format!("{user} shininess {s}; expected a number >= 0"),
                     ));
                 }
-                mat.gloss = Channel::scalar(crate::scene::material::gloss_of_shininess(s));
+                mat.gloss = Channel::scalar(crate::material::gloss_of_shininess(s));
             }
             // A reflective material without a gloss is a perfect mirror.
             (None, None) if m.reflect.is_some() => mat.gloss = Channel::scalar(1.0),
@@ -882,7 +884,7 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
                     ));
                 }
             }
-            mat.reflect = Some(crate::scene::Reflect {
+            mat.reflect = Some(crate::material::Reflect {
                 environment: find(&environments, "environment", &r.envmap, &user)?,
                 reflectivity,
             });
@@ -955,14 +957,19 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
         scene.lights.push(light(l)?);
     }
     for e in &f.environments {
-        let map = environment(&scene, e, dir).map_err(|err| match err {
+        let pending = environment(e, dir).map_err(|err| match err {
             Error::InvalidArgument { what, message } => Error::invalid(
                 "scene",
                 format!("environment '{}': {what}: {message}", e.name),
             ),
             other => other,
         })?;
-        scene.add_environment(map);
+        match pending {
+            PendingEnvironment::Loaded(map) => {
+                scene.add_environment(map);
+            }
+            generate => scene.pending_environments.push(generate),
+        }
     }
     Ok(scene)
 }
@@ -1233,12 +1240,11 @@ fn detail(
     Ok(d)
 }
 
-/// Environment `e`, loaded or made from `scene` as it stands (which holds
-/// the environments before it).
-fn environment(scene: &Scene, e: &FileEnvironment, dir: &Files) -> Result<EnvironmentMap> {
-    use crate::envmap::generate::{generate, readers, Generate};
+/// Environment `e`: read from its file, or described for
+/// `render::bake_environments` to make from the scene.
+fn environment(e: &FileEnvironment, dir: &Files) -> Result<PendingEnvironment> {
     let filter: Option<FilterOptions> = e.filter.as_deref().map(str::parse).transpose()?;
-    let map = match (&e.file, &e.generate) {
+    match (&e.file, &e.generate) {
         (Some(file), None) => {
             let kind = e
                 .kind
@@ -1246,7 +1252,11 @@ fn environment(scene: &Scene, e: &FileEnvironment, dir: &Files) -> Result<Enviro
                 .map(str::parse)
                 .transpose()?
                 .unwrap_or_default();
-            EnvironmentMap::load(dir.path(file)?, kind)?
+            let map = EnvironmentMap::load(dir.path(file)?, kind)?;
+            Ok(PendingEnvironment::Loaded(match filter {
+                Some(f) => map.with_filter(f)?,
+                None => map,
+            }))
         }
         (None, Some(g)) => {
             if e.kind.is_some() {
@@ -1255,32 +1265,20 @@ fn environment(scene: &Scene, e: &FileEnvironment, dir: &Files) -> Result<Enviro
                     "`kind` is the layout of a file; a generated map has generate.kind",
                 ));
             }
-            let k = scene.environments.len();
-            let exclude = readers(scene, k);
-            let mut s = scene.clone();
-            // Environments from this one on do not exist yet.
-            for m in &mut s.materials {
-                m.reflect = m.reflect.filter(|r| r.environment < k);
-                m.diffuse_env = m.diffuse_env.filter(|&d| d < k);
-            }
-            s.output.environment = s.output.environment.filter(|&d| d < k);
-            let g = Generate {
-                kind: g.kind.parse()?,
-                center: v3(g.center),
-                size: g.size.unwrap_or(128),
-            };
-            generate(&s, g, &exclude)?
+            Ok(PendingEnvironment::Generate {
+                name: e.name.clone(),
+                generate: Generate {
+                    kind: g.kind.parse()?,
+                    center: v3(g.center),
+                    size: g.size.unwrap_or(128),
+                },
+                filter,
+            })
         }
-        _ => {
-            return Err(Error::invalid(
-                "environment",
-                "give `file` or `generate` (one of them)",
-            ))
-        }
-    };
-    match filter {
-        Some(f) => map.with_filter(f),
-        None => Ok(map),
+        _ => Err(Error::invalid(
+            "environment",
+            "give `file` or `generate` (one of them)",
+        )),
     }
 }
 
@@ -1321,7 +1319,7 @@ fn find(index: &[(&str, usize)], kind: &str, name: &str, user: &str) -> Result<u
 /// `region` (default the cube [-1, 1]^3), with `filter` nearest, trilinear
 /// or mipmapped (default) and `wrap` (default repeat).
 fn volume(scene: &mut Scene, t: &FileTexture, file: &Path) -> Result<Source> {
-    use crate::scene::{VolumeFilter, VolumeSource};
+    use crate::material::{VolumeFilter, VolumeSource};
     use crate::texture::volume::{Texture3D, Volume};
     if t.file.is_some() || t.pattern.is_some() || t.procedural.is_some() || t.lod.is_some() {
         return Err(Error::invalid(
@@ -1618,6 +1616,7 @@ fn gltf_material(
     first_texture: usize,
     first_data: usize,
 ) -> Result<usize> {
+    use crate::geometry::gltf::GltfAlphaMode;
     let mut base_color = match gm.texture {
         Some(t) => Channel::texture(first_texture + t),
         None => Channel::constant(Vec4::ONE),
@@ -1647,7 +1646,11 @@ fn gltf_material(
         base_color,
         gloss,
         emission,
-        alpha_mode: gm.alpha_mode,
+        alpha_mode: match gm.alpha_mode {
+            GltfAlphaMode::Opaque => AlphaMode::Opaque,
+            GltfAlphaMode::Mask => AlphaMode::Mask,
+            GltfAlphaMode::Blend => AlphaMode::Blend,
+        },
         alpha_cutoff: gm.alpha_cutoff.clamp(0.0, 1.0),
         detail,
         ..Material::constant(Vec3::ONE).with_lighting(lighting)

@@ -2,23 +2,20 @@
 //! code or read from a TOML scene file ([`file`]).
 
 pub mod camera;
-pub mod channel;
 pub mod file;
 pub mod light;
-pub mod material;
 
 use glam::{Mat4, Vec3};
 
 pub use camera::{Camera, View};
-pub use channel::{Channel, Component, Source, UvTransform, VolumeFilter, VolumeSource};
 pub use light::Light;
-pub use material::{AlphaMode, Lighting, Material, Reflect};
 
 use crate::color::Rgba;
-use crate::envmap::EnvironmentMap;
+use crate::envmap::{EnvironmentMap, Generate};
 use crate::geometry::Mesh;
+use crate::material::Material;
 use crate::raster::Interp;
-use crate::texture::Texture2D;
+use crate::texture::{FilterOptions, Texture2D};
 
 /// Output settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,6 +71,24 @@ pub struct Object {
     pub transform: Mat4,
 }
 
+/// An environment map a scene asks for that waits for
+/// `render::bake_environments`: loading a scene only parses it.
+#[derive(Clone, Debug)]
+pub enum PendingEnvironment {
+    /// A map read from its file, waiting behind a map to be made so that
+    /// every map keeps its index.
+    Loaded(EnvironmentMap),
+    /// A map to make from the scene: it sees the environments before it.
+    Generate {
+        /// The scene file's name for it, for errors.
+        name: String,
+        /// What to make.
+        generate: Generate,
+        /// The filter to read it with (the map's default when `None`).
+        filter: Option<FilterOptions>,
+    },
+}
+
 /// Everything a render needs.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -91,6 +106,10 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Environment maps, referred to by index from materials and the output.
     pub environments: Vec<EnvironmentMap>,
+    /// Environment maps still to be made from the scene, in index order
+    /// after `environments` (`render::bake_environments` makes them;
+    /// rendering refuses a scene that still has some).
+    pub pending_environments: Vec<PendingEnvironment>,
     /// Horizon maps, referred to by index from materials' detail.
     pub horizon_maps: Vec<crate::surface::HorizonMap>,
     /// Raster solid textures, referred to by index from channels.
@@ -109,6 +128,7 @@ impl Scene {
             objects: Vec::new(),
             lights: Vec::new(),
             environments: Vec::new(),
+            pending_environments: Vec::new(),
             horizon_maps: Vec::new(),
             volumes: Vec::new(),
         }
@@ -126,10 +146,23 @@ impl Scene {
         self.materials.len() - 1
     }
 
-    /// Adds an environment map and returns its index.
+    /// Adds an environment map and returns its index (after any pending
+    /// ones, which keep their indices).
     pub fn add_environment(&mut self, e: EnvironmentMap) -> usize {
-        self.environments.push(e);
-        self.environments.len() - 1
+        let index = self.environment_count();
+        if self.pending_environments.is_empty() {
+            self.environments.push(e);
+        } else {
+            self.pending_environments
+                .push(PendingEnvironment::Loaded(e));
+        }
+        index
+    }
+
+    /// Environments made and pending: the range of valid indices.
+    #[must_use]
+    pub fn environment_count(&self) -> usize {
+        self.environments.len() + self.pending_environments.len()
     }
 
     /// Adds an object (world-space mesh, object space = world space) with a

@@ -82,7 +82,7 @@ pub struct Detail {
     /// Horizon map (index into the scene's horizon maps) for `horizon`.
     pub horizon: Option<usize>,
     /// The uv transform the height and normal maps are read through.
-    pub transform: crate::scene::UvTransform,
+    pub transform: crate::texture::UvTransform,
 }
 
 impl Default for Detail {
@@ -98,7 +98,7 @@ impl Default for Detail {
             self_shadow: true,
             offset_limiting: false,
             horizon: None,
-            transform: crate::scene::UvTransform::IDENTITY,
+            transform: crate::texture::UvTransform::IDENTITY,
         }
     }
 }
@@ -107,8 +107,8 @@ impl Default for Detail {
 pub const MAX_STEPS: u32 = 256;
 
 /// Checks a detail's settings against `textures` and `horizons` counts.
-pub fn check(d: &Detail, textures: usize, horizons: usize) -> crate::Result<()> {
-    use crate::Error;
+pub fn check(d: &Detail, textures: usize, horizons: usize) -> crate::error::Result<()> {
+    use crate::error::Error;
     let kind = d.kind;
     for (what, index, count) in [
         ("height", d.height, textures),

@@ -194,10 +194,11 @@ pub(crate) fn trilinear_at<T: Texel>(levels: &[Image<T>], uv: Vec2, d: f32, s: &
 mod tests {
     use glam::Vec2;
 
+    use crate::color::Rgba;
+    use crate::image::Image;
     use crate::texture::{
         Filter, LodRule, MipFilter, MipMap, TexCoord, Texture2D, Wrap2, WrapMode,
     };
-    use crate::{Image, Rgba};
 
     /// 2 x 2 texture with red = 0, 1 (top row), 2, 3 (bottom row).
     fn two_by_two() -> Texture2D {
@@ -274,7 +275,7 @@ mod tests {
         let img =
             Image::from_fn(4, 4, |x, y| Rgba::new((x + 4 * y) as f32, 0.0, 0.0, 1.0)).unwrap();
         Texture2D::new(MipMap::from_image(img, MipFilter::Box, Wrap2::default()).unwrap())
-            .with_filter(crate::FilterOptions::new(Filter::Trilinear).with_lod(lod))
+            .with_filter(crate::texture::FilterOptions::new(Filter::Trilinear).with_lod(lod))
             .with_wrap(WrapMode::Clamp)
     }
 
@@ -341,7 +342,7 @@ mod tests {
             );
             let diag = t
                 .clone()
-                .with_filter(crate::FilterOptions::new(f).with_lod(LodRule::Diagonal));
+                .with_filter(crate::texture::FilterOptions::new(f).with_lod(LodRule::Diagonal));
             assert!(diag.sample(c).r.is_finite());
             // Huge finite coordinates give some texel, not a panic.
             let c = t.sample(TexCoord::new(

@@ -17,7 +17,7 @@ pub mod texture2d;
 pub mod volume;
 pub mod wrap;
 
-pub use coord::TexCoord;
+pub use coord::{TexCoord, UvTransform};
 pub use filter::{level_of_detail, Filter, FilterOptions, Footprint, LodRule};
 pub use footprint::Ellipse;
 pub use mipmap::{level_count, MipFilter, MipMap, PACKED_STORAGE_OVERHEAD};

@@ -1,5 +1,5 @@
 //! 3D raster (volume) textures (seed section 2: textures of one, two or
-//! three dimensions), and the baking of a solid texture into one.
+//! three dimensions).
 //!
 //! A [`Volume`] is W x H x D linear-light RGBA texels; texel (i, j, k)
 //! covers [i, i + 1] / W x [j, j + 1] / H x [k, k + 1] / D of texture space
@@ -13,9 +13,10 @@
 //! - `sample_lod(p, lod)`: trilinear on levels floor(lod) and floor(lod) + 1,
 //!   blended by its fraction (the 3D mip-mapping); lod <= 0 reads level 0.
 //!
-//! [`Volume::bake`] samples a [`Solid`] at the texel centres of a box in
-//! its space; sampling the baked volume at a point of the box returns the
-//! solid's colour there to within the volume's resolution.
+//! `Solid::bake_volume` (in `procedural::solid`) samples a solid texture
+//! at the texel centres of a box in its space; sampling the baked volume at
+//! a point of the box returns the solid's colour there to within the
+//! volume's resolution.
 //!
 //! File format (`.tkv`, [`Volume::write`] / [`Volume::read`]): the 4 bytes
 //! `TKV1`, then W, H, D as little-endian u32, then W H D texels of four
@@ -26,7 +27,6 @@ use glam::{Vec3, Vec4};
 use super::wrap::{remap, WrapMode};
 use crate::color::Rgba;
 use crate::error::{Error, Result};
-use crate::procedural::solid::Solid;
 
 /// The most texels a volume may hold (2^28, 4 GiB as RGBA f32).
 pub const MAX_TEXELS: u64 = 1 << 28;
@@ -62,22 +62,6 @@ impl Volume {
             }
         }
         Ok(Volume { size, texels })
-    }
-
-    /// The solid texture sampled at the texel centres of the box
-    /// [`min`, `max`] of its space.
-    pub fn bake(solid: &Solid, size: [u32; 3], min: Vec3, max: Vec3) -> Result<Self> {
-        if !(min.is_finite() && max.is_finite()) || min.cmpge(max).any() {
-            return Err(Error::invalid(
-                "bake box",
-                format!("{min} to {max}; expected finite corners with min < max on every axis"),
-            ));
-        }
-        let s = Vec3::new(size[0] as f32, size[1] as f32, size[2] as f32);
-        Volume::from_fn(size, |i, j, k| {
-            let t = (Vec3::new(i as f32, j as f32, k as f32) + 0.5) / s;
-            solid.eval_rgba(min + (max - min) * t).into()
-        })
     }
 
     /// The volume in the `.tkv` format (see the module docs), written to a
@@ -386,21 +370,7 @@ mod tests {
     }
 
     #[test]
-    fn baked_wood_matches_the_solid() {
-        let wood = Solid::wood();
-        let (min, max) = (Vec3::splat(-2.0), Vec3::splat(2.0));
-        let v = Volume::bake(&wood, [32, 32, 4], min, max).unwrap();
-        let t = Texture3D::new(v).with_wrap([WrapMode::Clamp; 3]);
-        let (mut same, mut total) = (0, 0);
-        for n in 0..500 {
-            let q = Vec3::new((n as f32 * 0.618).fract(), (n as f32 * 0.414).fract(), 0.5);
-            total += 1;
-            same +=
-                usize::from(t.nearest(q).to_vec4().truncate() == wood.eval(min + (max - min) * q));
-        }
-        // Only points within a texel of a ring boundary may differ.
-        assert!(same * 10 > total * 7, "{same} of {total}");
-        assert!(Volume::bake(&wood, [4, 4, 4], max, min).is_err());
+    fn volumes_past_the_texel_limit_are_refused() {
         assert!(Volume::from_fn([1 << 10, 1 << 10, 1 << 10], |_, _, _| Rgba::TRANSPARENT).is_err());
     }
 }

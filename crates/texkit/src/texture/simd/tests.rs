@@ -6,8 +6,8 @@
 use glam::{Vec2, Vec4};
 
 use super::*;
+use crate::image::ColorSpace;
 use crate::texture::{FilterOptions, LodRule, MipFilter, MipMap, Wrap2, WrapMode};
-use crate::ColorSpace;
 
 /// xorshift64: reproducible test inputs in [0, 1).
 pub(crate) struct Rng(pub u64);

@@ -33,8 +33,10 @@
 
 use glam::Vec3;
 
-use super::channel::Channel;
+pub mod channel;
+
 use crate::names::names;
+pub use channel::{Channel, Component, Source, VolumeFilter, VolumeSource};
 
 /// The lighting model.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

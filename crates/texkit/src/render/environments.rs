@@ -15,23 +15,58 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::{cube, texel_directions, CubeMap, EnvCoord, EnvKind, EnvironmentMap};
+use super::raytrace::SceneBvh;
+use super::Hit;
 use crate::color::Rgba;
+use crate::envmap::{cube, texel_directions, CubeMap, EnvCoord, EnvKind, EnvironmentMap, Generate};
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::raytrace::SceneBvh;
-use crate::render::{self, Hit};
-use crate::scene::{opaque, Camera, Scene};
+use crate::render;
+use crate::scene::{opaque, Camera, PendingEnvironment, Scene};
+use crate::texture::FilterOptions;
 
-/// What to make.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Generate {
-    /// The parametrization.
-    pub kind: EnvKind,
-    /// The point the map is seen from (the mapped object's centre).
-    pub center: Vec3,
-    /// The map's size ([`EnvKind::image_size`]).
-    pub size: u32,
+/// Makes the environment maps `scene` asks to be made from itself
+/// (`generate = { ... }` in a scene file), in index order, each seeing the
+/// scene with the maps before it. `Scene::load` only parses; `texkit
+/// render`, Python and the playground call this before the first frame.
+/// On an error the maps before the failing one are made.
+pub fn bake_environments(scene: &mut Scene) -> Result<()> {
+    while !scene.pending_environments.is_empty() {
+        let map = match scene.pending_environments.remove(0) {
+            PendingEnvironment::Loaded(map) => map,
+            PendingEnvironment::Generate {
+                name,
+                generate: g,
+                filter,
+            } => bake(scene, g, filter).map_err(|err| match err {
+                Error::InvalidArgument { what, message } => {
+                    Error::invalid("scene", format!("environment '{name}': {what}: {message}"))
+                }
+                other => other,
+            })?,
+        };
+        scene.environments.push(map);
+    }
+    Ok(())
+}
+
+/// The next environment, made from `scene` as it stands: materials and the
+/// background read only the environments before it.
+fn bake(scene: &Scene, g: Generate, filter: Option<FilterOptions>) -> Result<EnvironmentMap> {
+    let k = scene.environments.len();
+    let exclude = readers(scene, k);
+    let mut s = scene.clone();
+    s.pending_environments.clear();
+    for m in &mut s.materials {
+        m.reflect = m.reflect.filter(|r| r.environment < k);
+        m.diffuse_env = m.diffuse_env.filter(|&d| d < k);
+    }
+    s.output.environment = s.output.environment.filter(|&d| d < k);
+    let map = generate(&s, g, &exclude)?;
+    match filter {
+        Some(f) => map.with_filter(f),
+        None => Ok(map),
+    }
 }
 
 /// The map of `scene` seen from `g.center`, without the objects in
@@ -43,7 +78,7 @@ pub fn generate(scene: &Scene, g: Generate, exclude: &[usize]) -> Result<Environ
             "it must be a finite point",
         ));
     }
-    super::check_size(g.kind, g.size)?;
+    crate::envmap::check_size(g.kind, g.size)?;
     let mut s = scene.clone();
     s.objects = scene
         .objects
