@@ -5,6 +5,7 @@ use std::path::Path;
 use texkit::glam::Vec3;
 use texkit::raster::clip::{ClipVertex, ATTRS};
 use texkit::raster::interp::{perspective_planes, with_derivatives};
+use texkit::render::{RenderOptions, RenderPath};
 use texkit::scene::Output;
 use texkit::{render, Aov, Camera, Interp, Material, Rgba, Scene};
 
@@ -502,15 +503,14 @@ positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
     assert!(e.contains("scale in (0, 1]"), "{e}");
 }
 
-/// The direct path (unlit, opaque, one bilinear or trilinear raster colour)
-/// equals the general one. A material with an emission of 1e-30 takes the
-/// general path and adds nothing an f32 colour can hold, so each scene is
-/// rendered both ways: every wrap mode, LOD rule, uv transform and factor,
-/// both interpolations, with spp 2, a lit object in front and a constant
-/// colour beside.
+/// The direct path (unlit, opaque, one raster or constant colour) equals
+/// the general one: each scene is rendered both ways (`RenderPath`), with
+/// every filter, wrap mode, LOD rule, uv transform and factor, both
+/// interpolations, with spp 2, a lit object in front and a constant colour
+/// beside.
 #[test]
 fn the_direct_path_equals_the_general_one() {
-    let scene = |filter: &str, wrap: &str, lod: &str, interp: &str, emission: &str| {
+    let scene = |filter: &str, wrap: &str, lod: &str, interp: &str| {
         let text = format!(
             r#"
 [output]
@@ -533,11 +533,9 @@ lod = "{lod}"
 [[materials]]
 name = "ground"
 base_color = {{ texture = "t", scale = [1.5, 0.75], rotate = 20, offset = [0.1, 0.3], factor = [0.9, 0.5, 1, 1] }}
-{emission}
 [[materials]]
 name = "flat"
 base_color = [0.2, 0.4, 0.6]
-{emission}
 [[materials]]
 name = "lit"
 base_color = "t"
@@ -570,24 +568,12 @@ transform = {{ translate = [-0.8, 0.5, -3], scale = 0.3 }}
             ("mirror", "diagonal", "affine"),
             ("border", "component", "perspective"),
         ] {
-            let direct = render(
-                &scene(filter, wrap, lod, interp, ""),
-                Aov::Color,
-                &|_, _| {},
-            )
-            .unwrap();
-            let general = render(
-                &scene(
-                    filter,
-                    wrap,
-                    lod,
-                    interp,
-                    "emission = [1e-30, 1e-30, 1e-30]",
-                ),
-                Aov::Color,
-                &|_, _| {},
-            )
-            .unwrap();
+            let s = scene(filter, wrap, lod, interp);
+            let by = |path| {
+                let options = RenderOptions::new(Aov::Color).with_path(path);
+                texkit::render::render_with(&s, &options, &|_, _| {}).unwrap()
+            };
+            let (direct, general) = (by(RenderPath::Direct), by(RenderPath::General));
             // uv in f32 from planes re-based to each run of 32 sub-pixels is
             // a few ulps off the general path's f64 uv rounded once: up to
             // about 1e-3 texel here, at the test card's sharp edges. Nearest
@@ -630,4 +616,41 @@ fn a_render_past_its_deadline_stops() {
     let later = std::time::Instant::now() + std::time::Duration::from_secs(600);
     let img = texkit::render_until(&scene, Aov::Color, later, &|_, _| {}).unwrap();
     assert_eq!(img, render(&scene, Aov::Color, &|_, _| {}).unwrap());
+}
+
+#[test]
+fn the_direct_path_is_refused_where_it_shades_nothing() {
+    let s = Scene::from_toml(
+        r#"
+[output]
+width = 8
+height = 8
+[camera]
+position = [0, 0, 2]
+look_at = [0, 0, 0]
+[[materials]]
+name = "lit"
+base_color = [1, 1, 1]
+lighting = "lambert"
+[[objects]]
+type = "quad"
+material = "lit"
+positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+"#,
+        Path::new("."),
+    )
+    .unwrap();
+    let options = RenderOptions::new(Aov::Color).with_path(RenderPath::Direct);
+    let e = texkit::render::render_with(&s, &options, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("render path") && e.contains("auto or general"),
+        "{e}"
+    );
+    assert_eq!(
+        "general".parse::<RenderPath>().unwrap(),
+        RenderPath::General
+    );
+    assert_eq!(RenderPath::Direct.to_string(), "direct");
 }

@@ -18,7 +18,8 @@ use std::mem::MaybeUninit;
 
 use glam::Vec4;
 
-use super::{DrawTriangle, NONE};
+use super::setup::DrawTriangle;
+use super::visibility::NONE;
 use crate::color::Rgba;
 use crate::material::{AlphaMode, Lighting, Material, Source};
 use crate::scene::Scene;

@@ -15,8 +15,9 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use super::fragments::Hit;
 use super::raytrace::SceneBvh;
-use super::Hit;
+use super::shade::{shade_hits, Shading};
 use crate::color::Rgba;
 use crate::envmap::{cube, texel_directions, CubeMap, EnvCoord, EnvKind, EnvironmentMap, Generate};
 use crate::error::{Error, Result};
@@ -153,7 +154,7 @@ fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
         None => opaque(scene.output.background),
     };
     let bvh = SceneBvh::of(scene);
-    let shading = render::Shading::new(scene);
+    let shading = Shading::new(scene);
     let rows: Vec<Vec<Rgba>> = (0..h)
         .into_par_iter()
         .map(|y| {
@@ -181,10 +182,7 @@ fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
                 }
             }
             let (xs, hits): (Vec<u32>, Vec<Hit>) = hits.into_iter().unzip();
-            for (x, c) in xs
-                .into_iter()
-                .zip(render::shade_hits(&shading, center, &hits))
-            {
+            for (x, c) in xs.into_iter().zip(shade_hits(&shading, center, &hits)) {
                 row[x as usize] = c;
             }
             for (x, c) in missed {
