@@ -46,6 +46,18 @@ pub struct View {
 }
 
 impl Camera {
+    /// A camera at `position` looking at `look_at`, up +y, a vertical field
+    /// of view of 60 degrees (the scene file's defaults).
+    #[must_use]
+    pub fn new(position: Vec3, look_at: Vec3) -> Self {
+        Camera {
+            position,
+            look_at,
+            up: Vec3::Y,
+            fov_y: 60.0,
+        }
+    }
+
     /// The camera's frame for a `width` x `height` image.
     pub fn view(&self, width: u32, height: u32) -> Result<View> {
         let finite = self.position.is_finite() && self.look_at.is_finite() && self.up.is_finite();
