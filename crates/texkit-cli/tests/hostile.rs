@@ -223,7 +223,7 @@ fn scene_syntax_errors_name_the_line_and_column() {
     let o = texkit(&["render", s(&scene), "-o", s(&dir.join("o.png"))]);
     fails_cleanly(
         &o,
-        "s.toml: line 3, column 3: unknown field `object`, expected one of `output`, `camera`",
+        "s.toml: invalid scene: line 3, column 3: unknown field `object`, expected one of `output`, `camera`",
     );
     assert!(!String::from_utf8_lossy(&o.stderr).contains("\\n"));
 }

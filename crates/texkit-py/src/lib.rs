@@ -40,21 +40,23 @@ fn _set_errors(py: Python<'_>, classes: Bound<'_, PyDict>) -> PyResult<()> {
 
 /// The Python exception of a texkit error.
 fn err(e: texkit::Error) -> PyErr {
+    use texkit::error::ArgKind;
     use texkit::Error as E;
     let kind = match &e {
         E::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => "not_found",
         E::Io { .. } => "io",
         E::Decode { .. } | E::Encode { .. } => "image",
-        E::Parse { .. } => "scene",
+        E::Parse { .. } | E::Scene { .. } => "scene",
         E::TooLarge { .. } | E::OverBudget { .. } => "size",
         E::UnknownValue { .. } => "unknown_value",
-        E::InvalidArgument { what, .. } if what.starts_with("scene") => "scene",
-        E::InvalidArgument { what, .. } if what.contains("filter") || *what == "lookup" => "filter",
-        E::InvalidArgument { what, .. }
-            if what.contains("environment") || what.contains("cube") =>
-        {
-            "envmap"
-        }
+        E::InvalidArgument {
+            kind: ArgKind::Filter,
+            ..
+        } => "filter",
+        E::InvalidArgument {
+            kind: ArgKind::Environment,
+            ..
+        } => "envmap",
         _ => "invalid",
     };
     let message = texkit::error::one_line(&e.to_string());

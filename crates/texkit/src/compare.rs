@@ -136,7 +136,7 @@ pub fn parse_filters(list: &str) -> Result<Vec<FilterOptions>> {
                 last.push_str(item);
             }
             None if item.contains('=') => {
-                return Err(Error::invalid(
+                return Err(Error::invalid_filter(
                     "filters",
                     format!("option '{item}' comes before any filter"),
                 ))
@@ -145,7 +145,7 @@ pub fn parse_filters(list: &str) -> Result<Vec<FilterOptions>> {
         }
     }
     if specs.is_empty() {
-        return Err(Error::invalid(
+        return Err(Error::invalid_filter(
             "filters",
             format!(
                 "the list is empty; name some of: {}",

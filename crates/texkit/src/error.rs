@@ -88,11 +88,36 @@ pub enum Error {
     /// An argument outside its valid range or of the wrong shape.
     #[error("invalid {what}: {message}")]
     InvalidArgument {
+        /// What the argument is for (Python picks its exception class by it).
+        kind: ArgKind,
         /// The argument.
         what: &'static str,
         /// What is wrong and what is valid.
         message: String,
     },
+    /// A scene (a scene file's contents, or a scene built in code) that does
+    /// not describe something texkit can render.
+    #[error("{}invalid scene: {message}", file.as_ref().map(|f| format!("{}: ", f.display())).unwrap_or_default())]
+    Scene {
+        /// The scene file, when the scene came from one.
+        file: Option<PathBuf>,
+        /// What is wrong, with where in the scene (the object, material,
+        /// texture or TOML line).
+        message: String,
+    },
+}
+
+/// What an [`Error::InvalidArgument`] is an argument of.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ArgKind {
+    /// A texture filter or a lookup's inputs.
+    Filter,
+    /// An environment map.
+    Environment,
+    /// Anything else: sizes, counts, numbers out of range.
+    #[default]
+    Value,
 }
 
 /// The most characters of user input an error message repeats.
@@ -142,8 +167,46 @@ impl Error {
 
     pub(crate) fn invalid(what: &'static str, message: impl Into<String>) -> Self {
         Error::InvalidArgument {
+            kind: ArgKind::Value,
             what,
             message: message.into(),
+        }
+    }
+
+    /// An invalid filter setting or lookup input.
+    pub(crate) fn invalid_filter(what: &'static str, message: impl Into<String>) -> Self {
+        Error::InvalidArgument {
+            kind: ArgKind::Filter,
+            what,
+            message: message.into(),
+        }
+    }
+
+    /// An invalid environment map or environment setting.
+    pub(crate) fn invalid_environment(what: &'static str, message: impl Into<String>) -> Self {
+        Error::InvalidArgument {
+            kind: ArgKind::Environment,
+            what,
+            message: message.into(),
+        }
+    }
+
+    /// A scene that texkit cannot render.
+    pub(crate) fn scene(message: impl Into<String>) -> Self {
+        Error::Scene {
+            file: None,
+            message: message.into(),
+        }
+    }
+
+    /// An argument error met inside part of a scene (`at`: "material 'm'")
+    /// as a scene error that says where; other errors pass through.
+    pub(crate) fn in_scene(self, at: &str) -> Self {
+        match self {
+            Error::InvalidArgument { what, message, .. } => {
+                Error::scene(format!("{at}: {what}: {message}"))
+            }
+            other => other,
         }
     }
 
@@ -173,5 +236,36 @@ pub fn bytes_in_words(n: u64) -> String {
         format!("{n} bytes")
     } else {
         format!("{v:.1} {}", UNITS[u])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scene_errors_say_where_and_keep_other_errors() {
+        let e = Error::invalid("size", "0").in_scene("texture 't'");
+        assert!(matches!(e, Error::Scene { file: None, .. }));
+        assert_eq!(e.to_string(), "invalid scene: texture 't': size: 0");
+        let e = Error::Scene {
+            file: Some("a/s.toml".into()),
+            message: "line 1, column 2: x".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "a/s.toml: invalid scene: line 1, column 2: x"
+        );
+        // Other kinds pass through, so Python still sees what they are.
+        let e = Error::unknown("filter", "x", &["nearest"]).in_scene("material 'm'");
+        assert!(matches!(e, Error::UnknownValue { .. }));
+        let e = Error::invalid_filter("lookup", "lengths");
+        assert!(matches!(
+            e,
+            Error::InvalidArgument {
+                kind: ArgKind::Filter,
+                ..
+            }
+        ));
     }
 }

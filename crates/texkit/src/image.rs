@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 
 /// How the numbers in an 8-bit file relate to light.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum ColorSpace {
     /// Colour images: 8- and 16-bit values are sRGB-encoded and are decoded
     /// to linear light before filtering. Float files (HDR, EXR) are linear.

@@ -22,6 +22,9 @@
 //! # Ok::<(), texkit::Error>(())
 //! ```
 
+#![warn(missing_docs, unreachable_pub, unsafe_op_in_unsafe_fn)]
+#![warn(clippy::undocumented_unsafe_blocks, clippy::missing_safety_doc)]
+
 pub mod color;
 pub mod compare;
 pub mod envmap;
@@ -43,13 +46,19 @@ pub mod table;
 pub mod texture;
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear, Rgba};
+pub use crate::envmap::{EnvCoord, EnvKind, EnvironmentMap};
 pub use crate::error::{Error, Result};
 pub use crate::geometry::{Mesh, Transform, Vertex};
 pub use crate::image::{ColorSpace, Image, Limits};
 pub use crate::material::{Lighting, Material};
+pub use crate::procedural::noise::Noise;
 pub use crate::raster::Interp;
-pub use crate::render::{render, render_reference, render_until, Aov};
+pub use crate::render::{
+    bake_environments, render, render_reference, render_until, render_with, Aov, RenderOptions,
+    RenderPath,
+};
 pub use crate::scene::{Camera, Light, Scene};
+pub use crate::texture::volume::{Texture3D, Volume};
 pub use crate::texture::{
     simd_path, Filter, FilterOptions, LodRule, MipFilter, MipMap, SimdPath, TexCoord, Texture2D,
     Wrap2, WrapMode,

@@ -654,3 +654,23 @@ fn loading_only_parses_and_baking_makes_the_maps() {
     let a = texkit::render(&s, texkit::Aov::Color, &|_, _| {}).unwrap();
     assert!(a.texels().iter().all(|c| c.r.is_finite()));
 }
+
+#[test]
+fn scene_files_errors_are_scene_errors_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("texkit-scene-error-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(
+        &path,
+        "[camera]\nposition = [0, 0, 1]\nlook_at = [0, 0, 0]\n[[textures]]\nname = \"t\"\npattern = \"checker\"\nsize = 0\n",
+    )
+    .unwrap();
+    match texkit::Scene::load(&path).unwrap_err() {
+        texkit::Error::Scene { file, message } => {
+            assert_eq!(file.as_deref(), Some(path.as_path()));
+            assert!(message.contains("texture 't'"), "{message}");
+        }
+        other => panic!("expected a scene error, got {other:?}"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -53,8 +53,11 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The text without `//` comments (doc links are not dependencies).
+/// The text without `//` comments (doc links are not dependencies) and
+/// without its unit tests (`#[cfg(test)] mod` to the end of the file), which
+/// may build their inputs with any module.
 fn code(text: &str) -> String {
+    let text = text.split("#[cfg(test)]\nmod ").next().unwrap_or("");
     text.lines()
         .map(|l| match l.find("//") {
             Some(i) if !l[..i].contains('"') => &l[..i],
@@ -165,7 +168,7 @@ fn modules_follow_the_data_path() {
 #[test]
 fn the_parser_reads_groups_and_skips_comments() {
     let text =
-        "use crate::{a::B, c, d::{e, f}};\n// crate::g\nlet x = crate::h::i();\nmy_crate::j;";
+        "use crate::{a::B, c, d::{e, f}};\n// crate::g\nlet x = crate::h::i();\nmy_crate::j;\n#[cfg(test)]\nmod tests {\nuse crate::k;\n}";
     let got: Vec<String> = uses(text).into_iter().collect();
     assert_eq!(got, ["a", "c", "d", "h"]);
 }

@@ -3,8 +3,6 @@
 use std::path::Path;
 
 use texkit::glam::Vec3;
-use texkit::raster::clip::{ClipVertex, ATTRS};
-use texkit::raster::interp::{perspective_planes, with_derivatives};
 use texkit::render::{RenderOptions, RenderPath};
 use texkit::scene::Output;
 use texkit::{render, Aov, Camera, Interp, Material, Rgba, Scene};
@@ -87,56 +85,6 @@ fn affine_mapping_bends_the_texture() {
         worst > 10.0,
         "affine should differ by many texture repeats; {worst}"
     );
-}
-
-#[test]
-fn derivatives_match_finite_differences_of_the_mapping() {
-    let cam = w1(Interp::Perspective).camera;
-    let (w, h) = (256u32, 256u32);
-    let view = cam.view(w, h).unwrap();
-    let corner = |p: [f32; 3], uv: [f64; 2]| {
-        let mut attrs = [0.0; ATTRS];
-        attrs[0] = uv[0];
-        attrs[1] = uv[1];
-        ClipVertex {
-            clip: view.clip(Vec3::from_array(p)),
-            attrs,
-        }
-    };
-    let tri = [
-        corner([-4000.0, 0.0, -1.0], [-1000.0, 0.25]),
-        corner([4000.0, 0.0, -1.0], [1000.0, 0.25]),
-        corner([4000.0, 0.0, -4000.0], [1000.0, 1000.0]),
-    ];
-    let planes = perspective_planes(&tri, w, h).unwrap();
-    let uv_at = |x: f64, y: f64| {
-        let d = view.ray(x, y);
-        let o = view.origin;
-        let t = -o.y / d.y;
-        ((o.x + t * d.x) / 4.0, -(o.z + t * d.z) / 4.0)
-    };
-    for (x, y) in [(128.5, 200.5), (20.5, 120.5), (250.5, 90.5), (128.5, 255.5)] {
-        let r = 1.0 / planes.q.at(x, y);
-        let (u, dudx, dudy) = with_derivatives(&planes, 0, x, y, r);
-        let (v, dvdx, dvdy) = with_derivatives(&planes, 1, x, y, r);
-        let e = 1e-2;
-        let (ua, va) = uv_at(x, y);
-        let ((u1, v1), (u0, v0)) = (uv_at(x + e, y), uv_at(x - e, y));
-        let ((u3, v3), (u2, v2)) = (uv_at(x, y + e), uv_at(x, y - e));
-        let close = |a: f64, b: f64| (a - b).abs() <= 2e-3 * b.abs().max(1e-3);
-        assert!((u - ua).abs() < 1e-3 && (v - va).abs() < 1e-3);
-        assert!(
-            close(dudx, (u1 - u0) / (2.0 * e)),
-            "du/dx {dudx} at ({x}, {y})"
-        );
-        assert!(close(dvdx, (v1 - v0) / (2.0 * e)), "dv/dx {dvdx}");
-        assert!(close(dudy, (u3 - u2) / (2.0 * e)), "du/dy {dudy}");
-        assert!(
-            close(dvdy, (v3 - v2) / (2.0 * e)),
-            "dv/dy {dvdy} vs {}",
-            (v3 - v2) / (2.0 * e)
-        );
-    }
 }
 
 #[test]

@@ -624,6 +624,8 @@ fn build(state: &AppState, q: &RenderQuery) -> Result<Scene, Response> {
                     *t = turbulence.unwrap_or(*t);
                 }
                 Solid::Bombing(b) => b.density = density.unwrap_or(b.density),
+                // A solid added later has no playground controls yet.
+                _ => {}
             }
         }
     }

@@ -144,7 +144,7 @@ impl CubeMap {
         let n = faces[0].width();
         for (f, img) in faces.iter().enumerate() {
             if img.width() != img.height() || img.width() != n {
-                return Err(Error::invalid(
+                return Err(Error::invalid_environment(
                     "cube map",
                     format!(
                         "face {} is {} x {}; every face must be square and {n} x {n} like face +x",
@@ -177,7 +177,7 @@ impl CubeMap {
         let (w, h) = (img.width(), img.height());
         let n = w / 4;
         if n == 0 || w != 4 * n || h != 3 * n {
-            return Err(Error::invalid(
+            return Err(Error::invalid_environment(
                 "cube map",
                 format!("a horizontal cross must be 4N x 3N texels (faces N x N); got {w} x {h}"),
             ));

@@ -18,7 +18,7 @@ pub(crate) struct Dual {
 
 impl Dual {
     #[inline]
-    pub const fn constant(v: f32) -> Self {
+    pub(crate) const fn constant(v: f32) -> Self {
         Dual {
             v,
             dx: 0.0,
@@ -36,14 +36,14 @@ impl Dual {
     }
 
     #[inline]
-    pub fn sqrt(self) -> Self {
+    pub(crate) fn sqrt(self) -> Self {
         let r = self.v.sqrt();
         self.chain(r, if r > 0.0 { 0.5 / r } else { 0.0 })
     }
 
     /// acos, its derivative -1 / sqrt(1 - v^2) kept finite at the poles.
     #[inline]
-    pub fn acos(self) -> Self {
+    pub(crate) fn acos(self) -> Self {
         let v = self.v.clamp(-1.0, 1.0);
         let s = (1.0 - v * v).sqrt().max(1e-12);
         self.chain(v.acos(), -1.0 / s)
@@ -51,7 +51,7 @@ impl Dual {
 
     /// atan2(self, x).
     #[inline]
-    pub fn atan2(self, x: Dual) -> Self {
+    pub(crate) fn atan2(self, x: Dual) -> Self {
         let y = self;
         let r2 = (x.v * x.v + y.v * y.v).max(1e-30);
         Dual {
@@ -62,7 +62,7 @@ impl Dual {
     }
 
     #[inline]
-    pub fn scale(self, k: f32) -> Self {
+    pub(crate) fn scale(self, k: f32) -> Self {
         Dual {
             v: self.v * k,
             dx: self.dx * k,
@@ -71,7 +71,7 @@ impl Dual {
     }
 
     #[inline]
-    pub fn offset(self, k: f32) -> Self {
+    pub(crate) fn offset(self, k: f32) -> Self {
         Dual {
             v: self.v + k,
             ..self

@@ -24,6 +24,7 @@ use crate::names::names;
 
 /// How irradiance is computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum IrradianceMethod {
     /// Nine spherical-harmonic coefficients.
     #[default]

@@ -71,6 +71,7 @@ pub const FALLBACK: Rgba = Rgba::TRANSPARENT;
 
 /// An environment map's parametrization.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum EnvKind {
     /// Sphere map (a mirror ball seen from +z), square.
     Sphere,
@@ -167,7 +168,7 @@ impl EnvironmentMap {
     pub fn from_image(img: Image<Rgba>, kind: EnvKind) -> Result<Self> {
         let (w, h) = (img.width(), img.height());
         let shape = |expected: &str| {
-            Error::invalid(
+            Error::invalid_environment(
                 "environment map",
                 format!("a {kind} map must be {expected}; got {w} x {h}"),
             )
@@ -368,7 +369,7 @@ impl EnvironmentMap {
     /// Filtered lookups of `coords` into `out` (the same length), in parallel.
     pub fn sample_many(&self, coords: &[EnvCoord], out: &mut [Rgba]) -> Result<()> {
         if coords.len() != out.len() {
-            return Err(Error::invalid(
+            return Err(Error::invalid_filter(
                 "lookup",
                 format!("{} coordinates for {} results", coords.len(), out.len()),
             ));
@@ -584,7 +585,7 @@ fn flat_quadrature(kind: EnvKind, img: &Image<Rgba>) -> Vec<(Vec3, f32, Vec3)> {
 
 pub(crate) fn check_size(kind: EnvKind, size: u32) -> Result<()> {
     if !(1..=MAX_SIZE).contains(&size) {
-        return Err(Error::invalid(
+        return Err(Error::invalid_environment(
             "environment map size",
             format!("{size}; expected 1 to {MAX_SIZE}"),
         ));

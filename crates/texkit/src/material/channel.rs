@@ -24,6 +24,7 @@ use crate::texture::UvTransform;
 
 /// What a channel reads.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Source {
     /// A constant (linear RGBA; scalar channels read one component).
     Constant(Vec4),

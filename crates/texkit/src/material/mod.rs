@@ -40,6 +40,7 @@ pub use channel::{Channel, Component, Source, VolumeFilter, VolumeSource};
 
 /// The lighting model.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Lighting {
     /// No lighting: the base colour.
     #[default]

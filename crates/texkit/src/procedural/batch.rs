@@ -48,6 +48,12 @@ impl<'a> Batch<'a> {
         self.run_portable(points, out);
     }
 
+    /// Noise of eight points at a time with AVX2.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2; callers check it (`simd_path`,
+    /// `avx2_allowed`) before dispatching here.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn run_avx2(&self, points: &[[f32; 3]], out: &mut [f32]) {
@@ -69,12 +75,14 @@ impl<'a> Batch<'a> {
             .zip(done.chunks_exact_mut(LANES))
         {
             let p: &[[f32; 3]; LANES] = p.try_into().expect("chunks of LANES");
+            // SAFETY: this function runs only where AVX2 is (its contract).
             let v = unsafe { super::batch_avx2::eight(&tables, p) };
             o.copy_from_slice(&v);
         }
         if !rest.is_empty() {
             let mut block = [[0f32; 3]; LANES];
             block[..rest.len()].copy_from_slice(rest);
+            // SAFETY: as above.
             let v = unsafe { super::batch_avx2::eight(&tables, &block) };
             tail.copy_from_slice(&v[..tail.len()]);
         }

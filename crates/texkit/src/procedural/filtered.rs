@@ -46,6 +46,7 @@ names!(Space, "space", { Object => "object", World => "world", Uv => "uv" });
 
 /// What a procedural texture computes.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Kind {
     /// A checkerboard of squares (2D: on x, y) or cubes (3D).
     Checker {

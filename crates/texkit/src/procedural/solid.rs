@@ -43,6 +43,7 @@ pub const WOOD_COLORS: [Vec3; 3] = [
 
 /// A solid texture.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Solid {
     /// Rings around an axis.
     Wood {

@@ -8,11 +8,11 @@ use glam::DVec4;
 
 /// Attributes carried through clipping (interpolated linearly in clip space,
 /// which is perspective-correct at the new vertices).
-pub const ATTRS: usize = 12;
+pub(crate) const ATTRS: usize = 12;
 
 /// A vertex in clip space with its attributes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ClipVertex {
+pub(crate) struct ClipVertex {
     /// (X, Y, 0, w): X / w, Y / w in [-1, 1] on the image.
     pub clip: DVec4,
     /// Attributes (uv, world position, normal, tangent).
@@ -20,11 +20,11 @@ pub struct ClipVertex {
 }
 
 /// The distance of the near plane, in the camera's w (view-axis) units.
-pub const NEAR: f64 = 1e-4;
+pub(crate) const NEAR: f64 = 1e-4;
 
 /// Clips a triangle and returns the convex polygon inside (0 to 8 vertices).
 #[must_use]
-pub fn clip_triangle(tri: [ClipVertex; 3], guard: f64) -> Vec<ClipVertex> {
+pub(crate) fn clip_triangle(tri: [ClipVertex; 3], guard: f64) -> Vec<ClipVertex> {
     let planes: [fn(&DVec4, f64) -> f64; 5] = [
         |c, _| c.w - NEAR,
         |c, g| g * c.w - c.x,

@@ -35,7 +35,7 @@ names!(Interp, "interpolation", { Perspective => "perspective", Affine => "affin
 
 /// An affine function a x + b y + c of continuous pixel coordinates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Plane {
+pub(crate) struct Plane {
     /// d/dx.
     pub a: f64,
     /// d/dy.
@@ -48,14 +48,14 @@ impl Plane {
     /// The value at (x, y).
     #[inline(always)]
     #[must_use]
-    pub fn at(&self, x: f64, y: f64) -> f64 {
+    pub(crate) fn at(&self, x: f64, y: f64) -> f64 {
         self.a * x + self.b * y + self.c
     }
 }
 
 /// Everything needed to evaluate a triangle's attributes at a pixel.
 #[derive(Clone, Copy, Debug)]
-pub struct Planes {
+pub(crate) struct Planes {
     /// 1/w (perspective) or 1 (affine) as a plane; also the depth key.
     pub q: Plane,
     /// Each attribute times q.
@@ -77,7 +77,7 @@ fn ndc_to_pixels(p: DVec3, width: u32, height: u32) -> Plane {
 /// Perspective planes of the triangle through three clip-space vertices;
 /// `None` when its plane passes through the eye (seen edge-on).
 #[must_use]
-pub fn perspective_planes(v: &[ClipVertex; 3], width: u32, height: u32) -> Option<Planes> {
+pub(crate) fn perspective_planes(v: &[ClipVertex; 3], width: u32, height: u32) -> Option<Planes> {
     let m = DMat3::from_cols(
         DVec3::new(v[0].clip.x, v[0].clip.y, v[0].clip.w),
         DVec3::new(v[1].clip.x, v[1].clip.y, v[1].clip.w),
@@ -105,7 +105,11 @@ pub fn perspective_planes(v: &[ClipVertex; 3], width: u32, height: u32) -> Optio
 /// Affine planes through three vertices at pixel positions `p` (with their
 /// clip-space attributes); the depth plane stays perspective.
 #[must_use]
-pub fn affine_planes(p: [(f64, f64); 3], v: &[ClipVertex; 3], depth: Plane) -> Option<Planes> {
+pub(crate) fn affine_planes(
+    p: [(f64, f64); 3],
+    v: &[ClipVertex; 3],
+    depth: Plane,
+) -> Option<Planes> {
     let (x0, y0) = p[0];
     let (x1, y1, x2, y2) = (p[1].0 - x0, p[1].1 - y0, p[2].0 - x0, p[2].1 - y0);
     let det = x1 * y2 - x2 * y1;
@@ -137,7 +141,68 @@ pub fn affine_planes(p: [(f64, f64); 3], v: &[ClipVertex; 3], depth: Plane) -> O
 /// there (q = `p.q.at(x, y)`).
 #[inline(always)]
 #[must_use]
-pub fn with_derivatives(p: &Planes, k: usize, x: f64, y: f64, r: f64) -> (f64, f64, f64) {
+pub(crate) fn with_derivatives(p: &Planes, k: usize, x: f64, y: f64, r: f64) -> (f64, f64, f64) {
     let f = p.f[k].at(x, y) * r;
     (f, (p.f[k].a - f * p.q.a) * r, (p.f[k].b - f * p.q.b) * r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raster::clip::{ClipVertex, ATTRS};
+    use glam::Vec3;
+
+    #[test]
+    fn derivatives_match_finite_differences_of_the_mapping() {
+        // W1's camera: 1 above the plane, 12 degrees below the horizon.
+        let cam = crate::scene::Camera::new(
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.7920884, -0.9781476),
+        );
+        let (w, h) = (256u32, 256u32);
+        let view = cam.view(w, h).unwrap();
+        let corner = |p: [f32; 3], uv: [f64; 2]| {
+            let mut attrs = [0.0; ATTRS];
+            attrs[0] = uv[0];
+            attrs[1] = uv[1];
+            ClipVertex {
+                clip: view.clip(Vec3::from_array(p)),
+                attrs,
+            }
+        };
+        let tri = [
+            corner([-4000.0, 0.0, -1.0], [-1000.0, 0.25]),
+            corner([4000.0, 0.0, -1.0], [1000.0, 0.25]),
+            corner([4000.0, 0.0, -4000.0], [1000.0, 1000.0]),
+        ];
+        let planes = perspective_planes(&tri, w, h).unwrap();
+        let uv_at = |x: f64, y: f64| {
+            let d = view.ray(x, y);
+            let o = view.origin;
+            let t = -o.y / d.y;
+            ((o.x + t * d.x) / 4.0, -(o.z + t * d.z) / 4.0)
+        };
+        for (x, y) in [(128.5, 200.5), (20.5, 120.5), (250.5, 90.5), (128.5, 255.5)] {
+            let r = 1.0 / planes.q.at(x, y);
+            let (u, dudx, dudy) = with_derivatives(&planes, 0, x, y, r);
+            let (v, dvdx, dvdy) = with_derivatives(&planes, 1, x, y, r);
+            let e = 1e-2;
+            let (ua, va) = uv_at(x, y);
+            let ((u1, v1), (u0, v0)) = (uv_at(x + e, y), uv_at(x - e, y));
+            let ((u3, v3), (u2, v2)) = (uv_at(x, y + e), uv_at(x, y - e));
+            let close = |a: f64, b: f64| (a - b).abs() <= 2e-3 * b.abs().max(1e-3);
+            assert!((u - ua).abs() < 1e-3 && (v - va).abs() < 1e-3);
+            assert!(
+                close(dudx, (u1 - u0) / (2.0 * e)),
+                "du/dx {dudx} at ({x}, {y})"
+            );
+            assert!(close(dvdx, (v1 - v0) / (2.0 * e)), "dv/dx {dvdx}");
+            assert!(close(dudy, (u3 - u2) / (2.0 * e)), "du/dy {dudy}");
+            assert!(
+                close(dvdy, (v3 - v2) / (2.0 * e)),
+                "dv/dy {dvdy} vs {}",
+                (v3 - v2) / (2.0 * e)
+            );
+        }
+    }
 }

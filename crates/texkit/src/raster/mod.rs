@@ -4,10 +4,10 @@
 //! exact texture derivatives; and image warps by inverse mapping, texture
 //! scanning and Catmull-Smith's two passes.
 
-pub mod clip;
-pub mod depth;
-pub mod interp;
-pub mod scanline;
+pub(crate) mod clip;
+pub(crate) mod depth;
+pub(crate) mod interp;
+pub(crate) mod scanline;
 pub mod warp;
 
 pub use interp::Interp;

@@ -10,13 +10,13 @@
 //! and remainder (edge walking without accumulated error).
 
 /// Fractional bits of vertex positions (1/256 pixel).
-pub const SUBPIXEL_BITS: u32 = 8;
+pub(crate) const SUBPIXEL_BITS: u32 = 8;
 const ONE: i64 = 1 << SUBPIXEL_BITS;
 const HALF: i64 = ONE / 2;
 
 /// Largest pixel coordinate magnitude accepted (the clipper's guard band
 /// keeps vertices inside it); products of coordinates stay below 2^62.
-pub const MAX_COORD: f64 = (1u64 << 21) as f64;
+pub(crate) const MAX_COORD: f64 = (1u64 << 21) as f64;
 
 /// One edge: E(p) = a px + b py + c >= threshold inside, with p in subpixels.
 #[derive(Clone, Copy, Debug)]
@@ -30,7 +30,7 @@ struct Edge {
 
 /// A triangle ready for scan conversion.
 #[derive(Clone, Copy, Debug)]
-pub struct ScanTriangle {
+pub(crate) struct ScanTriangle {
     edges: [Edge; 3],
     /// Pixel rows and columns that can be covered (inclusive).
     pub rows: (i64, i64),
@@ -101,7 +101,7 @@ enum EdgeWalk {
 /// The spans of consecutive rows of a triangle: (row, first, last), empty
 /// when first > last. From [`ScanTriangle::spans`].
 #[derive(Clone, Debug)]
-pub struct Spans {
+pub(crate) struct Spans {
     row: i64,
     last_row: i64,
     cols: (i64, i64),
@@ -145,7 +145,7 @@ impl ScanTriangle {
     /// Sets up the triangle with vertices at continuous pixel coordinates
     /// (x right, y down); `None` when it has no area in fixed point.
     #[must_use]
-    pub fn new(p: [(f64, f64); 3]) -> Option<Self> {
+    pub(crate) fn new(p: [(f64, f64); 3]) -> Option<Self> {
         let mut x = p.map(|(x, _)| fixed(x));
         let mut y = p.map(|(_, y)| fixed(y));
         let area = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
@@ -184,14 +184,14 @@ impl ScanTriangle {
     /// The covered pixels of row `j` as an inclusive range [first, last]
     /// (empty when first > last).
     #[must_use]
-    pub fn span(&self, j: i64) -> (i64, i64) {
+    pub(crate) fn span(&self, j: i64) -> (i64, i64) {
         self.spans(j, j).next().map_or((1, 0), |(_, a, b)| (a, b))
     }
 
     /// The spans of rows `first..=last`, as [`ScanTriangle::span`] gives
     /// them, walked edge by edge without a division per row.
     #[must_use]
-    pub fn spans(&self, first: i64, last: i64) -> Spans {
+    pub(crate) fn spans(&self, first: i64, last: i64) -> Spans {
         let py = first * ONE + HALF;
         let edges = self.edges.map(|e| {
             // E(x) = a (x ONE + HALF) + b py + c = (a ONE) x + k >= threshold,

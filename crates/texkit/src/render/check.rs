@@ -100,8 +100,7 @@ fn check_environments(scene: &Scene) -> Result<()> {
         PendingEnvironment::Generate { name, .. } => Some(name),
         PendingEnvironment::Loaded(_) => None,
     }) {
-        return Err(Error::invalid(
-            "scene",
+        return Err(Error::scene(
             format!(
                 "environment '{p}' is made from the scene and not made yet; call render::bake_environments (texkit.Scene and texkit render do) before rendering"
             ),
@@ -115,7 +114,7 @@ fn check_environments(scene: &Scene) -> Result<()> {
         .chain(scene.output.environment);
     for e in uses {
         if e >= envs {
-            return Err(Error::invalid(
+            return Err(Error::invalid_environment(
                 "environment",
                 format!("environment {e} of {envs} is used by a material or the output"),
             ));

@@ -47,7 +47,7 @@ pub(super) struct Direct<'a> {
 
 impl<'a> Direct<'a> {
     /// `None` when no material qualifies.
-    pub fn new(scene: &'a Scene) -> Option<Self> {
+    pub(super) fn new(scene: &'a Scene) -> Option<Self> {
         let materials: Vec<_> = scene
             .materials
             .iter()
@@ -61,7 +61,7 @@ impl<'a> Direct<'a> {
 
     /// Whether triangles of `material` are shaded here.
     #[inline]
-    pub fn handles(&self, material: u32) -> bool {
+    pub(super) fn handles(&self, material: u32) -> bool {
         self.materials[material as usize].is_some()
     }
 
@@ -69,7 +69,7 @@ impl<'a> Direct<'a> {
     /// here, into `rows` (alpha 1), one row of `sw` sub-pixels each; `id` is
     /// the visibility buffer of the sub-pixels whose first one is (`sx0`,
     /// `sy0`). With `background`, sub-pixels that see nothing get it.
-    pub fn shade<'o, O: Sink + 'o>(
+    pub(super) fn shade<'o, O: Sink + 'o>(
         &self,
         triangles: &[DrawTriangle],
         id: &[u32],
@@ -189,17 +189,26 @@ fn mask_of(ids: &[u32], t: u32) -> u32 {
         .fold(0, |m, (l, &u)| m | (u32::from(u == t) << l))
 }
 
+/// Bit i set where `ids[i] == t`.
+///
+/// # Safety
+///
+/// The CPU must support AVX2; callers check it (`simd_path`, `avx2_allowed`)
+/// before dispatching here.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn mask_of_run(ids: &[u32; RUN], t: u32) -> u32 {
-    let t = _mm256_set1_epi32(t as i32);
-    let mut mask = 0;
-    for (b, block) in ids.chunks_exact(8).enumerate() {
-        let v = _mm256_loadu_si256(block.as_ptr().cast());
-        let eq = _mm256_castsi256_ps(_mm256_cmpeq_epi32(v, t));
-        mask |= (_mm256_movemask_ps(eq) as u32) << (8 * b);
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let t = _mm256_set1_epi32(t as i32);
+        let mut mask = 0;
+        for (b, block) in ids.chunks_exact(8).enumerate() {
+            let v = _mm256_loadu_si256(block.as_ptr().cast());
+            let eq = _mm256_castsi256_ps(_mm256_cmpeq_epi32(v, t));
+            mask |= (_mm256_movemask_ps(eq) as u32) << (8 * b);
+        }
+        mask
     }
-    mask
 }
 
 /// Sub-pixels a run: four blocks of eight.

@@ -39,12 +39,8 @@ pub fn bake_environments(scene: &mut Scene) -> Result<()> {
                 name,
                 generate: g,
                 filter,
-            } => bake(scene, g, filter).map_err(|err| match err {
-                Error::InvalidArgument { what, message } => {
-                    Error::invalid("scene", format!("environment '{name}': {what}: {message}"))
-                }
-                other => other,
-            })?,
+            } => bake(scene, g, filter)
+                .map_err(|err| err.in_scene(&format!("environment '{name}'")))?,
         };
         scene.environments.push(map);
     }
@@ -74,7 +70,7 @@ fn bake(scene: &Scene, g: Generate, filter: Option<FilterOptions>) -> Result<Env
 /// `exclude` (indices into `scene.objects`).
 pub fn generate(scene: &Scene, g: Generate, exclude: &[usize]) -> Result<EnvironmentMap> {
     if !g.center.is_finite() {
-        return Err(Error::invalid(
+        return Err(Error::invalid_environment(
             "environment center",
             "it must be a finite point",
         ));

@@ -25,7 +25,7 @@ pub(super) struct ABuffer {
 
 impl ABuffer {
     /// An empty buffer for `pixels` sub-pixels.
-    pub fn new(pixels: usize, layers: usize) -> Self {
+    pub(super) fn new(pixels: usize, layers: usize) -> Self {
         ABuffer {
             layers,
             count: vec![0; pixels],
@@ -35,7 +35,7 @@ impl ABuffer {
 
     /// Adds triangle `t` at 1/w `q` to sub-pixel `k`; among equal depths the
     /// first drawn stays in front (deterministic).
-    pub fn insert(&mut self, k: usize, q: f64, t: u32) {
+    pub(super) fn insert(&mut self, k: usize, q: f64, t: u32) {
         let n = self.count[k] as usize;
         let row = &mut self.slots[k * self.layers..(k + 1) * self.layers];
         let at = row[..n].partition_point(|&(d, _)| d >= q);
@@ -49,7 +49,7 @@ impl ABuffer {
     }
 
     /// Sub-pixel `k`'s entries at or in front of 1/w `depth`, nearest first.
-    pub fn in_front(&self, k: usize, depth: f64) -> &[(f64, u32)] {
+    pub(super) fn in_front(&self, k: usize, depth: f64) -> &[(f64, u32)] {
         let n = self.count[k] as usize;
         let row = &self.slots[k * self.layers..k * self.layers + n];
         &row[..row.partition_point(|&(d, _)| d >= depth)]

@@ -51,6 +51,7 @@ pub const MAX_SPP: u32 = 32;
 
 /// What a render writes into each pixel.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Aov {
     /// The shaded colour (linear RGB, alpha 1).
     #[default]

@@ -26,7 +26,7 @@ pub(crate) struct SceneBvh {
 
 impl SceneBvh {
     /// The BVH of every object's triangles; `None` for an empty scene.
-    pub fn of(scene: &Scene) -> Option<Self> {
+    pub(super) fn of(scene: &Scene) -> Option<Self> {
         let mut tris = Vec::new();
         let mut ids = Vec::new();
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
@@ -62,7 +62,7 @@ impl SceneBvh {
     }
 
     /// The nearest hit along `dir` from `origin`: (object, triangle, t).
-    pub fn nearest(&self, origin: Vec3, dir: Vec3) -> Option<(usize, usize, f32)> {
+    pub(super) fn nearest(&self, origin: Vec3, dir: Vec3) -> Option<(usize, usize, f32)> {
         let mut hit = RayHit::none();
         let ray = Ray::new_inf(Vec3A::from(origin), Vec3A::from(dir));
         let found = self.bvh.ray_traverse(ray, &mut hit, |r, id| {
@@ -75,7 +75,7 @@ impl SceneBvh {
     }
 
     /// Whether anything lies along `dir` from `origin` before `t_max`.
-    pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+    pub(super) fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
         let mut hit = RayHit::none();
         let ray = Ray::new(Vec3A::from(origin), Vec3A::from(dir), 0.0, t_max);
         self.bvh.ray_traverse(ray, &mut hit, |r, id| {

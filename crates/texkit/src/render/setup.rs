@@ -116,10 +116,9 @@ pub(super) fn setup(scene: &Scene, view: &View) -> Result<Vec<DrawTriangle>> {
         .collect();
     let count: usize = per_object.iter().map(Vec::len).sum();
     if count > MAX_TRIANGLES {
-        return Err(Error::invalid(
-            "scene",
-            format!("{count} triangles to draw; at most {MAX_TRIANGLES}"),
-        ));
+        return Err(Error::scene(format!(
+            "{count} triangles to draw; at most {MAX_TRIANGLES}"
+        )));
     }
     Ok(per_object.into_iter().flatten().collect())
 }

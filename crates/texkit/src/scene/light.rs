@@ -4,6 +4,7 @@ use glam::Vec3;
 
 /// A light source. Colours are linear RGB radiance scales.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Light {
     /// Light from everywhere: adds `color` x base colour.
     Ambient {

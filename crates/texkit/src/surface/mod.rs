@@ -33,6 +33,7 @@ use relief::Hit;
 
 /// Which surface-detail technique a material uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum DetailKind {
     /// None.
     #[default]

@@ -91,6 +91,7 @@ pub const DEFAULT_MAX_ANISO: u16 = 16;
 
 /// The rule that turns a footprint into the mip level D.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum LodRule {
     /// D = log2(max(|du/dx|, |dv/dx|, |du/dy|, |dv/dy|)) in texels: the
     /// lower bound of the scale factor the OpenGL specification (4.6,
@@ -250,7 +251,7 @@ impl FromStr for FilterOptions {
         let mut opts = FilterOptions::new(parts.next().unwrap_or("").parse()?);
         for part in parts {
             let (key, value) = part.split_once('=').ok_or_else(|| {
-                Error::invalid("filter options", format!("'{part}' is not key=value"))
+                Error::invalid_filter("filter options", format!("'{part}' is not key=value"))
             })?;
             match key.trim() {
                 "lod" => opts.lod = value.parse()?,

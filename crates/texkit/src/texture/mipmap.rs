@@ -33,6 +33,7 @@ use crate::names::names;
 
 /// The filter that builds each level from the one above it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum MipFilter {
     /// 2 x 2 box average (Williams).
     #[default]
@@ -236,7 +237,7 @@ impl MipMap {
                 .map_err(|e| e.to_string())
             })
             .as_deref()
-            .map_err(|e| Error::invalid("filter 'sat'", e.clone()))
+            .map_err(|e| Error::invalid_filter("filter 'sat'", e.clone()))
     }
 
     /// How many levels there are (level 0 is the full-size texture).
@@ -475,6 +476,12 @@ fn box_down<T: Texel>(src: &Image<T>) -> Image<T> {
 fn box_row<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
     #[cfg(target_arch = "x86_64")]
     if crate::texture::simd::avx2_allowed() {
+        /// `Texel::box_row` compiled with AVX2.
+        ///
+        /// # Safety
+        ///
+        /// The CPU must support AVX2; callers check it (`simd_path`,
+        /// `avx2_allowed`) before dispatching here.
         #[target_feature(enable = "avx2")]
         unsafe fn avx2<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
             T::box_row(out, r0, r1);

@@ -52,11 +52,20 @@ const U16_SCALE: f32 = 1.0 / 65535.0;
 impl Texel for [u16; 4] {
     const SCALE: f32 = U16_SCALE;
 
+    /// The texel at `p` in four f32 lanes, unscaled.
+    ///
+    /// # Safety
+    ///
+    /// `p` must point to a readable texel; only for functions compiled with
+    /// SSE4.1 (every AVX2 caller is).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn raw_sse(p: *const Self) -> std::arch::x86_64::__m128 {
-        use std::arch::x86_64::*;
-        _mm_cvtepi32_ps(_mm_cvtepu16_epi32(_mm_loadl_epi64(p.cast())))
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            use std::arch::x86_64::*;
+            _mm_cvtepi32_ps(_mm_cvtepu16_epi32(_mm_loadl_epi64(p.cast())))
+        }
     }
 
     #[inline(always)]
@@ -108,10 +117,17 @@ impl Texel for [u16; 4] {
 impl Texel for Rgba {
     const SCALE: f32 = 1.0;
 
+    /// The texel at `p` in four f32 lanes, unscaled.
+    ///
+    /// # Safety
+    ///
+    /// `p` must point to a readable texel; only for functions compiled with
+    /// SSE4.1 (every AVX2 caller is).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn raw_sse(p: *const Self) -> std::arch::x86_64::__m128 {
-        std::arch::x86_64::_mm_loadu_ps(p.cast())
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe { std::arch::x86_64::_mm_loadu_ps(p.cast()) }
     }
 
     #[inline(always)]

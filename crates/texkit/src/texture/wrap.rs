@@ -5,6 +5,7 @@ use crate::names::names;
 
 /// What happens at the edge of a texture, chosen per axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum WrapMode {
     /// The texture tiles the plane (OpenGL `REPEAT`, OpenImageIO `periodic`).
     #[default]

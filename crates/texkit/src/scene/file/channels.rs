@@ -28,8 +28,7 @@ pub(super) const CHANNEL_FORMS: &str =
 impl Sources<'_> {
     /// Channel `key` of the material from its TOML value.
     pub(super) fn channel(&mut self, key: &str, v: &toml::Value) -> Result<Channel> {
-        let bad =
-            |message: String| Error::invalid("scene", format!("{} {key}: {message}", self.user));
+        let bad = |message: String| Error::scene(format!("{} {key}: {message}", self.user));
         match v {
             toml::Value::Integer(_) | toml::Value::Float(_) => {
                 let x = v
@@ -88,12 +87,10 @@ impl Sources<'_> {
         let plain = c.component == Component::R && c.factor == Vec4::ONE && !c.invert;
         match c.source {
             Source::Texture(_) if plain => Ok(c),
-            Source::Texture(_) => Err(Error::invalid(
-                "scene",
+            Source::Texture(_) => Err(Error::scene(
                 format!("{} {key}: component, factor and invert are for colour and scalar channels; a {key} reads its texture as it is", self.user),
             )),
-            _ => Err(Error::invalid(
-                "scene",
+            _ => Err(Error::scene(
                 format!(
                     "{} {key}: expected a raster texture's name or {{ texture = \"name\", filter, wrap, lod, scale, offset, rotate }} \
                      (surface detail marches through a raster height field; bake a procedural one with `texkit bake`)",
@@ -108,13 +105,10 @@ impl Sources<'_> {
         let mut ch = Channel::of(self.named_source(&c.texture)?);
         if c.filter.is_some() || c.wrap.is_some() || c.lod.is_some() {
             let Source::Texture(t) = ch.source else {
-                return Err(Error::invalid(
-                    "scene",
-                    format!(
-                        "{} {key}: filter, wrap and lod are for raster textures; '{}' is procedural",
-                        self.user, c.texture
-                    ),
-                ));
+                return Err(Error::scene(format!(
+                    "{} {key}: filter, wrap and lod are for raster textures; '{}' is procedural",
+                    self.user, c.texture
+                )));
             };
             // The channel's own copy of the texture (the pyramid is shared).
             let mut tex = self.scene.textures[t].clone();
@@ -155,14 +149,11 @@ impl Sources<'_> {
                 [r, g, b] => Vec4::new(r, g, b, 1.0),
                 [r, g, b, a] => Vec4::new(r, g, b, a),
                 _ => {
-                    return Err(Error::invalid(
-                        "scene",
-                        format!(
-                            "{} {key} factor: {} numbers; expected 1, 3 or 4",
-                            self.user,
-                            f.len()
-                        ),
-                    ))
+                    return Err(Error::scene(format!(
+                        "{} {key} factor: {} numbers; expected 1, 3 or 4",
+                        self.user,
+                        f.len()
+                    )))
                 }
             },
         };

@@ -28,7 +28,7 @@ pub(super) fn environment(e: &FileEnvironment, dir: &Files) -> Result<PendingEnv
         }
         (None, Some(g)) => {
             if e.kind.is_some() {
-                return Err(Error::invalid(
+                return Err(Error::invalid_environment(
                     "environment",
                     "`kind` is the layout of a file; a generated map has generate.kind",
                 ));
@@ -43,7 +43,7 @@ pub(super) fn environment(e: &FileEnvironment, dir: &Files) -> Result<PendingEnv
                 filter,
             })
         }
-        _ => Err(Error::invalid(
+        _ => Err(Error::invalid_environment(
             "environment",
             "give `file` or `generate` (one of them)",
         )),
@@ -53,13 +53,8 @@ pub(super) fn environment(e: &FileEnvironment, dir: &Files) -> Result<PendingEnv
 /// Environment `e` of the scene file, added to `scene` (or to its pending
 /// environments).
 pub(super) fn add(scene: &mut Scene, e: &FileEnvironment, dir: &Files) -> Result<()> {
-    let pending = environment(e, dir).map_err(|err| match err {
-        Error::InvalidArgument { what, message } => Error::invalid(
-            "scene",
-            format!("environment '{}': {what}: {message}", e.name),
-        ),
-        other => other,
-    })?;
+    let pending =
+        environment(e, dir).map_err(|err| err.in_scene(&format!("environment '{}'", e.name)))?;
     match pending {
         PendingEnvironment::Loaded(map) => {
             scene.add_environment(map);

@@ -9,8 +9,7 @@ pub(super) fn light(l: &FileLight) -> Result<Light> {
     let color = v3(l.color.unwrap_or([1.0; 3]));
     finite("light color", &color.to_array())?;
     let need = |v: Option<V3>, key: &str| {
-        let v =
-            v.ok_or_else(|| Error::invalid("scene", format!("a {} light needs `{key}`", l.kind)))?;
+        let v = v.ok_or_else(|| Error::scene(format!("a {} light needs `{key}`", l.kind)))?;
         finite(key, &v)?;
         Ok::<_, Error>(v3(v))
     };

@@ -67,8 +67,7 @@ pub(super) fn detail(
         .collect();
     if let [a, b] = transforms[..] {
         if a != b {
-            return Err(Error::invalid(
-                "scene",
+            return Err(Error::scene(
                 format!("{user}: the height and normal_map are read through one uv transform; give both the same scale, offset and rotate"),
             ));
         }
@@ -92,12 +91,7 @@ pub(super) fn detail(
     }
     d.self_shadow = m.self_shadow.unwrap_or(true);
     d.offset_limiting = m.offset_limiting.unwrap_or(false);
-    let context = |e: Error| match e {
-        Error::InvalidArgument { what, message } => {
-            Error::invalid("scene", format!("{user}: {what}: {message}"))
-        }
-        other => other,
-    };
+    let context = |e: Error| e.in_scene(user);
     if d.kind == DetailKind::Horizon {
         if let Some(h) = d.height {
             let map = HorizonMap::build(&scene.textures[h], d.height_scale).map_err(context)?;
@@ -198,18 +192,16 @@ pub(super) fn material(scene: &mut Scene, m: &FileMaterial, names: &Names) -> Re
     }
     match (&m.gloss, m.shininess) {
         (Some(_), Some(_)) => {
-            return Err(Error::invalid(
-                "scene",
-                format!("{user} sets gloss and shininess; give one (gloss 0 to 1, or a Blinn-Phong exponent)"),
-            ))
+            return Err(Error::scene(format!(
+            "{user} sets gloss and shininess; give one (gloss 0 to 1, or a Blinn-Phong exponent)"
+        )))
         }
         (Some(v), None) => mat.gloss = sources.channel("gloss", v)?,
         (None, Some(s)) => {
             if !(s.is_finite() && s >= 0.0) {
-                return Err(Error::invalid(
-                    "scene",
-                    format!("{user} shininess {s}; expected a number >= 0"),
-                ));
+                return Err(Error::scene(format!(
+                    "{user} shininess {s}; expected a number >= 0"
+                )));
             }
             mat.gloss = Channel::scalar(crate::material::gloss_of_shininess(s));
         }
@@ -224,10 +216,9 @@ pub(super) fn material(scene: &mut Scene, m: &FileMaterial, names: &Names) -> Re
         };
         if let Some(k) = reflectivity.constant_scalar() {
             if !(0.0..=1.0).contains(&k) {
-                return Err(Error::invalid(
-                    "scene",
-                    format!("{user} reflectivity {k}; expected 0 to 1"),
-                ));
+                return Err(Error::scene(format!(
+                    "{user} reflectivity {k}; expected 0 to 1"
+                )));
             }
         }
         mat.reflect = Some(crate::material::Reflect {
@@ -250,10 +241,9 @@ pub(super) fn material(scene: &mut Scene, m: &FileMaterial, names: &Names) -> Re
     }
     if let Some(c) = m.alpha_cutoff {
         if !(0.0..=1.0).contains(&c) {
-            return Err(Error::invalid(
-                "scene",
-                format!("{user} alpha_cutoff {c}; expected 0 to 1"),
-            ));
+            return Err(Error::scene(format!(
+                "{user} alpha_cutoff {c}; expected 0 to 1"
+            )));
         }
         mat.alpha_cutoff = c;
     }

@@ -131,10 +131,9 @@ fn finite(what: &str, values: &[f32]) -> Result<()> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(Error::invalid(
-            "scene",
-            format!("{what} holds a NaN or infinite number"),
-        ))
+        Err(Error::scene(format!(
+            "{what} holds a NaN or infinite number"
+        )))
     }
 }
 
@@ -145,12 +144,12 @@ impl Scene {
         let text = crate::limits::read_input_text(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Scene::from_toml(&text, dir).map_err(|e| match e {
-            Error::InvalidArgument {
-                what: "scene file",
+            Error::Scene {
+                file: None,
                 message,
-            } => Error::InvalidArgument {
-                what: "scene file",
-                message: format!("{}: {message}", path.display()),
+            } => Error::Scene {
+                file: Some(path.to_path_buf()),
+                message,
             },
             other => other,
         })
@@ -159,7 +158,7 @@ impl Scene {
     /// Parses a scene from TOML text; relative texture paths start at `dir`.
     pub fn from_toml(text: &str, dir: &Path) -> Result<Scene> {
         let file: FileScene =
-            toml::from_str(text).map_err(|e| Error::invalid("scene file", toml_error(text, &e)))?;
+            toml::from_str(text).map_err(|e| Error::scene(toml_error(text, &e)))?;
         build(file, &Files { dir, root: None })
     }
 
@@ -171,7 +170,7 @@ impl Scene {
     pub fn from_toml_within(text: &str, dir: &Path) -> Result<Scene> {
         let root = dir.canonicalize().map_err(|e| Error::io(dir, e))?;
         let file: FileScene =
-            toml::from_str(text).map_err(|e| Error::invalid("scene file", toml_error(text, &e)))?;
+            toml::from_str(text).map_err(|e| Error::scene(toml_error(text, &e)))?;
         build(
             file,
             &Files {
@@ -283,10 +282,7 @@ fn named<'a>(kind: &str, names: impl Iterator<Item = &'a str>) -> Result<Vec<(&'
     let mut seen: Vec<(&str, usize)> = Vec::new();
     for (i, name) in names.enumerate() {
         if seen.iter().any(|(n, _)| *n == name) {
-            return Err(Error::invalid(
-                "scene",
-                format!("two {kind}s are named '{name}'"),
-            ));
+            return Err(Error::scene(format!("two {kind}s are named '{name}'")));
         }
         seen.push((name, i));
     }
@@ -301,12 +297,9 @@ fn find(index: &[(&str, usize)], kind: &str, name: &str, user: &str) -> Result<u
         .map(|&(_, i)| i)
         .ok_or_else(|| {
             let names: Vec<&str> = index.iter().map(|(n, _)| *n).collect();
-            Error::invalid(
-                "scene",
-                format!(
-                    "{user} uses {kind} '{name}', which is not defined; the {kind}s are: {}",
-                    names.join(", ")
-                ),
-            )
+            Error::scene(format!(
+                "{user} uses {kind} '{name}', which is not defined; the {kind}s are: {}",
+                names.join(", ")
+            ))
         })
 }

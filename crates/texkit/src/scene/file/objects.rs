@@ -189,13 +189,7 @@ pub(super) fn add(
     materials: &[(&str, usize)],
     dir: &Files,
 ) -> Result<()> {
-    let context = |e: Error| match e {
-        Error::InvalidArgument { what, message } => Error::invalid(
-            "scene",
-            format!("object {} ({}): {what}: {message}", i + 1, ob.kind),
-        ),
-        other => other,
-    };
+    let context = |e: Error| e.in_scene(&format!("object {} ({})", i + 1, ob.kind));
     let material = match &ob.material {
         Some(name) => Some(find(
             materials,
@@ -205,10 +199,11 @@ pub(super) fn add(
         )?),
         None if ob.kind == "mesh" => None,
         None => {
-            return Err(Error::invalid(
-                "scene",
-                format!("object {} ({}) needs a `material`", i + 1, ob.kind),
-            ))
+            return Err(Error::scene(format!(
+                "object {} ({}) needs a `material`",
+                i + 1,
+                ob.kind
+            )))
         }
     };
     if ob.kind == "mesh" {

@@ -377,10 +377,10 @@ pub(super) fn texture(t: &FileTexture, dir: &Files) -> Result<Texture2D> {
         (None, Some(p)) => {
             let size = t.size.unwrap_or(256);
             if !(1..=4096).contains(&size) {
-                return Err(Error::invalid(
-                    "scene",
-                    format!("texture '{}' size {size}; expected 1 to 4096", t.name),
-                ));
+                return Err(Error::scene(format!(
+                    "texture '{}' size {size}; expected 1 to 4096",
+                    t.name
+                )));
             }
             let img = match p.as_str() {
                 "checker" => {
@@ -403,14 +403,11 @@ pub(super) fn texture(t: &FileTexture, dir: &Files) -> Result<Texture2D> {
             Texture2D::new(MipMap::from_image(img, mip_filter, wrap)?).with_wrap(wrap)
         }
         _ => {
-            return Err(Error::invalid(
-                "scene",
-                format!(
-                    "texture '{}' needs exactly one of `file` (an image) or `pattern` ({})",
-                    t.name,
-                    PATTERNS.join(", ")
-                ),
-            ))
+            return Err(Error::scene(format!(
+                "texture '{}' needs exactly one of `file` (an image) or `pattern` ({})",
+                t.name,
+                PATTERNS.join(", ")
+            )))
         }
     };
     Ok(tex.with_filter(filter))

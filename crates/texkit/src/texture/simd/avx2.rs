@@ -112,28 +112,31 @@ impl<'a> Avx2<'a> {
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     pub(crate) unsafe fn sample<const N: usize>(&self, c: &[Coords8; N], out: &mut [[Vec4; 8]; N]) {
-        match self.filter {
-            LaneFilter::Aniso { max_aniso } => {
-                for (c, out) in c.iter().zip(out.iter_mut()) {
-                    self.aniso(c, max_aniso, out);
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            match self.filter {
+                LaneFilter::Aniso { max_aniso } => {
+                    for (c, out) in c.iter().zip(out.iter_mut()) {
+                        self.aniso(c, max_aniso, out);
+                    }
+                    return;
                 }
-                return;
-            }
-            LaneFilter::Nearest => {
-                for (c, out) in c.iter().zip(out.iter_mut()) {
-                    self.nearest(c, out);
+                LaneFilter::Nearest => {
+                    for (c, out) in c.iter().zip(out.iter_mut()) {
+                        self.nearest(c, out);
+                    }
+                    return;
                 }
-                return;
-            }
-            LaneFilter::Ewa => {
-                for (c, out) in c.iter().zip(out.iter_mut()) {
-                    self.ewa(c, out);
+                LaneFilter::Ewa => {
+                    for (c, out) in c.iter().zip(out.iter_mut()) {
+                        self.ewa(c, out);
+                    }
+                    return;
                 }
-                return;
+                LaneFilter::Bilinear | LaneFilter::Trilinear => {}
             }
-            LaneFilter::Bilinear | LaneFilter::Trilinear => {}
+            self.blocks(c, out);
         }
-        self.blocks(c, out);
     }
 }
 
@@ -146,52 +149,55 @@ impl Avx2<'_> {
     /// The CPU must support AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn sample_with(&self, get: impl Fn(usize) -> TexCoord, out: &mut [Rgba]) {
-        let n = out.len();
-        // 32 lookups from `start` into plain arrays, field by field, then
-        // into four blocks of lanes.
-        let read = |start: usize| -> [[f32; 8]; 24] {
-            let mut a = [[0f32; 8]; 24];
-            for k in 0..32 {
-                let i = start + k;
-                let c = get(if i < n { i } else { start });
-                let (b, l) = (6 * (k / 8), k % 8);
-                let fields = [c.uv.x, c.uv.y, c.dx.x, c.dx.y, c.dy.x, c.dy.y];
-                for (f, x) in fields.into_iter().enumerate() {
-                    a[b + f][l] = x;
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            let n = out.len();
+            // 32 lookups from `start` into plain arrays, field by field, then
+            // into four blocks of lanes.
+            let read = |start: usize| -> [[f32; 8]; 24] {
+                let mut a = [[0f32; 8]; 24];
+                for k in 0..32 {
+                    let i = start + k;
+                    let c = get(if i < n { i } else { start });
+                    let (b, l) = (6 * (k / 8), k % 8);
+                    let fields = [c.uv.x, c.uv.y, c.dx.x, c.dx.y, c.dy.x, c.dy.y];
+                    for (f, x) in fields.into_iter().enumerate() {
+                        a[b + f][l] = x;
+                    }
                 }
-            }
-            a
-        };
-        let lanes = |a: &[[f32; 8]; 24], b: usize| Coords8 {
-            u: _mm256_loadu_ps(a[6 * b].as_ptr()),
-            v: _mm256_loadu_ps(a[6 * b + 1].as_ptr()),
-            dudx: _mm256_loadu_ps(a[6 * b + 2].as_ptr()),
-            dvdx: _mm256_loadu_ps(a[6 * b + 3].as_ptr()),
-            dudy: _mm256_loadu_ps(a[6 * b + 4].as_ptr()),
-            dvdy: _mm256_loadu_ps(a[6 * b + 5].as_ptr()),
-        };
-        let group = |start: usize| -> [Coords8; 4] {
-            let a = read(start);
-            [lanes(&a, 0), lanes(&a, 1), lanes(&a, 2), lanes(&a, 3)]
-        };
-        // Level-0 filters on scattered lookups wait on memory: the rows of
-        // the next group are asked for before this group is read.
-        let ahead = matches!(self.filter, LaneFilter::Nearest | LaneFilter::Bilinear);
-        let mut next = (n > 0).then(|| group(0));
-        for (g, o) in out.chunks_mut(32).enumerate() {
-            let Some(c) = next.take() else { break };
-            let start = 32 * (g + 1);
-            if start < n {
-                let following = group(start);
-                if ahead {
-                    self.prefetch_level0(&following);
+                a
+            };
+            let lanes = |a: &[[f32; 8]; 24], b: usize| Coords8 {
+                u: _mm256_loadu_ps(a[6 * b].as_ptr()),
+                v: _mm256_loadu_ps(a[6 * b + 1].as_ptr()),
+                dudx: _mm256_loadu_ps(a[6 * b + 2].as_ptr()),
+                dvdx: _mm256_loadu_ps(a[6 * b + 3].as_ptr()),
+                dudy: _mm256_loadu_ps(a[6 * b + 4].as_ptr()),
+                dvdy: _mm256_loadu_ps(a[6 * b + 5].as_ptr()),
+            };
+            let group = |start: usize| -> [Coords8; 4] {
+                let a = read(start);
+                [lanes(&a, 0), lanes(&a, 1), lanes(&a, 2), lanes(&a, 3)]
+            };
+            // Level-0 filters on scattered lookups wait on memory: the rows of
+            // the next group are asked for before this group is read.
+            let ahead = matches!(self.filter, LaneFilter::Nearest | LaneFilter::Bilinear);
+            let mut next = (n > 0).then(|| group(0));
+            for (g, o) in out.chunks_mut(32).enumerate() {
+                let Some(c) = next.take() else { break };
+                let start = 32 * (g + 1);
+                if start < n {
+                    let following = group(start);
+                    if ahead {
+                        self.prefetch_level0(&following);
+                    }
+                    next = Some(following);
                 }
-                next = Some(following);
-            }
-            let mut v = [[Vec4::ZERO; 8]; 4];
-            self.sample(&c, &mut v);
-            for (o, v) in o.iter_mut().zip(v.as_flattened()) {
-                *o = Rgba::from(*v);
+                let mut v = [[Vec4::ZERO; 8]; 4];
+                self.sample(&c, &mut v);
+                for (o, v) in o.iter_mut().zip(v.as_flattened()) {
+                    *o = Rgba::from(*v);
+                }
             }
         }
     }
@@ -199,40 +205,48 @@ impl Avx2<'_> {
     /// Asks the memory system for the two level-0 rows each of `c`'s
     /// lookups reads (its texel and the one below, wrapped approximately:
     /// a wrong guess only costs a wasted fetch).
+    ///
+    /// # Safety
+    ///
+    /// Only for functions compiled with AVX2, into which it is inlined; the CPU
+    /// must support AVX2. Prefetches never fault, so any coordinates are safe.
     #[inline(always)]
     unsafe fn prefetch_level0(&self, c: &[Coords8; 4]) {
-        let (base, bytes) = match &self.texels {
-            Texels::Unorm16(l) => (l[0].as_ptr().cast::<i8>(), 8),
-            Texels::Float(l) => (l[0].as_ptr().cast::<i8>(), 16),
-        };
-        let zero = _mm256_setzero_si256();
-        let (last_x, last_y) = (
-            _mm256_set1_epi32(self.width - 1),
-            _mm256_set1_epi32(self.height - 1),
-        );
-        let index = |t: __m256, size: f32, mode, last| {
-            let i = _mm256_cvttps_epi32(_mm256_mul_ps(reduce(t, mode), _mm256_set1_ps(size)));
-            // NaN and huge values convert to i32::MIN: clamped to 0.
-            _mm256_min_epi32(_mm256_max_epi32(i, zero), last)
-        };
-        for c in c {
-            let x = index(c.u, self.size.0, self.wrap.u, last_x);
-            let y = index(c.v, self.size.1, self.wrap.v, last_y);
-            let below = _mm256_min_epi32(_mm256_add_epi32(y, _mm256_set1_epi32(1)), last_y);
-            let w = _mm256_set1_epi32(self.width);
-            let mut at = [[0i32; 8]; 2];
-            _mm256_storeu_si256(
-                at[0].as_mut_ptr().cast(),
-                _mm256_add_epi32(_mm256_mullo_epi32(y, w), x),
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            let (base, bytes) = match &self.texels {
+                Texels::Unorm16(l) => (l[0].as_ptr().cast::<i8>(), 8),
+                Texels::Float(l) => (l[0].as_ptr().cast::<i8>(), 16),
+            };
+            let zero = _mm256_setzero_si256();
+            let (last_x, last_y) = (
+                _mm256_set1_epi32(self.width - 1),
+                _mm256_set1_epi32(self.height - 1),
             );
-            _mm256_storeu_si256(
-                at[1].as_mut_ptr().cast(),
-                _mm256_add_epi32(_mm256_mullo_epi32(below, w), x),
-            );
-            for &i in at.as_flattened() {
-                // In bounds (clamped above); a prefetch has no effect on
-                // the program's state.
-                _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(i as usize * bytes));
+            let index = |t: __m256, size: f32, mode, last| {
+                let i = _mm256_cvttps_epi32(_mm256_mul_ps(reduce(t, mode), _mm256_set1_ps(size)));
+                // NaN and huge values convert to i32::MIN: clamped to 0.
+                _mm256_min_epi32(_mm256_max_epi32(i, zero), last)
+            };
+            for c in c {
+                let x = index(c.u, self.size.0, self.wrap.u, last_x);
+                let y = index(c.v, self.size.1, self.wrap.v, last_y);
+                let below = _mm256_min_epi32(_mm256_add_epi32(y, _mm256_set1_epi32(1)), last_y);
+                let w = _mm256_set1_epi32(self.width);
+                let mut at = [[0i32; 8]; 2];
+                _mm256_storeu_si256(
+                    at[0].as_mut_ptr().cast(),
+                    _mm256_add_epi32(_mm256_mullo_epi32(y, w), x),
+                );
+                _mm256_storeu_si256(
+                    at[1].as_mut_ptr().cast(),
+                    _mm256_add_epi32(_mm256_mullo_epi32(below, w), x),
+                );
+                for &i in at.as_flattened() {
+                    // In bounds (clamped above); a prefetch has no effect on
+                    // the program's state.
+                    _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(i as usize * bytes));
+                }
             }
         }
     }
@@ -249,35 +263,42 @@ impl Avx2<'_> {
         first: usize,
         out: &mut [[Vec4; 8]; N],
     ) {
-        let step = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
-        let zero = _mm256_setzero_ps();
-        let mut coords = [Coords8 {
-            u: zero,
-            v: zero,
-            dudx: zero,
-            dvdx: zero,
-            dudy: zero,
-            dvdy: zero,
-        }; N];
-        // A plain loop of intrinsics: an `array::from_fn` closure here was
-        // not inlined (10% more instructions a W1 frame).
-        let set = _mm256_set1_ps;
-        for (b, c) in coords.iter_mut().enumerate() {
-            let dx = _mm256_add_ps(step, set((first + 8 * b) as f32));
-            let q = _mm256_add_ps(set(p.q[0]), _mm256_mul_ps(dx, set(p.q[1])));
-            let r = _mm256_div_ps(set(1.0), q);
-            let fu = _mm256_add_ps(set(p.u[0]), _mm256_mul_ps(dx, set(p.u[1])));
-            let fv = _mm256_add_ps(set(p.v[0]), _mm256_mul_ps(dx, set(p.v[1])));
-            let (u, v) = (_mm256_mul_ps(fu, r), _mm256_mul_ps(fv, r));
-            // d(F / Q) = (dF - (F / Q) dQ) / Q
-            c.u = u;
-            c.v = v;
-            c.dudx = _mm256_mul_ps(_mm256_sub_ps(set(p.u[1]), _mm256_mul_ps(u, set(p.q[1]))), r);
-            c.dvdx = _mm256_mul_ps(_mm256_sub_ps(set(p.v[1]), _mm256_mul_ps(v, set(p.q[1]))), r);
-            c.dudy = _mm256_mul_ps(_mm256_sub_ps(set(p.u[2]), _mm256_mul_ps(u, set(p.q[2]))), r);
-            c.dvdy = _mm256_mul_ps(_mm256_sub_ps(set(p.v[2]), _mm256_mul_ps(v, set(p.q[2]))), r);
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            let step = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+            let zero = _mm256_setzero_ps();
+            let mut coords = [Coords8 {
+                u: zero,
+                v: zero,
+                dudx: zero,
+                dvdx: zero,
+                dudy: zero,
+                dvdy: zero,
+            }; N];
+            // A plain loop of intrinsics: an `array::from_fn` closure here was
+            // not inlined (10% more instructions a W1 frame).
+            let set = _mm256_set1_ps;
+            for (b, c) in coords.iter_mut().enumerate() {
+                let dx = _mm256_add_ps(step, set((first + 8 * b) as f32));
+                let q = _mm256_add_ps(set(p.q[0]), _mm256_mul_ps(dx, set(p.q[1])));
+                let r = _mm256_div_ps(set(1.0), q);
+                let fu = _mm256_add_ps(set(p.u[0]), _mm256_mul_ps(dx, set(p.u[1])));
+                let fv = _mm256_add_ps(set(p.v[0]), _mm256_mul_ps(dx, set(p.v[1])));
+                let (u, v) = (_mm256_mul_ps(fu, r), _mm256_mul_ps(fv, r));
+                // d(F / Q) = (dF - (F / Q) dQ) / Q
+                c.u = u;
+                c.v = v;
+                c.dudx =
+                    _mm256_mul_ps(_mm256_sub_ps(set(p.u[1]), _mm256_mul_ps(u, set(p.q[1]))), r);
+                c.dvdx =
+                    _mm256_mul_ps(_mm256_sub_ps(set(p.v[1]), _mm256_mul_ps(v, set(p.q[1]))), r);
+                c.dudy =
+                    _mm256_mul_ps(_mm256_sub_ps(set(p.u[2]), _mm256_mul_ps(u, set(p.q[2]))), r);
+                c.dvdy =
+                    _mm256_mul_ps(_mm256_sub_ps(set(p.v[2]), _mm256_mul_ps(v, set(p.q[2]))), r);
+            }
+            self.sample(&coords, out);
         }
-        self.sample(&coords, out);
     }
 }
 

@@ -27,6 +27,12 @@ impl Avx2<'_> {
     /// `target_feature` function cannot be forced inline, and aniso's
     /// calls to it were not inlined: 364M against 340M instructions a W1
     /// frame).
+    ///
+    /// # Safety
+    ///
+    /// Only for functions compiled with AVX2 and FMA, into which it is inlined;
+    /// the CPU must support AVX2 and FMA. `levels` and `k` as `Sampler` makes
+    /// them (every lane's level exists).
     #[inline(always)]
     pub(super) unsafe fn taps<'t>(
         &self,
@@ -36,28 +42,37 @@ impl Avx2<'_> {
         share: __m256,
         out: &'t mut MaybeUninit<LevelTaps>,
     ) -> &'t LevelTaps {
-        let p = out.as_mut_ptr();
-        // Level sizes by shifts: gathers are slow on many CPUs.
-        let ione = _mm256_set1_epi32(1);
-        let w = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.width), k), ione);
-        let h = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.height), k), ione);
-        let t = taps_v(u, v, w, h, self.wrap.u, self.wrap.v, self.texels.scale());
-        for j in 0..4 {
-            _mm256_storeu_si256((&raw mut (*p).idx[j]).cast(), t.idx[j]);
-            _mm256_storeu_ps(
-                (&raw mut (*p).weight[j]).cast(),
-                _mm256_mul_ps(t.weight[j], share),
-            );
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            let p = out.as_mut_ptr();
+            // Level sizes by shifts: gathers are slow on many CPUs.
+            let ione = _mm256_set1_epi32(1);
+            let w = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.width), k), ione);
+            let h = _mm256_max_epi32(_mm256_srlv_epi32(_mm256_set1_epi32(self.height), k), ione);
+            let t = taps_v(u, v, w, h, self.wrap.u, self.wrap.v, self.texels.scale());
+            for j in 0..4 {
+                _mm256_storeu_si256((&raw mut (*p).idx[j]).cast(), t.idx[j]);
+                _mm256_storeu_ps(
+                    (&raw mut (*p).weight[j]).cast(),
+                    _mm256_mul_ps(t.weight[j], share),
+                );
+            }
+            let border = t.border.unwrap_or(_mm256_setzero_ps());
+            _mm256_storeu_ps((&raw mut (*p).border).cast(), _mm256_mul_ps(border, share));
+            out.assume_init_ref()
         }
-        let border = t.border.unwrap_or(_mm256_setzero_ps());
-        _mm256_storeu_ps((&raw mut (*p).border).cast(), _mm256_mul_ps(border, share));
-        out.assume_init_ref()
     }
 }
 
 /// Adds the weighted texels of eight lookups' taps on one or two levels
 /// (`taps[i]` on the levels whose texels start at `bases[i]`, a pointer a
 /// lane) to the `live` lanes of `out`.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2 and FMA, into which it is inlined; the
+/// CPU must support AVX2 and FMA. `bases` and `taps` from `bases` and `taps` of
+/// the same lookups: every live lane's tap indices are inside its level.
 #[inline(always)]
 pub(super) unsafe fn accumulate<T: Texel>(
     bases: &[[*const T; 8]; 2],
@@ -65,20 +80,23 @@ pub(super) unsafe fn accumulate<T: Texel>(
     live: u32,
     out: &mut [Vec4; 8],
 ) {
-    for (lane, o) in out.iter_mut().enumerate() {
-        if live & (1 << lane) == 0 {
-            continue;
-        }
-        let mut acc: __m128 = (*o).into();
-        for (t, base) in taps.iter().zip(bases) {
-            // The taps are wrapped into the level: in bounds.
-            let texels = base[lane];
-            for j in 0..4 {
-                let texel = T::raw_sse(texels.add(t.idx[j][lane] as usize));
-                acc = _mm_fmadd_ps(texel, _mm_set1_ps(t.weight[j][lane]), acc);
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        for (lane, o) in out.iter_mut().enumerate() {
+            if live & (1 << lane) == 0 {
+                continue;
             }
+            let mut acc: __m128 = (*o).into();
+            for (t, base) in taps.iter().zip(bases) {
+                // The taps are wrapped into the level: in bounds.
+                let texels = base[lane];
+                for j in 0..4 {
+                    let texel = T::raw_sse(texels.add(t.idx[j][lane] as usize));
+                    acc = _mm_fmadd_ps(texel, _mm_set1_ps(t.weight[j][lane]), acc);
+                }
+            }
+            *o = Vec4::from(acc);
         }
-        *o = Vec4::from(acc);
     }
 }
 

@@ -23,86 +23,113 @@ pub(super) struct AxisV {
     in1: __m256i,
 }
 
+/// floor(x) as integers and as floats, for |x| < 2^31.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 unsafe fn floor_to_int(x: __m256) -> (__m256i, __m256) {
-    let f = _mm256_floor_ps(x);
-    (_mm256_cvttps_epi32(f), f)
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let f = _mm256_floor_ps(x);
+        (_mm256_cvttps_epi32(f), f)
+    }
 }
 
 /// floor(t) for any finite t, as the portable `floor_f32`.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 unsafe fn floor_any(t: __m256) -> __m256 {
-    // Beyond 2^23 every f32 is an integer and floor is the identity,
-    // which `_mm256_floor_ps` already gives.
-    _mm256_floor_ps(t)
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        // Beyond 2^23 every f32 is an integer and floor is the identity,
+        // which `_mm256_floor_ps` already gives.
+        _mm256_floor_ps(t)
+    }
 }
 
+/// Bilinear taps on one axis of `n` texels: the two indices wrapped by `mode`
+/// and the weight of the second.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 unsafe fn axis(t: __m256, n: __m256i, mode: WrapMode) -> AxisV {
-    let nf = _mm256_cvtepi32_ps(n);
-    let one = _mm256_set1_epi32(1);
-    let zero = _mm256_setzero_si256();
-    let half = _mm256_set1_ps(0.5);
-    let all = _mm256_set1_epi32(-1);
-    match mode {
-        WrapMode::Repeat => {
-            let r = _mm256_sub_ps(t, floor_any(t));
-            let x = _mm256_sub_ps(_mm256_mul_ps(r, nf), half);
-            let (i, f) = floor_to_int(x);
-            let frac = _mm256_sub_ps(x, f);
-            // i in [-1, n - 1]: i0 = i < 0 ? i + n : i; i1 = i + 1 >= n ? i + 1 - n : i + 1.
-            let neg = _mm256_cmpgt_epi32(zero, i);
-            let i0 = _mm256_add_epi32(i, _mm256_and_si256(neg, n));
-            let ip = _mm256_add_epi32(i, one);
-            let over = _mm256_cmpgt_epi32(ip, _mm256_sub_epi32(n, one));
-            let i1 = _mm256_sub_epi32(ip, _mm256_and_si256(over, n));
-            AxisV {
-                i0,
-                i1,
-                frac,
-                in0: all,
-                in1: all,
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let nf = _mm256_cvtepi32_ps(n);
+        let one = _mm256_set1_epi32(1);
+        let zero = _mm256_setzero_si256();
+        let half = _mm256_set1_ps(0.5);
+        let all = _mm256_set1_epi32(-1);
+        match mode {
+            WrapMode::Repeat => {
+                let r = _mm256_sub_ps(t, floor_any(t));
+                let x = _mm256_sub_ps(_mm256_mul_ps(r, nf), half);
+                let (i, f) = floor_to_int(x);
+                let frac = _mm256_sub_ps(x, f);
+                // i in [-1, n - 1]: i0 = i < 0 ? i + n : i; i1 = i + 1 >= n ? i + 1 - n : i + 1.
+                let neg = _mm256_cmpgt_epi32(zero, i);
+                let i0 = _mm256_add_epi32(i, _mm256_and_si256(neg, n));
+                let ip = _mm256_add_epi32(i, one);
+                let over = _mm256_cmpgt_epi32(ip, _mm256_sub_epi32(n, one));
+                let i1 = _mm256_sub_epi32(ip, _mm256_and_si256(over, n));
+                AxisV {
+                    i0,
+                    i1,
+                    frac,
+                    in0: all,
+                    in1: all,
+                }
             }
-        }
-        WrapMode::Mirror => {
-            let r = _mm256_sub_ps(
-                t,
-                _mm256_mul_ps(_mm256_set1_ps(2.0), floor_any(_mm256_mul_ps(t, half))),
-            );
-            let x = _mm256_sub_ps(_mm256_mul_ps(r, nf), half);
-            let (i, f) = floor_to_int(x);
-            let frac = _mm256_sub_ps(x, f);
-            AxisV {
-                i0: mirror_fold(i, n),
-                i1: mirror_fold(_mm256_add_epi32(i, one), n),
-                frac,
-                in0: all,
-                in1: all,
+            WrapMode::Mirror => {
+                let r = _mm256_sub_ps(
+                    t,
+                    _mm256_mul_ps(_mm256_set1_ps(2.0), floor_any(_mm256_mul_ps(t, half))),
+                );
+                let x = _mm256_sub_ps(_mm256_mul_ps(r, nf), half);
+                let (i, f) = floor_to_int(x);
+                let frac = _mm256_sub_ps(x, f);
+                AxisV {
+                    i0: mirror_fold(i, n),
+                    i1: mirror_fold(_mm256_add_epi32(i, one), n),
+                    frac,
+                    in0: all,
+                    in1: all,
+                }
             }
-        }
-        WrapMode::Clamp | WrapMode::Border => {
-            let lim = _mm256_set1_ps(COORD_LIMIT);
-            let x = _mm256_mul_ps(t, nf);
-            let x = _mm256_min_ps(
-                _mm256_max_ps(x, _mm256_sub_ps(_mm256_setzero_ps(), lim)),
-                lim,
-            );
-            let x = _mm256_sub_ps(x, half);
-            let (i, f) = floor_to_int(x);
-            let frac = _mm256_sub_ps(x, f);
-            let ip = _mm256_add_epi32(i, one);
-            // Only a border axis drops taps; a clamped one keeps them all.
-            let (in0, in1) = if mode == WrapMode::Border {
-                (inside(i, n), inside(ip, n))
-            } else {
-                (all, all)
-            };
-            AxisV {
-                i0: clamp_index(i, n),
-                i1: clamp_index(ip, n),
-                frac,
-                in0,
-                in1,
+            WrapMode::Clamp | WrapMode::Border => {
+                let lim = _mm256_set1_ps(COORD_LIMIT);
+                let x = _mm256_mul_ps(t, nf);
+                let x = _mm256_min_ps(
+                    _mm256_max_ps(x, _mm256_sub_ps(_mm256_setzero_ps(), lim)),
+                    lim,
+                );
+                let x = _mm256_sub_ps(x, half);
+                let (i, f) = floor_to_int(x);
+                let frac = _mm256_sub_ps(x, f);
+                let ip = _mm256_add_epi32(i, one);
+                // Only a border axis drops taps; a clamped one keeps them all.
+                let (in0, in1) = if mode == WrapMode::Border {
+                    (inside(i, n), inside(ip, n))
+                } else {
+                    (all, all)
+                };
+                AxisV {
+                    i0: clamp_index(i, n),
+                    i1: clamp_index(ip, n),
+                    frac,
+                    in0,
+                    in1,
+                }
             }
         }
     }
@@ -110,38 +137,70 @@ unsafe fn axis(t: __m256, n: __m256i, mode: WrapMode) -> AxisV {
 
 /// Mirror wrap of indices in [-1, 2n]: j >= 2n: j - 2n; then j < 0: -1 - j;
 /// j >= n: 2n - 1 - j.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 unsafe fn mirror_fold(j: __m256i, n: __m256i) -> __m256i {
-    let one = _mm256_set1_epi32(1);
-    let n2 = _mm256_add_epi32(n, n);
-    let ge2n = _mm256_cmpgt_epi32(j, _mm256_sub_epi32(n2, one));
-    let j = _mm256_sub_epi32(j, _mm256_and_si256(ge2n, n2));
-    let neg = _mm256_cmpgt_epi32(_mm256_setzero_si256(), j);
-    let high = _mm256_cmpgt_epi32(j, _mm256_sub_epi32(n, one));
-    let j_low = _mm256_sub_epi32(_mm256_set1_epi32(-1), j);
-    let j_high = _mm256_sub_epi32(_mm256_sub_epi32(n2, one), j);
-    let j = _mm256_blendv_epi8(j, j_low, neg);
-    _mm256_blendv_epi8(j, j_high, high)
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let one = _mm256_set1_epi32(1);
+        let n2 = _mm256_add_epi32(n, n);
+        let ge2n = _mm256_cmpgt_epi32(j, _mm256_sub_epi32(n2, one));
+        let j = _mm256_sub_epi32(j, _mm256_and_si256(ge2n, n2));
+        let neg = _mm256_cmpgt_epi32(_mm256_setzero_si256(), j);
+        let high = _mm256_cmpgt_epi32(j, _mm256_sub_epi32(n, one));
+        let j_low = _mm256_sub_epi32(_mm256_set1_epi32(-1), j);
+        let j_high = _mm256_sub_epi32(_mm256_sub_epi32(n2, one), j);
+        let j = _mm256_blendv_epi8(j, j_low, neg);
+        _mm256_blendv_epi8(j, j_high, high)
+    }
 }
 
+/// Indices clamped into [0, n).
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 unsafe fn clamp_index(j: __m256i, n: __m256i) -> __m256i {
-    let last = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
-    _mm256_min_epi32(_mm256_max_epi32(j, _mm256_setzero_si256()), last)
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let last = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
+        _mm256_min_epi32(_mm256_max_epi32(j, _mm256_setzero_si256()), last)
+    }
 }
 
 /// All ones where 0 <= j < n.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 pub(super) unsafe fn inside(j: __m256i, n: __m256i) -> __m256i {
-    _mm256_andnot_si256(
-        _mm256_cmpgt_epi32(_mm256_setzero_si256(), j),
-        _mm256_cmpgt_epi32(n, j),
-    )
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        _mm256_andnot_si256(
+            _mm256_cmpgt_epi32(_mm256_setzero_si256(), j),
+            _mm256_cmpgt_epi32(n, j),
+        )
+    }
 }
 
+/// `w` where `m` is all ones, zero elsewhere.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 unsafe fn masked(w: __m256, m: __m256i) -> __m256 {
-    _mm256_and_ps(w, _mm256_castsi256_ps(m))
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe { _mm256_and_ps(w, _mm256_castsi256_ps(m)) }
 }
 
 /// The taps of eight lookups in registers: flat texel indices, weights
@@ -167,54 +226,57 @@ pub(super) unsafe fn taps_v(
     mode_v: WrapMode,
     scale: f32,
 ) -> TapsV {
-    let ax = axis(u, wi, mode_u);
-    let ay = axis(v, hi, mode_v);
-    let r0 = _mm256_mullo_epi32(ay.i0, wi);
-    let r1 = _mm256_mullo_epi32(ay.i1, wi);
-    let idx = [
-        _mm256_add_epi32(r0, ax.i0),
-        _mm256_add_epi32(r0, ax.i1),
-        _mm256_add_epi32(r1, ax.i0),
-        _mm256_add_epi32(r1, ax.i1),
-    ];
-    let one = _mm256_set1_ps(1.0);
-    let (fx, fy) = (ax.frac, ay.frac);
-    let (x0, x1, y0, y1) = (_mm256_sub_ps(one, fx), fx, _mm256_sub_ps(one, fy), fy);
-    let border = mode_u == WrapMode::Border || mode_v == WrapMode::Border;
-    let (ix0, ix1, iy0, iy1) = if border {
-        (
-            masked(x0, ax.in0),
-            masked(x1, ax.in1),
-            masked(y0, ay.in0),
-            masked(y1, ay.in1),
-        )
-    } else {
-        (x0, x1, y0, y1)
-    };
-    let s = _mm256_set1_ps(scale);
-    let wts = [
-        _mm256_mul_ps(ix0, iy0),
-        _mm256_mul_ps(ix1, iy0),
-        _mm256_mul_ps(ix0, iy1),
-        _mm256_mul_ps(ix1, iy1),
-    ];
-    let border = border.then(|| {
-        let total = [
-            _mm256_mul_ps(x0, y0),
-            _mm256_mul_ps(x1, y0),
-            _mm256_mul_ps(x0, y1),
-            _mm256_mul_ps(x1, y1),
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let ax = axis(u, wi, mode_u);
+        let ay = axis(v, hi, mode_v);
+        let r0 = _mm256_mullo_epi32(ay.i0, wi);
+        let r1 = _mm256_mullo_epi32(ay.i1, wi);
+        let idx = [
+            _mm256_add_epi32(r0, ax.i0),
+            _mm256_add_epi32(r0, ax.i1),
+            _mm256_add_epi32(r1, ax.i0),
+            _mm256_add_epi32(r1, ax.i1),
         ];
-        let mut b = _mm256_sub_ps(total[0], wts[0]);
-        for t in 1..4 {
-            b = _mm256_add_ps(b, _mm256_sub_ps(total[t], wts[t]));
+        let one = _mm256_set1_ps(1.0);
+        let (fx, fy) = (ax.frac, ay.frac);
+        let (x0, x1, y0, y1) = (_mm256_sub_ps(one, fx), fx, _mm256_sub_ps(one, fy), fy);
+        let border = mode_u == WrapMode::Border || mode_v == WrapMode::Border;
+        let (ix0, ix1, iy0, iy1) = if border {
+            (
+                masked(x0, ax.in0),
+                masked(x1, ax.in1),
+                masked(y0, ay.in0),
+                masked(y1, ay.in1),
+            )
+        } else {
+            (x0, x1, y0, y1)
+        };
+        let s = _mm256_set1_ps(scale);
+        let wts = [
+            _mm256_mul_ps(ix0, iy0),
+            _mm256_mul_ps(ix1, iy0),
+            _mm256_mul_ps(ix0, iy1),
+            _mm256_mul_ps(ix1, iy1),
+        ];
+        let border = border.then(|| {
+            let total = [
+                _mm256_mul_ps(x0, y0),
+                _mm256_mul_ps(x1, y0),
+                _mm256_mul_ps(x0, y1),
+                _mm256_mul_ps(x1, y1),
+            ];
+            let mut b = _mm256_sub_ps(total[0], wts[0]);
+            for t in 1..4 {
+                b = _mm256_add_ps(b, _mm256_sub_ps(total[t], wts[t]));
+            }
+            b
+        });
+        TapsV {
+            idx,
+            weight: wts.map(|w| _mm256_mul_ps(w, s)),
+            border,
         }
-        b
-    });
-    TapsV {
-        idx,
-        weight: wts.map(|w| _mm256_mul_ps(w, s)),
-        border,
     }
 }
 
@@ -247,6 +309,10 @@ pub(super) struct Ellipses {
     pub(super) probes: __m256,
 }
 
+/// # Safety
+///
+/// The CPU must support AVX2 and FMA; callers check it (`simd_path`,
+/// `avx2_allowed`) before dispatching here.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn ellipse(
@@ -256,72 +322,88 @@ pub(super) unsafe fn ellipse(
     by: __m256,
     max_aniso: f32,
 ) -> Ellipses {
-    let zero = _mm256_setzero_ps();
-    let one = _mm256_set1_ps(1.0);
-    let half = _mm256_set1_ps(0.5);
-    let (mul, add, sub) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps);
-    let a = add(mul(ax, ax), mul(bx, bx));
-    let b = add(mul(ax, ay), mul(bx, by));
-    let c = add(mul(ay, ay), mul(by, by));
-    let half_diff = mul(half, sub(a, c));
-    let root = _mm256_sqrt_ps(add(mul(half_diff, half_diff), mul(b, b)));
-    let l1 = add(mul(half, add(a, c)), root);
-    let det = sub(mul(ax, by), mul(ay, bx));
-    let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(l1, zero);
-    let l2 = _mm256_and_ps(positive, _mm256_div_ps(mul(det, det), l1));
-    // An eigenvector of l1 from the larger row, normalised (x axis if none).
-    let rows = _mm256_cmp_ps::<_CMP_GE_OQ>(a, c);
-    let vx = _mm256_blendv_ps(b, sub(l1, c), rows);
-    let vy = _mm256_blendv_ps(sub(l1, a), b, rows);
-    let rcp = _mm256_div_ps(one, _mm256_sqrt_ps(add(mul(vx, vx), mul(vy, vy))));
-    let usable = _mm256_and_ps(finite_mask(rcp), _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, zero));
-    let dir_x = _mm256_blendv_ps(one, mul(vx, rcp), usable);
-    let dir_y = _mm256_and_ps(usable, mul(vy, rcp));
-    let major = _mm256_sqrt_ps(l1);
-    let minor = _mm256_min_ps(_mm256_sqrt_ps(l2), major);
-    let minor = _mm256_max_ps(minor, _mm256_div_ps(major, _mm256_set1_ps(max_aniso)));
-    let ok = _mm256_and_ps(finite_mask(major), finite_mask(minor));
-    // major / minor: infinity for a line, 1 for a point; ceil, in range.
-    let ratio = _mm256_blendv_ps(
-        _mm256_blendv_ps(
-            one,
-            _mm256_set1_ps(f32::INFINITY),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(major, zero),
-        ),
-        _mm256_div_ps(major, minor),
-        _mm256_cmp_ps::<_CMP_GT_OQ>(minor, zero),
-    );
-    let count = _mm256_min_ps(
-        _mm256_max_ps(_mm256_ceil_ps(ratio), one),
-        _mm256_set1_ps(MAX_PROBES as f32),
-    );
-    let probes = _mm256_blendv_ps(one, count, _mm256_and_ps(ok, finite_mask(ratio)));
-    Ellipses {
-        dir_x,
-        dir_y,
-        major: _mm256_and_ps(ok, major),
-        minor,
-        ok,
-        d: _mm256_blendv_ps(_mm256_set1_ps(f32::INFINITY), log2(minor), ok),
-        probes,
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let zero = _mm256_setzero_ps();
+        let one = _mm256_set1_ps(1.0);
+        let half = _mm256_set1_ps(0.5);
+        let (mul, add, sub) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps);
+        let a = add(mul(ax, ax), mul(bx, bx));
+        let b = add(mul(ax, ay), mul(bx, by));
+        let c = add(mul(ay, ay), mul(by, by));
+        let half_diff = mul(half, sub(a, c));
+        let root = _mm256_sqrt_ps(add(mul(half_diff, half_diff), mul(b, b)));
+        let l1 = add(mul(half, add(a, c)), root);
+        let det = sub(mul(ax, by), mul(ay, bx));
+        let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(l1, zero);
+        let l2 = _mm256_and_ps(positive, _mm256_div_ps(mul(det, det), l1));
+        // An eigenvector of l1 from the larger row, normalised (x axis if none).
+        let rows = _mm256_cmp_ps::<_CMP_GE_OQ>(a, c);
+        let vx = _mm256_blendv_ps(b, sub(l1, c), rows);
+        let vy = _mm256_blendv_ps(sub(l1, a), b, rows);
+        let rcp = _mm256_div_ps(one, _mm256_sqrt_ps(add(mul(vx, vx), mul(vy, vy))));
+        let usable = _mm256_and_ps(finite_mask(rcp), _mm256_cmp_ps::<_CMP_GT_OQ>(rcp, zero));
+        let dir_x = _mm256_blendv_ps(one, mul(vx, rcp), usable);
+        let dir_y = _mm256_and_ps(usable, mul(vy, rcp));
+        let major = _mm256_sqrt_ps(l1);
+        let minor = _mm256_min_ps(_mm256_sqrt_ps(l2), major);
+        let minor = _mm256_max_ps(minor, _mm256_div_ps(major, _mm256_set1_ps(max_aniso)));
+        let ok = _mm256_and_ps(finite_mask(major), finite_mask(minor));
+        // major / minor: infinity for a line, 1 for a point; ceil, in range.
+        let ratio = _mm256_blendv_ps(
+            _mm256_blendv_ps(
+                one,
+                _mm256_set1_ps(f32::INFINITY),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(major, zero),
+            ),
+            _mm256_div_ps(major, minor),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(minor, zero),
+        );
+        let count = _mm256_min_ps(
+            _mm256_max_ps(_mm256_ceil_ps(ratio), one),
+            _mm256_set1_ps(MAX_PROBES as f32),
+        );
+        let probes = _mm256_blendv_ps(one, count, _mm256_and_ps(ok, finite_mask(ratio)));
+        Ellipses {
+            dir_x,
+            dir_y,
+            major: _mm256_and_ps(ok, major),
+            minor,
+            ok,
+            d: _mm256_blendv_ps(_mm256_set1_ps(f32::INFINITY), log2(minor), ok),
+            probes,
+        }
     }
 }
 
 /// Each lane's level `k`: where its texels start.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2. Every lane of `k` must index `levels`.
 #[inline(always)]
 pub(super) unsafe fn bases<T>(levels: &[&[T]], k: __m256i) -> [*const T; 8] {
-    let first = _mm256_cvtsi256_si32(k);
-    // The levels come from `levels()`: in range.
-    if _mm256_movemask_epi8(_mm256_cmpeq_epi32(k, _mm256_set1_epi32(first))) == -1 {
-        // Neighbouring pixels mostly share their level: one lookup.
-        return [levels.get_unchecked(first as usize).as_ptr(); 8];
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let first = _mm256_cvtsi256_si32(k);
+        // The levels come from `levels()`: in range.
+        if _mm256_movemask_epi8(_mm256_cmpeq_epi32(k, _mm256_set1_epi32(first))) == -1 {
+            // Neighbouring pixels mostly share their level: one lookup.
+            return [levels.get_unchecked(first as usize).as_ptr(); 8];
+        }
+        let mut ks = [0i32; 8];
+        _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
+        ks.map(|k| levels.get_unchecked(k as usize).as_ptr())
     }
-    let mut ks = [0i32; 8];
-    _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
-    ks.map(|k| levels.get_unchecked(k as usize).as_ptr())
 }
 
 /// `wrap::reduce` in eight lanes.
+///
+/// # Safety
+///
+/// The CPU must support AVX2; callers check it (`simd_path`, `avx2_allowed`)
+/// before dispatching here.
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn reduce(t: __m256, mode: WrapMode) -> __m256 {
@@ -342,6 +424,11 @@ pub(super) unsafe fn reduce(t: __m256, mode: WrapMode) -> __m256 {
 /// wrapped, and all ones where the lookup reads the texel (zero only off a
 /// border axis, whose index is then clamped into the level); `inside` is
 /// 0 <= i < n.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 pub(super) unsafe fn wrap(
     i: __m256i,
@@ -349,52 +436,74 @@ pub(super) unsafe fn wrap(
     mode: WrapMode,
     inside: __m256i,
 ) -> (__m256i, __m256i) {
-    let all = _mm256_set1_epi32(-1);
-    let last = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
-    let clamped = _mm256_min_epi32(_mm256_max_epi32(i, _mm256_setzero_si256()), last);
-    match mode {
-        WrapMode::Repeat => (rem_euclid(i, n), all),
-        WrapMode::Mirror => {
-            let period = _mm256_add_epi32(n, n);
-            let m = rem_euclid(i, period);
-            let back = _mm256_sub_epi32(_mm256_sub_epi32(period, _mm256_set1_epi32(1)), m);
-            (
-                _mm256_blendv_epi8(m, back, _mm256_cmpgt_epi32(m, last)),
-                all,
-            )
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let all = _mm256_set1_epi32(-1);
+        let last = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
+        let clamped = _mm256_min_epi32(_mm256_max_epi32(i, _mm256_setzero_si256()), last);
+        match mode {
+            WrapMode::Repeat => (rem_euclid(i, n), all),
+            WrapMode::Mirror => {
+                let period = _mm256_add_epi32(n, n);
+                let m = rem_euclid(i, period);
+                let back = _mm256_sub_epi32(_mm256_sub_epi32(period, _mm256_set1_epi32(1)), m);
+                (
+                    _mm256_blendv_epi8(m, back, _mm256_cmpgt_epi32(m, last)),
+                    all,
+                )
+            }
+            WrapMode::Clamp => (clamped, all),
+            // Outside: any index in the level (its weight goes to the border).
+            WrapMode::Border => (clamped, inside),
         }
-        WrapMode::Clamp => (clamped, all),
-        // Outside: any index in the level (its weight goes to the border).
-        WrapMode::Border => (clamped, inside),
     }
 }
 
 /// i mod n in [0, n) for n > 0: the quotient floor(i / n) in f64, where it
 /// is exact for these magnitudes, then i - q n.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2.
 #[inline(always)]
 unsafe fn rem_euclid(i: __m256i, n: __m256i) -> __m256i {
-    let q = |x: __m128i, n: __m128i| {
-        _mm256_cvtpd_epi32(_mm256_floor_pd(_mm256_div_pd(
-            _mm256_cvtepi32_pd(x),
-            _mm256_cvtepi32_pd(n),
-        )))
-    };
-    let lo = q(_mm256_castsi256_si128(i), _mm256_castsi256_si128(n));
-    let hi = q(
-        _mm256_extracti128_si256::<1>(i),
-        _mm256_extracti128_si256::<1>(n),
-    );
-    let q = _mm256_set_m128i(hi, lo);
-    _mm256_sub_epi32(i, _mm256_mullo_epi32(q, n))
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let q = |x: __m128i, n: __m128i| {
+            _mm256_cvtpd_epi32(_mm256_floor_pd(_mm256_div_pd(
+                _mm256_cvtepi32_pd(x),
+                _mm256_cvtepi32_pd(n),
+            )))
+        };
+        let lo = q(_mm256_castsi256_si128(i), _mm256_castsi256_si128(n));
+        let hi = q(
+            _mm256_extracti128_si256::<1>(i),
+            _mm256_extracti128_si256::<1>(n),
+        );
+        let q = _mm256_set_m128i(hi, lo);
+        _mm256_sub_epi32(i, _mm256_mullo_epi32(q, n))
+    }
 }
 
 /// All ones in lanes that are finite.
+///
+/// # Safety
+///
+/// The CPU must support AVX2; callers check it (`simd_path`, `avx2_allowed`)
+/// before dispatching here.
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn finite_mask(x: __m256) -> __m256 {
     _mm256_cmp_ps::<_CMP_EQ_OQ>(_mm256_sub_ps(x, x), _mm256_setzero_ps())
 }
 
+/// |x| in each lane.
+///
+/// # Safety
+///
+/// The CPU must support AVX2; callers check it (`simd_path`, `avx2_allowed`)
+/// before dispatching here.
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn abs(x: __m256) -> __m256 {
@@ -402,6 +511,11 @@ pub(super) unsafe fn abs(x: __m256) -> __m256 {
 }
 
 /// `filter::log2` in eight lanes, operation for operation.
+///
+/// # Safety
+///
+/// The CPU must support AVX2; callers check it (`simd_path`, `avx2_allowed`)
+/// before dispatching here.
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn log2(x: __m256) -> __m256 {
@@ -457,35 +571,49 @@ pub(super) unsafe fn log2(x: __m256) -> __m256 {
 impl Avx2<'_> {
     /// The mip level D of eight footprints, as `level_of_detail` computes it
     /// (non-finite derivatives count as zero).
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA; callers check it (`simd_path`,
+    /// `avx2_allowed`) before dispatching here.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn level_of_detail(&self, c: &Coords8) -> __m256 {
-        let finite = |x: __m256| _mm256_and_ps(x, finite_mask(x));
-        let (su, sv) = (_mm256_set1_ps(self.size.0), _mm256_set1_ps(self.size.1));
-        let ax = _mm256_mul_ps(finite(c.dudx), su);
-        let ay = _mm256_mul_ps(finite(c.dvdx), sv);
-        let bx = _mm256_mul_ps(finite(c.dudy), su);
-        let by = _mm256_mul_ps(finite(c.dvdy), sv);
-        let len2 = |x: __m256, y: __m256| _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y));
-        let l2 = match self.lod {
-            LodRule::Component => {
-                let m = _mm256_max_ps(
-                    _mm256_max_ps(abs(ax), abs(bx)),
-                    _mm256_max_ps(abs(ay), abs(by)),
-                );
-                _mm256_mul_ps(m, m)
-            }
-            LodRule::Axis => _mm256_max_ps(len2(ax, ay), len2(bx, by)),
-            LodRule::Diagonal => _mm256_max_ps(
-                len2(_mm256_add_ps(ax, bx), _mm256_add_ps(ay, by)),
-                len2(_mm256_sub_ps(ax, bx), _mm256_sub_ps(ay, by)),
-            ),
-        };
-        _mm256_mul_ps(_mm256_set1_ps(0.5), log2(l2))
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            let finite = |x: __m256| _mm256_and_ps(x, finite_mask(x));
+            let (su, sv) = (_mm256_set1_ps(self.size.0), _mm256_set1_ps(self.size.1));
+            let ax = _mm256_mul_ps(finite(c.dudx), su);
+            let ay = _mm256_mul_ps(finite(c.dvdx), sv);
+            let bx = _mm256_mul_ps(finite(c.dudy), su);
+            let by = _mm256_mul_ps(finite(c.dvdy), sv);
+            let len2 =
+                |x: __m256, y: __m256| _mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y));
+            let l2 = match self.lod {
+                LodRule::Component => {
+                    let m = _mm256_max_ps(
+                        _mm256_max_ps(abs(ax), abs(bx)),
+                        _mm256_max_ps(abs(ay), abs(by)),
+                    );
+                    _mm256_mul_ps(m, m)
+                }
+                LodRule::Axis => _mm256_max_ps(len2(ax, ay), len2(bx, by)),
+                LodRule::Diagonal => _mm256_max_ps(
+                    len2(_mm256_add_ps(ax, bx), _mm256_add_ps(ay, by)),
+                    len2(_mm256_sub_ps(ax, bx), _mm256_sub_ps(ay, by)),
+                ),
+            };
+            _mm256_mul_ps(_mm256_set1_ps(0.5), log2(l2))
+        }
     }
 
     /// The level pair and blend fraction of eight lookups at levels `d`:
     /// D <= 0 or NaN reads level 0; D beyond the last level, the last.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA; callers check it (`simd_path`,
+    /// `avx2_allowed`) before dispatching here.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn levels(&self, d: __m256) -> (__m256i, __m256i, __m256) {

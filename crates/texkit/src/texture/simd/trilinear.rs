@@ -31,63 +31,66 @@ impl Avx2<'_> {
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn blocks<const N: usize>(&self, c: &[Coords8; N], out: &mut [[Vec4; 8]; N]) {
-        let zero = _mm256_setzero_ps();
-        let ok: [__m256; N] =
-            std::array::from_fn(|b| _mm256_and_ps(finite_mask(c[b].u), finite_mask(c[b].v)));
-        let u: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].u, ok[b]));
-        let v: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].v, ok[b]));
-        let izero = _mm256_setzero_si256();
-        let sel: [(__m256i, __m256i, __m256); N] = if self.filter == LaneFilter::Trilinear {
-            let d: [__m256; N] = std::array::from_fn(|b| self.level_of_detail(&c[b]));
-            std::array::from_fn(|b| self.levels(d[b]))
-        } else {
-            [(izero, izero, zero); N]
-        };
-        let one = _mm256_set1_ps(1.0);
-        // Taps written in place: they are large to move.
-        let mut first = [const { MaybeUninit::<LevelTaps>::uninit() }; N];
-        let mut second = [const { MaybeUninit::<LevelTaps>::uninit() }; N];
-        for b in 0..N {
-            let (k0, _, t) = sel[b];
-            self.taps(u[b], v[b], k0, _mm256_sub_ps(one, t), &mut first[b]);
-        }
-        // The second level only where some lane of the block blends.
-        let blend: [bool; N] = std::array::from_fn(|b| {
-            _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(sel[b].2, zero)) != 0
-        });
-        for b in (0..N).filter(|&b| blend[b]) {
-            let (_, k1, t) = sel[b];
-            self.taps(u[b], v[b], k1, t, &mut second[b]);
-        }
-        let border = _mm_loadu_ps(self.border.as_ref().as_ptr());
-        let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
-        for b in 0..N {
-            // Written above: every first level, the second where it blends.
-            let one_level = [first[b].assume_init_ref()];
-            let two_levels;
-            let taps: &[&LevelTaps] = if blend[b] {
-                two_levels = [one_level[0], second[b].assume_init_ref()];
-                &two_levels
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            let zero = _mm256_setzero_ps();
+            let ok: [__m256; N] =
+                std::array::from_fn(|b| _mm256_and_ps(finite_mask(c[b].u), finite_mask(c[b].v)));
+            let u: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].u, ok[b]));
+            let v: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].v, ok[b]));
+            let izero = _mm256_setzero_si256();
+            let sel: [(__m256i, __m256i, __m256); N] = if self.filter == LaneFilter::Trilinear {
+                let d: [__m256; N] = std::array::from_fn(|b| self.level_of_detail(&c[b]));
+                std::array::from_fn(|b| self.levels(d[b]))
             } else {
-                &one_level
+                [(izero, izero, zero); N]
             };
-            out[b] = [Vec4::ZERO; 8];
-            let (k0, k1, _) = sel[b];
-            match &self.texels {
-                Texels::Unorm16(l) => {
-                    accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
-                }
-                Texels::Float(l) => {
-                    accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
-                }
+            let one = _mm256_set1_ps(1.0);
+            // Taps written in place: they are large to move.
+            let mut first = [const { MaybeUninit::<LevelTaps>::uninit() }; N];
+            let mut second = [const { MaybeUninit::<LevelTaps>::uninit() }; N];
+            for b in 0..N {
+                let (k0, _, t) = sel[b];
+                self.taps(u[b], v[b], k0, _mm256_sub_ps(one, t), &mut first[b]);
             }
-            if with_border {
-                add_border(self.border, taps, 0xff, &mut out[b]);
+            // The second level only where some lane of the block blends.
+            let blend: [bool; N] = std::array::from_fn(|b| {
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(sel[b].2, zero)) != 0
+            });
+            for b in (0..N).filter(|&b| blend[b]) {
+                let (_, k1, t) = sel[b];
+                self.taps(u[b], v[b], k1, t, &mut second[b]);
             }
-            let mut outside = !_mm256_movemask_ps(ok[b]) & 0xff;
-            while outside != 0 {
-                out[b][outside.trailing_zeros() as usize] = Vec4::from(border);
-                outside &= outside - 1;
+            let border = _mm_loadu_ps(self.border.as_ref().as_ptr());
+            let with_border = self.wrap.u == WrapMode::Border || self.wrap.v == WrapMode::Border;
+            for b in 0..N {
+                // Written above: every first level, the second where it blends.
+                let one_level = [first[b].assume_init_ref()];
+                let two_levels;
+                let taps: &[&LevelTaps] = if blend[b] {
+                    two_levels = [one_level[0], second[b].assume_init_ref()];
+                    &two_levels
+                } else {
+                    &one_level
+                };
+                out[b] = [Vec4::ZERO; 8];
+                let (k0, k1, _) = sel[b];
+                match &self.texels {
+                    Texels::Unorm16(l) => {
+                        accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
+                    }
+                    Texels::Float(l) => {
+                        accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
+                    }
+                }
+                if with_border {
+                    add_border(self.border, taps, 0xff, &mut out[b]);
+                }
+                let mut outside = !_mm256_movemask_ps(ok[b]) & 0xff;
+                while outside != 0 {
+                    out[b][outside.trailing_zeros() as usize] = Vec4::from(border);
+                    outside &= outside - 1;
+                }
             }
         }
     }
