@@ -123,7 +123,11 @@ fn bump_normal_of_a_sine_is_the_analytic_normal() {
     };
     let tau = std::f32::consts::TAU;
     for &(u, v) in &[(0.1, 0.2), (0.37, 0.81), (0.6, 0.05), (0.9, 0.5)] {
-        let got = frame.bumped(k, h.gradient(Vec2::new(u, v)));
+        let got = texkit::surface::bump::bumped(
+            &frame,
+            k,
+            texkit::surface::bump::gradient(&h, Vec2::new(u, v)),
+        );
         let hu = 0.5 * tau * 2.0 * (tau * 2.0 * u).cos() * (tau * v).cos();
         let hv = -0.5 * tau * (tau * 2.0 * u).sin() * (tau * v).sin();
         // dp/du = (2, 2 k hu, 0), dp/dv = (0, 2 k hv, 2); n = dp/dv x dp/du.

@@ -347,7 +347,11 @@ fn bump_principle() -> texkit::Result<Image<Rgba>> {
                     let n = if panel == 0 {
                         Vec3::Y
                     } else {
-                        frame.bumped(k, heights.gradient(Vec2::new(u, 0.5)))
+                        texkit::surface::bump::bumped(
+                            &frame,
+                            k,
+                            texkit::surface::bump::gradient(&heights, Vec2::new(u, 0.5)),
+                        )
                     };
                     let tip = Vec2::new(px(u) + n.x * 60.0, base_y - n.y * 60.0);
                     draw_line(&mut out, Vec2::new(px(u), base_y), tip, blue);

@@ -5,6 +5,7 @@
 pub mod gltf;
 pub mod mesh;
 pub mod obj;
+pub mod parametrization;
 pub mod primitives;
 pub mod tangents;
 

@@ -4,7 +4,8 @@
 //! from outside, with these uv mappings (v grows downwards in the texture,
 //! like rows of the file):
 //!
-//! - `triangle(p, uv)`: barycentric, (u, v) = a0 uv0 + a1 uv1 + a2 uv2 (Figure 5).
+//! - `triangle(p, uv)` (`parametrization.rs`): barycentric, (u, v) = a0 uv0
+//!   + a1 uv1 + a2 uv2 (Figure 5).
 //! - `quad(p, uv)`: two triangles (0, 1, 2) and (0, 2, 3) with the given uvs.
 //! - `plane(sx, sz)`: y = 0, x in [-sx/2, sx/2], z in [-sz/2, sz/2];
 //!   u = x / sx + 1/2, v = z / sz + 1/2; normal +y.
@@ -20,20 +21,22 @@
 //!   sphere, v = (1 - y) / 2; base cap as the cylinder's bottom.
 //! - `pyramid()`: square base [-1, 1]^2 at y = -1, apex (0, 1, 0) (Figure 7);
 //!   each side face maps the triangle (0, 1), (1, 1), (1/2, 0) of the texture.
-//! - `bilinear_patch(c, n)` and `bezier_patch(c, n)`: an n x n tessellation
-//!   whose uv are the patch parameters (s, t) (Figure 6).
+//! - `bilinear_patch(c, n)` and `bezier_patch(c, n)` (`parametrization.rs`):
+//!   an n x n tessellation whose uv are the patch parameters (s, t)
+//!   (Figure 6).
 
 use std::f32::consts::{PI, TAU};
 
 use glam::{Vec2, Vec3};
 
 use super::mesh::{Mesh, Vertex};
+use super::parametrization::triangle;
 use crate::error::{Error, Result};
 
 /// Largest tessellation count accepted (per axis).
 pub const MAX_SEGMENTS: u32 = 4096;
 
-fn check_segments(what: &'static str, n: u32, min: u32) -> Result<()> {
+pub(super) fn check_segments(what: &'static str, n: u32, min: u32) -> Result<()> {
     if (min..=MAX_SEGMENTS).contains(&n) {
         Ok(())
     } else {
@@ -44,19 +47,8 @@ fn check_segments(what: &'static str, n: u32, min: u32) -> Result<()> {
     }
 }
 
-fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+pub(super) fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     (b - a).cross(c - a).normalize_or_zero()
-}
-
-/// One triangle with per-vertex uvs (barycentric parametrization).
-#[must_use]
-pub fn triangle(p: [Vec3; 3], uv: [Vec2; 3]) -> Mesh {
-    let n = face_normal(p[0], p[1], p[2]);
-    Mesh {
-        vertices: (0..3).map(|i| Vertex::new(p[i], n, uv[i])).collect(),
-        triangles: vec![[0, 1, 2]],
-        tangents: Vec::new(),
-    }
 }
 
 /// A quadrilateral from four corners and their uvs, split along 0-2.
@@ -126,7 +118,7 @@ pub fn cube() -> Mesh {
 /// A grid of (cols + 1) x (rows + 1) vertices from `f(s, t)` -> (position,
 /// normal), uv = (s, t), with triangles wound so that increasing s then t is
 /// counter-clockwise seen from the side the normal points to.
-fn grid(cols: u32, rows: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
+pub(super) fn grid(cols: u32, rows: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
     let mut vertices = Vec::with_capacity(((cols + 1) * (rows + 1)) as usize);
     for j in 0..=rows {
         for i in 0..=cols {
@@ -246,51 +238,10 @@ pub fn pyramid() -> Mesh {
     mesh
 }
 
-/// The bilinear patch through corners c[0] (s, t) = (0, 0), c[1] (1, 0),
-/// c[2] (1, 1), c[3] (0, 1), tessellated n x n with uv = (s, t).
-pub fn bilinear_patch(c: [Vec3; 4], n: u32) -> Result<Mesh> {
-    check_segments("patch subdivisions", n, 1)?;
-    let p = |s: f32, t: f32| {
-        (c[0] * (1.0 - s) + c[1] * s) * (1.0 - t) + (c[3] * (1.0 - s) + c[2] * s) * t
-    };
-    Ok(patch_grid(n, p))
-}
-
-/// The bicubic Bezier patch with control points c[4 j + i] (row j along t,
-/// column i along s), tessellated n x n with uv = (s, t).
-pub fn bezier_patch(c: &[Vec3; 16], n: u32) -> Result<Mesh> {
-    check_segments("patch subdivisions", n, 1)?;
-    let bernstein = |t: f32| {
-        let u = 1.0 - t;
-        [u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t]
-    };
-    let p = |s: f32, t: f32| {
-        let (bs, bt) = (bernstein(s), bernstein(t));
-        let mut p = Vec3::ZERO;
-        for j in 0..4 {
-            for i in 0..4 {
-                p += c[4 * j + i] * (bs[i] * bt[j]);
-            }
-        }
-        p
-    };
-    Ok(patch_grid(n, p))
-}
-
-/// Tessellates a parametric surface; normals from central differences.
-fn patch_grid(n: u32, p: impl Fn(f32, f32) -> Vec3) -> Mesh {
-    const H: f32 = 1e-3;
-    grid(n, n, |s, t| {
-        let ds = p((s + H).min(1.0), t) - p((s - H).max(0.0), t);
-        let dt = p(s, (t + H).min(1.0)) - p(s, (t - H).max(0.0));
-        // The grid's triangles wind so that dt x ds is their front.
-        (p(s, t), dt.cross(ds).normalize_or_zero())
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::parametrization::{bezier_patch, bilinear_patch};
 
     /// Front faces: the winding's normal agrees with the vertex normals.
     fn windings_agree_with_normals(m: &Mesh) {

@@ -3,6 +3,7 @@
 mod batch;
 #[cfg(target_arch = "x86_64")]
 mod batch_avx2;
+pub mod bombing;
 pub mod filtered;
 pub mod noise;
 pub mod pattern;

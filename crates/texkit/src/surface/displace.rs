@@ -81,7 +81,7 @@ pub fn displaced(mesh: &Mesh, height: &Texture2D, k: f32) -> Result<Mesh> {
                         let h = tex.sample(TexCoord::point(uv.x, uv.y)).r;
                         (
                             p + f.n * (k * (h - 1.0) * f.scale),
-                            f.bumped(k, heights.gradient(uv)),
+                            super::bump::bumped(&f, k, super::bump::gradient(&heights, uv)),
                         )
                     }
                     None => (p, nrm),

@@ -83,18 +83,6 @@ impl Frame {
     pub fn to_world(&self, t: Vec3) -> Vec3 {
         self.pu * t.x + self.pv * t.y + self.n * (t.z * self.scale)
     }
-
-    /// The unit normal of the height field z = k h(u, v) with gradient
-    /// `grad` = (dh/du, dh/dv): (pu + k hu S n) x (pv + k hv S n), on the
-    /// normal's side (Blinn 1978, without the terms in the normal's own
-    /// variation).
-    #[must_use]
-    pub fn bumped(&self, k: f32, grad: Vec2) -> Vec3 {
-        let s = self.n * (k * self.scale);
-        let m = (self.pu + s * grad.x).cross(self.pv + s * grad.y);
-        let m = if m.dot(self.n) < 0.0 { -m } else { m };
-        m.try_normalize().unwrap_or(self.n)
-    }
 }
 
 #[cfg(test)]
@@ -114,7 +102,6 @@ mod tests {
         let w = Vec3::new(0.3, -0.7, 1.1);
         assert!((f.to_world(f.to_texture(w)) - w).length() < 1e-5);
         // A flat height field keeps the normal.
-        assert!((f.bumped(0.5, Vec2::ZERO) - Vec3::NEG_Y).length() < 1e-6);
         assert!(Frame::new(dpdx, dpdy, Vec2::ZERO, dy, Vec3::Y).is_none());
     }
 }

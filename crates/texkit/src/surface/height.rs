@@ -23,25 +23,4 @@ impl Heights<'_> {
     pub fn at(&self, uv: Vec2) -> f32 {
         self.texture.sample(TexCoord::new(uv, self.dx, self.dy)).r
     }
-
-    /// (dh/du, dh/dv) by central differences of the filtered height over
-    /// the footprint's extent along each axis, at least one texel.
-    #[must_use]
-    pub fn gradient(&self, uv: Vec2) -> Vec2 {
-        let texel = Vec2::new(
-            1.0 / self.texture.width() as f32,
-            1.0 / self.texture.height() as f32,
-        );
-        let (dx, dy) = (
-            Vec2::select(self.dx.is_finite_mask(), self.dx, Vec2::ZERO),
-            Vec2::select(self.dy.is_finite_mask(), self.dy, Vec2::ZERO),
-        );
-        let extent = (dx.abs() + dy.abs()) * 0.5;
-        let d = extent.max(texel);
-        let hu =
-            (self.at(uv + Vec2::new(d.x, 0.0)) - self.at(uv - Vec2::new(d.x, 0.0))) / (2.0 * d.x);
-        let hv =
-            (self.at(uv + Vec2::new(0.0, d.y)) - self.at(uv - Vec2::new(0.0, d.y))) / (2.0 * d.y);
-        Vec2::new(hu, hv)
-    }
 }

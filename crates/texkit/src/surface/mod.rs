@@ -13,6 +13,7 @@
 //! linear count), `self_shadow` true (relief), `offset_limiting` false
 //! (parallax).
 
+pub mod bump;
 pub mod displace;
 pub mod frame;
 pub mod height;
@@ -241,7 +242,7 @@ pub(crate) fn apply(d: &Detail, textures: &[Texture2D], s: &Site) -> Surface {
                 s.tangent.unwrap_or_else(|| frame_tangent(&frame)),
             )
         } else if let Some(h) = &heights {
-            frame.bumped(k, h.gradient(uv))
+            bump::bumped(&frame, k, bump::gradient(h, uv))
         } else {
             frame.n
         }

@@ -7,7 +7,7 @@ use super::materials::gltf_material;
 use super::schema::*;
 use super::{find, finite, v3, Files};
 use crate::error::{Error, Result};
-use crate::geometry::{primitives, Mesh, Transform};
+use crate::geometry::{parametrization, primitives, Mesh, Transform};
 use crate::material::{Lighting, Material};
 use crate::scene::Scene;
 
@@ -53,7 +53,7 @@ pub(super) fn object(o: &FileObject) -> Result<(Mesh, Mat4)> {
             points("positions", &o.positions)?,
             uvs(&o.uvs, [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]])?,
         ),
-        "triangle" => primitives::triangle(
+        "triangle" => parametrization::triangle(
             points("positions", &o.positions)?,
             uvs(&o.uvs, [[0.0, 1.0], [1.0, 1.0], [0.5, 0.0]])?,
         ),
@@ -75,8 +75,8 @@ pub(super) fn object(o: &FileObject) -> Result<(Mesh, Mat4)> {
         "patch" => {
             let n = o.subdivisions.unwrap_or(16);
             match o.patch.as_deref().unwrap_or("bezier") {
-                "bilinear" => primitives::bilinear_patch(points("points", &o.points)?, n)?,
-                "bezier" => primitives::bezier_patch(&points("points", &o.points)?, n)?,
+                "bilinear" => parametrization::bilinear_patch(points("points", &o.points)?, n)?,
+                "bezier" => parametrization::bezier_patch(&points("points", &o.points)?, n)?,
                 other => return Err(Error::unknown("patch kind", other, &["bilinear", "bezier"])),
             }
         }
