@@ -1,0 +1,112 @@
+//! Arrays: numpy arrays as texkit images and colour slices and back, and
+//! image files.
+
+use numpy::ndarray::Array2;
+use numpy::{
+    IntoPyArray, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use texkit::{ColorSpace, Image, Rgba};
+
+use crate::errors::{err, value_error};
+
+/// Views `out` (rows of four f32) as colours.
+pub(crate) fn as_rgba(out: &mut [f32]) -> &mut [Rgba] {
+    assert_eq!(out.len() % 4, 0);
+    // SAFETY: `Rgba` is `#[repr(C)]` with exactly four f32 fields, so it has
+    // f32's alignment and no padding; the length is a multiple of four.
+    unsafe { std::slice::from_raw_parts_mut(out.as_mut_ptr().cast::<Rgba>(), out.len() / 4) }
+}
+
+/// A new (n, 4) f32 array filled by `fill` with the GIL released.
+pub(crate) fn rgba_array<'py>(
+    py: Python<'py>,
+    n: usize,
+    fill: impl FnOnce(&mut [Rgba]) -> texkit::Result<()> + Send,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let mut out = vec![0f32; n * 4];
+    texkit::image::advise_huge_pages(&out);
+    py.detach(|| fill(as_rgba(&mut out))).map_err(err)?;
+    Ok(Array2::from_shape_vec((n, 4), out)
+        .map_err(|e| value_error(e.to_string()))?
+        .into_pyarray(py))
+}
+
+pub(crate) fn image_array<'py>(
+    py: Python<'py>,
+    img: &Image<Rgba>,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let data: Vec<f32> = img
+        .texels()
+        .iter()
+        .flat_map(|c| [c.r, c.g, c.b, c.a])
+        .collect();
+    Ok(numpy::ndarray::Array3::from_shape_vec((h, w, 4), data)
+        .map_err(|e| value_error(e.to_string()))?
+        .into_pyarray(py))
+}
+
+/// An (H, W, 4) f32 array as an image.
+pub(crate) fn array_image(a: &PyReadonlyArray3<'_, f32>) -> PyResult<Image<Rgba>> {
+    let shape = a.shape();
+    if shape[2] != 4 {
+        return Err(value_error(format!("expected (H, W, 4), got {shape:?}")));
+    }
+    let s = a.as_slice().map_err(|e| value_error(e.to_string()))?;
+    let texels = s
+        .chunks_exact(4)
+        .map(|c| Rgba::new(c[0], c[1], c[2], c[3]))
+        .collect();
+    Image::from_vec(shape[1] as u32, shape[0] as u32, texels).map_err(err)
+}
+
+/// The rows of an (n, N) array, flat: row i is `[i * N..(i + 1) * N]`.
+pub(crate) fn rows<'a, T: numpy::Element, const N: usize>(
+    a: &'a PyReadonlyArray2<'_, T>,
+) -> PyResult<&'a [T]> {
+    if a.shape()[1] != N {
+        return Err(value_error(format!(
+            "expected (n, {N}), got {:?}",
+            a.shape()
+        )));
+    }
+    a.as_slice().map_err(|e| value_error(e.to_string()))
+}
+
+/// Row `i` of a flat (n, N) slice.
+#[inline]
+pub(crate) fn row<T: Copy, const N: usize>(s: &[T], i: usize) -> [T; N] {
+    std::array::from_fn(|k| s[i * N + k])
+}
+
+/// Writes an (H, W, 4) linear image: `.png` (8-bit sRGB) or `.exr` (f32),
+/// to a temporary name renamed into place.
+#[pyfunction]
+pub(crate) fn save_image(
+    py: Python<'_>,
+    path: &str,
+    image: PyReadonlyArray3<'_, f32>,
+) -> PyResult<()> {
+    let img = array_image(&image)?;
+    let path = path.to_owned();
+    py.detach(move || img.save(&path, ColorSpace::Srgb))
+        .map_err(err)
+}
+
+/// Reads an image file as (H, W, 4) linear float32.
+#[pyfunction]
+pub(crate) fn load_image<'py>(
+    py: Python<'py>,
+    path: &str,
+    srgb: bool,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let space = if srgb {
+        ColorSpace::Srgb
+    } else {
+        ColorSpace::Linear
+    };
+    let path = path.to_owned();
+    let img = py.detach(move || Image::load(&path, space)).map_err(err)?;
+    image_array(py, &img)
+}

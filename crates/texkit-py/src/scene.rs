@@ -1,0 +1,105 @@
+//! Scenes: render and compare scene files' text.
+
+use std::path::Path;
+
+use numpy::PyArray3;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use texkit::compare::{compare, detail_reference, parse_details, parse_filters, Variant};
+use texkit::{render_reference, Aov, Scene};
+
+use crate::arrays::image_array;
+use crate::errors::{err, parse};
+
+/// Renders TOML scene text (paths relative to `base`).
+#[pyfunction]
+#[pyo3(signature = (text, base, aov, width, height, spp))]
+pub(crate) fn render_toml<'py>(
+    py: Python<'py>,
+    text: &str,
+    base: &str,
+    aov: &str,
+    width: Option<u32>,
+    height: Option<u32>,
+    spp: Option<u32>,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let aov: Aov = parse(aov)?;
+    let (text, base) = (text.to_owned(), base.to_owned());
+    let img = py
+        .detach(|| {
+            let mut s = Scene::from_toml(&text, Path::new(&base))?;
+            texkit::render::bake_environments(&mut s)?;
+            if let Some(w) = width {
+                s.output.width = w;
+            }
+            if let Some(h) = height {
+                s.output.height = h;
+            }
+            if let Some(n) = spp {
+                s.output.spp = n;
+            }
+            texkit::render(&s, aov, &|_, _| {})
+        })
+        .map_err(err)?;
+    image_array(py, &img)
+}
+
+/// `texkit compare` on TOML scene text: a list of dicts.
+#[pyfunction]
+#[pyo3(signature = (text, base, filters, details, reference_spp, runs))]
+pub(crate) fn compare_toml<'py>(
+    py: Python<'py>,
+    text: &str,
+    base: &str,
+    filters: Option<&str>,
+    details: Option<&str>,
+    reference_spp: u32,
+    runs: u32,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let (text, base) = (text.to_owned(), base.to_owned());
+    let (filters, details) = (filters.map(str::to_owned), details.map(str::to_owned));
+    let rows = py
+        .detach(move || {
+            let mut scene = Scene::from_toml(&text, Path::new(&base))?;
+            texkit::render::bake_environments(&mut scene)?;
+            let (variants, reference) = match &details {
+                Some(d) => (
+                    parse_details(d)?
+                        .into_iter()
+                        .map(Variant::Detail)
+                        .collect::<Vec<_>>(),
+                    detail_reference(&scene, reference_spp.clamp(1, 8), &|_, _| {})?,
+                ),
+                None => {
+                    let f = filters
+                        .as_deref()
+                        .unwrap_or("nearest,bilinear,trilinear,aniso,ewa,sat");
+                    let mut s = scene.clone();
+                    s.output.spp = reference_spp;
+                    (
+                        parse_filters(f)?.into_iter().map(Variant::Filter).collect(),
+                        render_reference(&s, 4 * reference_spp, &|_, _| {})?,
+                    )
+                }
+            };
+            compare(&scene, &variants, &reference, runs, &|_| {})
+        })
+        .map_err(err)?;
+    rows.into_iter()
+        .map(|r| {
+            let d = PyDict::new(py);
+            let kind = match r.variant {
+                Variant::Filter(_) => "filter",
+                Variant::Detail(_) => "detail",
+            };
+            d.set_item(kind, r.variant.to_string())?;
+            d.set_item("rmse", r.rmse)?;
+            d.set_item("psnr", r.psnr)?;
+            d.set_item("ssim", r.ssim)?;
+            d.set_item("ms", r.ms)?;
+            d.set_item("mpixels_per_s", r.mpixels_per_s)?;
+            d.set_item("image", image_array(py, &r.image)?)?;
+            Ok(d)
+        })
+        .collect()
+}
