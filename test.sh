@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs every test of texkit on a fresh machine: formatting, lints, a check
+# Runs every test of texkit on a fresh machine: formatting, lints, the
+# library's documentation links, a check
 # that the workspace builds for aarch64, unit, property, integration (CLI,
 # HTTP, the server's load test, the fuzz corpus replay) and documentation
 # tests (again on the portable lookup path, TEXKIT_SIMD=off), a short run
@@ -32,6 +33,9 @@ if cargo clippy --version >/dev/null 2>&1; then
 else
   echo "test.sh: clippy is not installed; skipping the lint check" >&2
 fi
+
+step "cargo doc for the library (broken or private intra-doc links are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --locked -p texkit
 
 step "cargo check for aarch64 (the library and its front ends build off x86)"
 ARM=aarch64-unknown-linux-gnu

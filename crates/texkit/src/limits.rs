@@ -17,7 +17,7 @@
 //! - glTF node graphs: at most [`MAX_NODE_VISITS`] node visits and
 //!   [`MAX_TRIANGLES`] instanced triangles a model.
 //! - A panic inside a third-party parser (`gltf`, `tobj`) on malformed
-//!   input becomes an error naming the file ([`guard`]).
+//!   input becomes an error naming the file (`guard`).
 
 use std::io::Read;
 use std::path::Path;

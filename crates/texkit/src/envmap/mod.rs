@@ -2,8 +2,8 @@
 //! stored as a texture over directions, read by direction.
 //!
 //! An [`EnvironmentMap`] is one of four parametrizations ([`EnvKind`]):
-//! the sphere map ([`sphere`]), the cube map ([`cube`]), the seed's
-//! cylinder and the latitude-longitude panorama ([`cylinder`]). Each is a
+//! the sphere map (`sphere.rs`), the cube map ([`cube`]), the seed's
+//! cylinder and the latitude-longitude panorama (`cylinder.rs`). Each is a
 //! direction <-> texture-coordinate mapping written once over forward-mode
 //! derivatives, so a lookup [`EnvCoord`] (a direction and its screen
 //! derivatives) becomes a [`TexCoord`] with exact uv derivatives and is
@@ -24,7 +24,7 @@
 //! Conversions ([`EnvironmentMap::convert`]) resample with the map's filter
 //! and each target texel's footprint. Diffuse lighting ([`irradiance`]) is
 //! the cosine-weighted convolution of the map, exact or by nine spherical
-//! harmonics; [`generate`] makes maps from a scene.
+//! harmonics; `render::environments` makes maps from a scene.
 //!
 //! ```
 //! use texkit::envmap::{EnvCoord, EnvKind, EnvironmentMap};

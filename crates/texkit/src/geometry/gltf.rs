@@ -102,7 +102,7 @@ fn read_uri(path: &Path, root: Option<&Path>, uri: &str) -> Result<Vec<u8>> {
 /// index or TEXCOORD accessor of a component type the specification
 /// forbids (gltf 1.4.1, `mesh/mod.rs:396` and `:430`). Those panics are
 /// caught here and reported as errors naming the file
-/// ([`crate::limits::guard`]).
+/// (`limits::guard`).
 pub fn load_gltf(path: impl AsRef<Path>) -> Result<GltfModel> {
     load_gltf_within(path.as_ref(), None)
 }

@@ -28,8 +28,8 @@ pub fn triangle(p: [Vec3; 3], uv: [Vec2; 3]) -> Mesh {
     }
 }
 
-/// The bilinear patch through corners c[0] (s, t) = (0, 0), c[1] (1, 0),
-/// c[2] (1, 1), c[3] (0, 1), tessellated n x n with uv = (s, t).
+/// The bilinear patch through corners `c[0]` (s, t) = (0, 0), `c[1]` (1, 0),
+/// `c[2]` (1, 1), `c[3]` (0, 1), tessellated n x n with uv = (s, t).
 pub fn bilinear_patch(c: [Vec3; 4], n: u32) -> Result<Mesh> {
     check_segments("patch subdivisions", n, 1)?;
     let p = |s: f32, t: f32| {

@@ -315,7 +315,7 @@ impl Noise {
     }
 
     /// Noise at many points, in parallel, in f32 arithmetic eight points at
-    /// a time ([`super::batch`]): `out[i]` is the noise at `points[i]`,
+    /// a time (`procedural/batch.rs`): `out[i]` is the noise at `points[i]`,
     /// within 2e-6 of [`Noise::noise3`] there.
     pub fn noise3_many(&self, points: &[[f32; 3]], out: &mut [f32]) -> crate::error::Result<()> {
         use rayon::prelude::*;

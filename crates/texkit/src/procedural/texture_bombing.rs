@@ -38,6 +38,22 @@ pub struct TextureBombing {
     pub base: Vec3,
 }
 
+impl TextureBombing {
+    /// Bombing with raster texture `texture` and the module's defaults:
+    /// cell 0.25, density 0.8, scale 0.8, seed 0, base white.
+    #[must_use]
+    pub fn new(texture: usize) -> Self {
+        TextureBombing {
+            texture,
+            cell: 0.25,
+            density: 0.8,
+            scale: 0.8,
+            seed: 0,
+            base: Vec3::ONE,
+        }
+    }
+}
+
 /// One cell's stamp: its corner in uv and its priority.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stamp {

@@ -11,7 +11,7 @@ use crate::material::{Material, Source};
 use crate::scene::{PendingEnvironment, Scene};
 use crate::surface;
 
-/// Checks what [`render`] needs of a scene: sizes, sample counts, indices.
+/// Checks what [`render`](super::render) needs of a scene: sizes, sample counts, indices.
 pub fn check(scene: &Scene) -> Result<()> {
     let out = &scene.output;
     Limits::DEFAULT.check("output image", out.width.into(), out.height.into())?;

@@ -1,5 +1,5 @@
 //! A scene: camera, textures, materials, objects and lights, as built in
-//! code or read from a TOML scene file ([`file`]).
+//! code or read from a TOML scene file ([`mod@file`]).
 
 pub mod camera;
 pub mod file;

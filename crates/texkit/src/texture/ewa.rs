@@ -42,7 +42,7 @@ pub const TABLE_SIZE: usize = 128;
 /// the ellipse is what is checked).
 pub const MAX_TEXELS: f32 = 2048.0;
 
-/// WEIGHTS[i] = exp(-ALPHA r2) - exp(-ALPHA) at r2 = i / (TABLE_SIZE - 1),
+/// `WEIGHTS[i]` = exp(-ALPHA r2) - exp(-ALPHA) at r2 = i / (TABLE_SIZE - 1),
 /// rounded to f32 (shortest decimal form). The unit test
 /// `weights_match_their_definition` regenerates it.
 #[rustfmt::skip]

@@ -89,8 +89,8 @@ pub(super) fn detail(
         d.linear_steps = s.linear.unwrap_or(d.linear_steps);
         d.binary_steps = s.binary.unwrap_or(d.binary_steps);
     }
-    d.self_shadow = m.self_shadow.unwrap_or(true);
-    d.offset_limiting = m.offset_limiting.unwrap_or(false);
+    d.self_shadow = m.self_shadow.unwrap_or(d.self_shadow);
+    d.offset_limiting = m.offset_limiting.unwrap_or(d.offset_limiting);
     let context = |e: Error| e.in_scene(user);
     if d.kind == DetailKind::Horizon {
         if let Some(h) = d.height {
@@ -247,7 +247,7 @@ pub(super) fn material(scene: &mut Scene, m: &FileMaterial, names: &Names) -> Re
         }
         mat.alpha_cutoff = c;
     }
-    mat.alpha_coverage = m.alpha_coverage.unwrap_or(true);
+    mat.alpha_coverage = m.alpha_coverage.unwrap_or(mat.alpha_coverage);
     if let Some(name) = &m.diffuse_env {
         mat.diffuse_env = Some(find(names.environments, "environment", name, &user)?);
     }

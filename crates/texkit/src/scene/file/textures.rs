@@ -274,13 +274,14 @@ pub(super) fn texture_bombing(
         )
     })?;
     let texture = find(rasters, "raster texture", stamp, &what)?;
+    let d = TextureBombing::new(texture);
     let b = TextureBombing {
         texture,
-        cell: p.cell.unwrap_or(0.25),
-        density: p.density.unwrap_or(0.8),
-        scale: p.scale.unwrap_or(0.8),
-        seed: p.seed.unwrap_or(0),
-        base: p.base.map_or(Vec3::ONE, v3),
+        cell: p.cell.unwrap_or(d.cell),
+        density: p.density.unwrap_or(d.density),
+        scale: p.scale.unwrap_or(d.scale),
+        seed: p.seed.unwrap_or(d.seed),
+        base: p.base.map_or(d.base, v3),
     };
     finite("texture_bombing", &[b.cell, b.density, b.scale])?;
     finite("texture_bombing base", &b.base.to_array())?;

@@ -1,5 +1,5 @@
 //! The texture core: every 2D lookup of every caller goes through a
-//! [`Sampler`]. `Texture2D::sample_many` (so Python, `texkit sample`, the
+//! `Sampler`. `Texture2D::sample_many` (so Python, `texkit sample`, the
 //! general render path, environment maps and colour ramps) and the
 //! renderer's direct path (`render/direct.rs`) hold one.
 //!
@@ -8,7 +8,7 @@
 //! `sat.rs` and `convolve.rs` beside it. Nearest, bilinear, trilinear,
 //! aniso and EWA also have one eight-lane form here:
 //!
-//! - `lanes.rs`: the lane type [`Coords8`](lanes::Coords8), wrap, log2,
+//! - `lanes.rs`: the lane type `Coords8`, wrap, log2,
 //!   level of detail and footprint ellipses on lanes, written once;
 //! - `avx2.rs`: the sampler's state and the dispatch to each filter;
 //! - `nearest.rs`, `bilinear.rs` (taps, shared by trilinear and aniso),
