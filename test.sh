@@ -6,10 +6,12 @@
 # tests (again on the portable lookup path, TEXKIT_SIMD=off), a short run
 # of the CLI mutation driver, then the
 # Python package (built by maturin into a virtual environment under
-# target/, reusing cargo test's artifacts) and its pytest suite, then the
-# playground in headless chromium driven by Selenium. Needs a Rust toolchain (cargo) and Python 3.9+ with
-# venv; crates and Python packages come from their registries on the first
-# run, and chromium and chromium-driver from apt-get when missing (as root).
+# target/, reusing cargo test's artifacts) and its pytest suite, the tiled
+# texture files against OpenImageIO's tools, then the playground in
+# headless chromium driven by Selenium. Needs a Rust toolchain (cargo) and
+# Python 3.9+ with venv; crates and Python packages come from their
+# registries on the first run, and openimageio-tools, chromium and
+# chromium-driver from apt-get when missing (as root).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -75,6 +77,20 @@ VENV=target/py-venv
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7"
 VIRTUAL_ENV="$PWD/$VENV" "$VENV/bin/maturin" develop --quiet --locked -m crates/texkit-py/Cargo.toml
 TEXKIT_BIN="$PWD/target/debug/texkit" "$VENV/bin/python" -m pytest -q crates/texkit-py/tests
+
+step "Tiled texture files against OpenImageIO (oiiotool, maketx)"
+# texkit maketx's files as OpenImageIO sees them, and OpenImageIO's maketx
+# files as texkit reads them (tests/oiio.rs, #[ignore]d without the tools).
+if ! command -v oiiotool >/dev/null 2>&1 || ! command -v maketx >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq openimageio-tools >/dev/null
+  else
+    echo "test.sh: the OpenImageIO tests need oiiotool and maketx; as root: apt-get install openimageio-tools" >&2
+    exit 1
+  fi
+fi
+cargo test --locked -p texkit-cli --test oiio -- --ignored
 
 step "Playground in headless chromium (Selenium)"
 if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then

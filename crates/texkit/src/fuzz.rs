@@ -14,7 +14,7 @@ use crate::error::Result;
 use crate::image::{decode_bytes, ColorSpace, Limits};
 
 /// The fuzz targets, by name: `texkit::fuzz::run(name, bytes)`.
-pub const TARGETS: [&str; 5] = ["scene", "obj", "gltf", "image", "csv"];
+pub const TARGETS: [&str; 6] = ["scene", "obj", "gltf", "image", "csv", "tiled"];
 
 fn sandbox() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -80,6 +80,18 @@ pub fn csv(bytes: &[u8]) -> Result<()> {
     lookups.and(points).map(drop)
 }
 
+/// A tiled texture file (`texkit maketx`'s format): its headers, then
+/// every level.
+pub fn tiled(bytes: &[u8]) -> Result<()> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let path = sandbox().join(format!("tiled-{}.exr", N.fetch_add(1, Ordering::Relaxed)));
+    std::fs::write(&path, bytes).map_err(|e| crate::error::Error::io(&path, e))?;
+    let result = crate::texture::tiled::read_pyramid(&path).map(drop);
+    let _ = std::fs::remove_file(&path);
+    result
+}
+
 /// Runs the target `name` (one of [`TARGETS`]) on `bytes`.
 pub fn run(name: &str, bytes: &[u8]) -> Result<()> {
     match name {
@@ -88,6 +100,7 @@ pub fn run(name: &str, bytes: &[u8]) -> Result<()> {
         "gltf" => gltf(bytes),
         "image" => image(bytes),
         "csv" => csv(bytes),
+        "tiled" => tiled(bytes),
         other => Err(crate::error::Error::UnknownValue {
             kind: "fuzz target",
             value: other.to_string(),

@@ -41,24 +41,43 @@ pub struct Args {
     /// Output folder (created if missing).
     #[arg(long, short)]
     out: PathBuf,
+    #[command(flatten)]
+    build: Build,
+}
+
+/// How a pyramid is built from a texture file (`mipmap` and `maketx`).
+#[derive(clap::Args)]
+pub struct Build {
     /// Build filter: box (2 x 2 mean), kaiser or lanczos (windowed sinc).
     #[arg(long, default_value = "box", value_parser = library::<MipFilter>)]
-    filter: MipFilter,
+    pub filter: MipFilter,
     /// Edge handling for the windowed filters: repeat, clamp, mirror or border.
     #[arg(long, default_value = "repeat", value_parser = library::<WrapMode>)]
-    wrap: WrapMode,
+    pub wrap: WrapMode,
     /// The texture holds data (heights, normals), not sRGB colour: no decoding.
     #[arg(long)]
-    linear: bool,
+    pub linear: bool,
+}
+
+impl Build {
+    /// How the file's values are read.
+    pub fn space(&self) -> ColorSpace {
+        if self.linear {
+            ColorSpace::Linear
+        } else {
+            ColorSpace::Srgb
+        }
+    }
+
+    /// The texture at `path` with its pyramid built.
+    pub fn load(&self, path: &std::path::Path) -> Result<Texture2D> {
+        Ok(Texture2D::load(path, self.space(), self.filter, self.wrap)?)
+    }
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let space = if a.linear {
-        ColorSpace::Linear
-    } else {
-        ColorSpace::Srgb
-    };
-    let tex = Texture2D::load(&a.texture, space, a.filter, a.wrap)?;
+    let space = a.build.space();
+    let tex = a.build.load(&a.texture)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create the output folder {}", a.out.display()))?;
     let mip = tex.mipmap();

@@ -4,6 +4,7 @@ pub mod bake;
 pub mod compare;
 pub mod envmap;
 pub mod gallery;
+pub mod maketx;
 pub mod mipmap;
 pub mod noise;
 pub mod normalmap;

@@ -15,6 +15,7 @@ mod bake;
 mod compare;
 mod envmap;
 mod gallery;
+mod maketx;
 mod mipmap;
 mod noise;
 mod normalmap;
@@ -100,6 +101,7 @@ fn every_subcommand_has_help() {
         "compare",
         "envmap",
         "gallery",
+        "maketx",
         "mipmap",
         "noise",
         "normalmap",

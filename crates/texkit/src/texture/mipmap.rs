@@ -218,6 +218,52 @@ impl MipMap {
         })
     }
 
+    /// A pyramid from levels made elsewhere (a tiled file's), level 0
+    /// first: each level half the one before, rounding down, to 1 x 1, with
+    /// finite texels; `filter` is the filter they were built with.
+    pub fn from_levels(levels: Vec<Image<Rgba>>, filter: MipFilter) -> Result<Self> {
+        let Some(base) = levels.first() else {
+            return Err(Error::invalid("pyramid", "it has no levels"));
+        };
+        let (w, h) = (base.width(), base.height());
+        if levels.len() != level_count(w, h) {
+            return Err(Error::invalid(
+                "pyramid",
+                format!(
+                    "{} levels for {w} x {h}; expected {}",
+                    levels.len(),
+                    level_count(w, h)
+                ),
+            ));
+        }
+        for (k, l) in levels.iter().enumerate() {
+            let expected = ((w >> k).max(1), (h >> k).max(1));
+            if (l.width(), l.height()) != expected {
+                return Err(Error::invalid(
+                    "pyramid",
+                    format!(
+                        "level {k} is {} x {}; expected {} x {}",
+                        l.width(),
+                        l.height(),
+                        expected.0,
+                        expected.1
+                    ),
+                ));
+            }
+            if l.texels().iter().any(|c| !c.to_vec4().is_finite()) {
+                return Err(Error::invalid(
+                    "texture",
+                    format!("level {k} holds NaN or infinite texels"),
+                ));
+            }
+        }
+        Ok(MipMap {
+            levels: Levels::Float(levels),
+            filter,
+            sat: OnceLock::new(),
+        })
+    }
+
     /// The build filter used.
     #[must_use]
     pub fn filter(&self) -> MipFilter {

@@ -14,6 +14,7 @@ pub mod sat;
 pub mod simd;
 mod texel;
 pub mod texture2d;
+pub mod tiled;
 pub mod volume;
 pub mod wrap;
 
