@@ -90,7 +90,7 @@ if ! command -v oiiotool >/dev/null 2>&1 || ! command -v maketx >/dev/null 2>&1;
     exit 1
   fi
 fi
-cargo test --locked -p texkit-cli --test oiio -- --ignored
+cargo test --workspace --locked --test oiio -- --ignored  # the workspace build above: no rebuild
 
 step "Playground in headless chromium (Selenium)"
 if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then
