@@ -105,6 +105,15 @@ pub enum Error {
         /// texture or TOML line).
         message: String,
     },
+    /// A tile of a cached texture could not be read: the file is
+    /// truncated or corrupt, or changed on disk while it was open.
+    #[error("{message}")]
+    Tile {
+        /// The texture file.
+        path: PathBuf,
+        /// What went wrong, naming the file and the level.
+        message: String,
+    },
 }
 
 /// What an [`Error::InvalidArgument`] is an argument of.

@@ -21,21 +21,14 @@ use glam::{Vec2, Vec4};
 use super::filter::MAX_ANISO_LIMIT;
 use super::footprint::texel_ellipse;
 use super::lookup::{bilinear_line, texel_space, trilinear_at, Sampling};
-use super::texel::Texel;
-use crate::image::Image;
+use super::texel::Grid;
 
 /// Falloff of the probe weights along the major axis.
 const ALPHA: f32 = 1.0;
 
 /// The anisotropic lookup of `uv` with derivatives `dx`, `dy` (finite, uv
 /// units).
-pub(crate) fn aniso<T: Texel>(
-    levels: &[Image<T>],
-    uv: Vec2,
-    dx: Vec2,
-    dy: Vec2,
-    s: &Sampling,
-) -> Vec4 {
+pub(crate) fn aniso<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Vec4 {
     let base = &levels[0];
     let size = Vec2::new(base.width() as f32, base.height() as f32);
     let Some(e) = texel_ellipse(dx, dy, size, 1.0, s.max_aniso) else {

@@ -14,8 +14,7 @@ use glam::{Vec2, Vec4};
 
 use super::filter::Footprint;
 use super::lookup::{bilinear, Sampling};
-use super::texel::Texel;
-use crate::image::Image;
+use super::texel::Grid;
 
 /// Quadrature points per texel along each side of the footprint.
 pub const SAMPLES_PER_TEXEL: f32 = 4.0;
@@ -24,13 +23,7 @@ pub const MAX_SAMPLES: usize = 1 << 16;
 
 /// The direct convolution of `uv` with derivatives `dx`, `dy` (finite, uv
 /// units).
-pub(crate) fn convolve<T: Texel>(
-    level: &Image<T>,
-    uv: Vec2,
-    dx: Vec2,
-    dy: Vec2,
-    s: &Sampling,
-) -> Vec4 {
+pub(crate) fn convolve<G: Grid>(level: &G, uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Vec4 {
     let size = Vec2::new(level.width() as f32, level.height() as f32);
     let side = |d: Vec2| {
         let n = ((d * size).length() * SAMPLES_PER_TEXEL).ceil();

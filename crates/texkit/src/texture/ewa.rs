@@ -25,9 +25,8 @@ use glam::{Vec2, Vec4};
 
 use super::footprint::{texel_ellipse, Ellipse};
 use super::lookup::{floor_i32, texel_space, trilinear_at, Sampling};
-use super::texel::Texel;
+use super::texel::{Grid, Texel};
 use super::wrap::{remap, WrapMode};
-use crate::image::Image;
 
 /// The ellipse's semi-axes are this times the derivative vectors. pbrt
 /// takes 1; against the box-filtered pixel (the reference `texkit compare`
@@ -68,13 +67,7 @@ pub const WEIGHTS: [f32; TABLE_SIZE] = [
 ];
 
 /// The EWA lookup of `uv` with derivatives `dx`, `dy` (finite, uv units).
-pub(crate) fn ewa<T: Texel>(
-    levels: &[Image<T>],
-    uv: Vec2,
-    dx: Vec2,
-    dy: Vec2,
-    s: &Sampling,
-) -> Vec4 {
+pub(crate) fn ewa<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Vec4 {
     match plan(levels, uv, dx, dy, s) {
         Plan::Done(c) => c,
         Plan::Levels(passes) => passes.iter().flatten().fold(Vec4::ZERO, |acc, p| {
@@ -102,7 +95,7 @@ struct Pass {
 
 /// The levels of the lookup of `uv` with derivatives `dx`, `dy` (finite,
 /// uv units), each with the ellipse to walk on it.
-fn plan<T: Texel>(levels: &[Image<T>], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Plan {
+fn plan<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Plan {
     let base = &levels[0];
     let size = Vec2::new(base.width() as f32, base.height() as f32);
     let Some(e) = texel_ellipse(dx, dy, size, ELLIPSE_SCALE, s.max_aniso) else {
@@ -234,20 +227,21 @@ impl LevelEllipse {
 }
 
 /// The weighted average over one level of the ellipse `e` around `uv`.
-fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, e: &LevelEllipse, s: &Sampling) -> Vec4 {
+fn ewa_level<G: Grid>(level: &G, uv: Vec2, e: &LevelEllipse, s: &Sampling) -> Vec4 {
     let (w, h) = (level.width(), level.height());
     let (ni, no, mode_i, mode_o) = if e.rows {
         (w, h, s.wrap.u, s.wrap.v)
     } else {
         (h, w, s.wrap.v, s.wrap.u)
     };
-    // The texel index steps along a chord and from one chord to the next.
-    let (inner_step, outer_step) = if e.rows {
-        (1, w as usize)
-    } else {
-        (w as usize, 1)
+    // Texel i of chord o, whether chords are rows or columns.
+    let at = |i: u32, o: u32| {
+        if e.rows {
+            level.texel(i, o)
+        } else {
+            level.texel(o, i)
+        }
     };
-    let texels = level.texels();
     let mut raw = Vec4::ZERO;
     let mut total = 0f32;
     let mut border_weight = 0f32;
@@ -256,13 +250,12 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, e: &LevelEllipse, s: &Samplin
         if i1 < i0 {
             continue;
         }
-        let outer = remap(j, no, mode_o).map(|o| o as usize * outer_step);
+        let outer = remap(j, no, mode_o);
         match outer {
             Some(o) if i0 >= 0 && i1 < ni as i32 => {
                 // The whole chord inside the texture.
-                let first = o + i0 as usize * inner_step;
                 let (sum, weights) =
-                    chord.inside(&texels[first..], inner_step, i0, (i1 - i0 + 1) as usize);
+                    chord.inside(|k| at(i0 as u32 + k, o), i0, (i1 - i0 + 1) as u32);
                 raw += sum;
                 total += weights;
             }
@@ -272,8 +265,7 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, e: &LevelEllipse, s: &Samplin
                 while i <= i1 {
                     let r = i.rem_euclid(ni as i32);
                     let n = (i1 - i + 1).min(ni as i32 - r);
-                    let first = o + r as usize * inner_step;
-                    let (sum, weights) = chord.inside(&texels[first..], inner_step, i, n as usize);
+                    let (sum, weights) = chord.inside(|k| at(r as u32 + k, o), i, n as u32);
                     raw += sum;
                     total += weights;
                     i += n;
@@ -283,7 +275,7 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, e: &LevelEllipse, s: &Samplin
                 for i in i0..=i1 {
                     let wt = chord.weight(i);
                     match (outer, remap(i, ni, mode_i)) {
-                        (Some(o), Some(i)) => raw += texels[o + i as usize * inner_step].raw() * wt,
+                        (Some(o), Some(i)) => raw += at(i, o).raw() * wt,
                         _ => border_weight += wt,
                     }
                     total += wt;
@@ -291,14 +283,21 @@ fn ewa_level<T: Texel>(level: &Image<T>, uv: Vec2, e: &LevelEllipse, s: &Samplin
             }
         }
     }
-    level_result(level, uv, raw * T::SCALE, total, border_weight, s)
+    level_result(
+        level,
+        uv,
+        raw * <G::T as Texel>::SCALE,
+        total,
+        border_weight,
+        s,
+    )
 }
 
 /// A level's average from its weighted texel sum (linear light), total
 /// weight and the weight that fell on the border; bilinear when no texel
 /// centre was inside the ellipse.
-pub(crate) fn level_result<T: Texel>(
-    level: &Image<T>,
+pub(crate) fn level_result<G: Grid>(
+    level: &G,
     uv: Vec2,
     sum: Vec4,
     total: f32,
@@ -329,18 +328,14 @@ impl Chord {
         WEIGHTS[weight_index(r2)]
     }
 
-    /// The weighted sum and the total weight of `n` texels, the first
-    /// `texels[0]` (texel `i0` of the chord), `stride` apart.
+    /// The weighted sum and the total weight of `n` texels of the chord,
+    /// `texel(k)` being texel `i0 + k`.
     #[inline]
-    fn inside<T: Texel>(&self, texels: &[T], stride: usize, i0: i32, n: usize) -> (Vec4, f32) {
-        assert!(
-            (n - 1) * stride < texels.len(),
-            "the chord is inside the level"
-        );
+    fn inside<T: Texel>(&self, texel: impl Fn(u32) -> T, i0: i32, n: u32) -> (Vec4, f32) {
         let (mut raw, mut total) = (Vec4::ZERO, 0f32);
         for k in 0..n {
             let wt = self.weight(i0 + k as i32);
-            raw += texels[k * stride].raw() * wt;
+            raw += texel(k).raw() * wt;
             total += wt;
         }
         (raw, total)

@@ -18,9 +18,8 @@
 use glam::{Vec2, Vec4};
 
 use super::filter::{Footprint, LodRule};
-use super::texel::Texel;
+use super::texel::{Grid, Texel};
 use super::wrap::{remap, Wrap2};
-use crate::image::Image;
 
 /// Texel-space coordinates are clamped to this magnitude before they are
 /// turned into indices, so any finite uv maps to a valid `i32` index. It is
@@ -55,7 +54,7 @@ pub(crate) fn floor_i32(x: f32) -> i32 {
 
 /// Nearest: the texel containing uv.
 #[inline(always)]
-pub(crate) fn nearest<T: Texel>(level: &Image<T>, uv: Vec2, s: &Sampling) -> Vec4 {
+pub(crate) fn nearest<G: Grid>(level: &G, uv: Vec2, s: &Sampling) -> Vec4 {
     if !uv.is_finite() {
         return s.border;
     }
@@ -65,16 +64,14 @@ pub(crate) fn nearest<T: Texel>(level: &Image<T>, uv: Vec2, s: &Sampling) -> Vec
         remap(i, level.width(), s.wrap.u),
         remap(j, level.height(), s.wrap.v),
     ) {
-        (Some(x), Some(y)) => {
-            level.texels()[y as usize * level.width() as usize + x as usize].load()
-        }
+        (Some(x), Some(y)) => level.texel(x, y).load(),
         _ => s.border,
     }
 }
 
 /// Bilinear: the four texels around (u W - 0.5, v H - 0.5).
 #[inline]
-pub(crate) fn bilinear<T: Texel>(level: &Image<T>, uv: Vec2, s: &Sampling) -> Vec4 {
+pub(crate) fn bilinear<G: Grid>(level: &G, uv: Vec2, s: &Sampling) -> Vec4 {
     if !uv.is_finite() {
         return s.border;
     }
@@ -86,20 +83,18 @@ pub(crate) fn bilinear<T: Texel>(level: &Image<T>, uv: Vec2, s: &Sampling) -> Ve
 /// Bilinear at texel-space (x, y) = (u W - 0.5, v H - 0.5), finite and
 /// within [`COORD_LIMIT`].
 #[inline(always)]
-pub(crate) fn bilinear_texel<T: Texel>(level: &Image<T>, x: f32, y: f32, s: &Sampling) -> Vec4 {
+pub(crate) fn bilinear_texel<G: Grid>(level: &G, x: f32, y: f32, s: &Sampling) -> Vec4 {
     let (w, h) = (level.width(), level.height());
     let (i, j) = (floor_i32(x), floor_i32(y));
     let (fx, fy) = (x - i as f32, y - j as f32);
-    let texels = level.texels();
-    let stride = w as usize;
     let [a, b, c, d] = if i >= 0 && j >= 0 && i < w as i32 - 1 && j < h as i32 - 1 {
         // All four inside: no wrapping.
-        let k = j as usize * stride + i as usize;
+        let (i, j) = (i as u32, j as u32);
         [
-            texels[k].load(),
-            texels[k + 1].load(),
-            texels[k + stride].load(),
-            texels[k + stride + 1].load(),
+            level.texel(i, j).load(),
+            level.texel(i + 1, j).load(),
+            level.texel(i, j + 1).load(),
+            level.texel(i + 1, j + 1).load(),
         ]
     } else {
         let x0 = remap(i, w, s.wrap.u);
@@ -107,7 +102,7 @@ pub(crate) fn bilinear_texel<T: Texel>(level: &Image<T>, x: f32, y: f32, s: &Sam
         let y0 = remap(j, h, s.wrap.v);
         let y1 = remap(j + 1, h, s.wrap.v);
         let fetch = |x: Option<u32>, y: Option<u32>| match (x, y) {
-            (Some(x), Some(y)) => texels[y as usize * stride + x as usize].load(),
+            (Some(x), Some(y)) => level.texel(x, y).load(),
             _ => s.border,
         };
         [fetch(x0, y0), fetch(x1, y0), fetch(x0, y1), fetch(x1, y1)]
@@ -123,16 +118,14 @@ pub(crate) fn bilinear_texel<T: Texel>(level: &Image<T>, x: f32, y: f32, s: &Sam
 /// points at a time: positions, fractions and weights in SIMD lanes, the
 /// texels of points whose four taps are inside the level read directly.
 #[inline]
-pub(crate) fn bilinear_line<T: Texel>(
-    level: &Image<T>,
+pub(crate) fn bilinear_line<G: Grid>(
+    level: &G,
     (x0, y0): (f32, f32),
     (sx, sy): (f32, f32),
     weights: &[f32],
     s: &Sampling,
 ) -> Vec4 {
     let (w, h) = (level.width() as i32, level.height() as i32);
-    let texels = level.texels();
-    let stride = w as usize;
     let lane = Vec4::new(0.0, 1.0, 2.0, 3.0);
     let mut raw = Vec4::ZERO;
     let mut slow = Vec4::ZERO;
@@ -151,11 +144,11 @@ pub(crate) fn bilinear_line<T: Texel>(
         for l in 0..wt.len() {
             let (i, j) = (ix[l] as i32, iy[l] as i32);
             if i >= 0 && j >= 0 && i < w - 1 && j < h - 1 {
-                let k = j as usize * stride + i as usize;
-                raw += texels[k].raw() * w00[l]
-                    + texels[k + 1].raw() * w10[l]
-                    + texels[k + stride].raw() * w01[l]
-                    + texels[k + stride + 1].raw() * w11[l];
+                let (i, j) = (i as u32, j as u32);
+                raw += level.texel(i, j).raw() * w00[l]
+                    + level.texel(i + 1, j).raw() * w10[l]
+                    + level.texel(i, j + 1).raw() * w01[l]
+                    + level.texel(i + 1, j + 1).raw() * w11[l];
             } else {
                 let m = (4 * g + l) as f32;
                 let (x, y) = (x0 + m * sx, y0 + m * sy);
@@ -167,13 +160,13 @@ pub(crate) fn bilinear_line<T: Texel>(
             }
         }
     }
-    raw * T::SCALE + slow
+    raw * <G::T as Texel>::SCALE + slow
 }
 
 /// Trilinear at a given level of detail `d` (in levels of the pyramid; a
 /// NaN `d`, from an overflowing footprint, reads level 0).
 #[inline]
-pub(crate) fn trilinear_at<T: Texel>(levels: &[Image<T>], uv: Vec2, d: f32, s: &Sampling) -> Vec4 {
+pub(crate) fn trilinear_at<G: Grid>(levels: &[G], uv: Vec2, d: f32, s: &Sampling) -> Vec4 {
     // A zero footprint gives -infinity; overflowing ones (inf - inf) NaN.
     if d.is_nan() || d <= 0.0 {
         return bilinear(&levels[0], uv, s);

@@ -23,6 +23,7 @@ use std::sync::{Arc, OnceLock};
 use glam::Vec4;
 use rayon::prelude::*;
 
+use super::cache::CachedPyramid;
 use super::sat::SummedAreaTable;
 use super::texel::{srgb8_to_unorm16_table, Texel};
 use super::wrap::{remap, Wrap2, WrapMode};
@@ -95,6 +96,8 @@ pub(crate) enum Levels {
     Unorm16(Vec<Image<[u16; 4]>>),
     /// Float sources, f32 linear.
     Float(Vec<Image<Rgba>>),
+    /// A tiled file read through a tile cache, f32 linear.
+    Cached(Arc<CachedPyramid>),
 }
 
 /// A texture and its pyramid of prefiltered levels.
@@ -278,6 +281,13 @@ impl MipMap {
                 match &self.levels {
                     Levels::Unorm16(l) => SummedAreaTable::from_texels(&l[0]),
                     Levels::Float(l) => SummedAreaTable::from_texels(&l[0]),
+                    Levels::Cached(c) => Err(Error::invalid_filter(
+                        "filter 'sat'",
+                        format!(
+                            "{} is read through the tile cache, and a summed-area table needs all of level 0 in memory; use ewa or aniso",
+                            c.path().display()
+                        ),
+                    )),
                 }
                 .map(Arc::new)
                 .map_err(|e| e.to_string())
@@ -292,6 +302,7 @@ impl MipMap {
         match &self.levels {
             Levels::Unorm16(l) => l.len(),
             Levels::Float(l) => l.len(),
+            Levels::Cached(c) => c.levels().len(),
         }
     }
 
@@ -302,6 +313,7 @@ impl MipMap {
         match &self.levels {
             Levels::Unorm16(l) => (l[k].width(), l[k].height()),
             Levels::Float(l) => (l[k].width(), l[k].height()),
+            Levels::Cached(c) => c.levels()[k],
         }
     }
 
@@ -314,17 +326,55 @@ impl MipMap {
     /// Whether texels are stored as f32 (float sources) rather than 16-bit.
     #[must_use]
     pub fn is_float(&self) -> bool {
-        matches!(self.levels, Levels::Float(_))
+        matches!(self.levels, Levels::Float(_) | Levels::Cached(_))
+    }
+
+    /// Whether the levels are read through a tile cache
+    /// ([`super::cache::TextureSystem`]) rather than held in memory.
+    #[must_use]
+    pub fn is_cached(&self) -> bool {
+        matches!(self.levels, Levels::Cached(_))
+    }
+
+    /// A pyramid over a cached file.
+    pub(crate) fn cached(pyramid: CachedPyramid, filter: MipFilter) -> MipMap {
+        MipMap {
+            levels: Levels::Cached(Arc::new(pyramid)),
+            filter,
+            sat: OnceLock::new(),
+        }
+    }
+
+    /// The first tile error of a cached pyramid's lookups since the last
+    /// call (`None` in memory).
+    pub(crate) fn take_error(&self) -> Option<Error> {
+        match &self.levels {
+            Levels::Cached(c) => c.take_error(),
+            _ => None,
+        }
+    }
+
+    /// [`MipMap::level`], or the error of a cached level that could not
+    /// be read.
+    pub fn try_level(&self, k: usize) -> Result<Image<Rgba>> {
+        let k = k.min(self.level_count() - 1);
+        match &self.levels {
+            Levels::Unorm16(l) => Ok(l[k].map(|t| t.load().into())),
+            Levels::Float(l) => Ok(l[k].clone()),
+            Levels::Cached(c) => c.level(k),
+        }
     }
 
     /// A copy of level `k` in linear light (the last level for larger `k`).
+    /// A cached level is read whole through the cache; should a tile of it
+    /// be unreadable, the level is transparent black (see
+    /// [`MipMap::try_level`]).
     #[must_use]
     pub fn level(&self, k: usize) -> Image<Rgba> {
-        let k = k.min(self.level_count() - 1);
-        match &self.levels {
-            Levels::Unorm16(l) => l[k].map(|t| t.load().into()),
-            Levels::Float(l) => l[k].clone(),
-        }
+        self.try_level(k).unwrap_or_else(|_| {
+            let (w, h) = self.level_size(k);
+            Image::new(w, h, Rgba::TRANSPARENT).expect("the level's size was valid")
+        })
     }
 
     /// The fraction of level `k`'s texels whose component `c` (0 = red to
@@ -345,6 +395,12 @@ impl MipMap {
                 .map(|t| f32::from(t[c]) / 65535.0)
                 .collect(),
             Levels::Float(l) => l[k].texels().iter().map(|t| t.to_vec4()[c]).collect(),
+            Levels::Cached(_) => self
+                .level(k)
+                .texels()
+                .iter()
+                .map(|t| t.to_vec4()[c])
+                .collect(),
         }
     }
 
@@ -359,6 +415,12 @@ impl MipMap {
             return Err(Error::invalid(
                 "alpha coverage",
                 format!("component {c}, cutoff {cutoff}; expected component 0 to 3 and a cutoff in (0, 1]"),
+            ));
+        }
+        if self.is_cached() {
+            return Err(Error::invalid(
+                "alpha coverage",
+                "a texture read through the tile cache cannot be rescaled; rebuild its file instead",
             ));
         }
         let target = self.coverage(0, c, cutoff);
@@ -419,6 +481,7 @@ impl MipMap {
                     }
                 }
             }
+            Levels::Cached(_) => unreachable!("refused above"),
         }
         Ok(out)
     }

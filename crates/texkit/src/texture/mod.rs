@@ -2,6 +2,7 @@
 //! footprints, filters, and the mip pyramid.
 
 pub mod aniso;
+pub mod cache;
 pub mod convolve;
 pub mod coord;
 pub mod ewa;
@@ -18,6 +19,7 @@ pub mod tiled;
 pub mod volume;
 pub mod wrap;
 
+pub use cache::{CacheOptions, CacheStats, OnMissing, TextureSystem};
 pub use coord::{TexCoord, UvTransform};
 pub use filter::{level_of_detail, Filter, FilterOptions, Footprint, LodRule};
 pub use footprint::Ellipse;

@@ -3,10 +3,43 @@
 //! every 8-bit sRGB code keeps a distinct value (the smallest step between
 //! codes, 3e-4, is twenty 16-bit steps) and the filters read half the memory
 //! of f32. Float sources (HDR, EXR, numpy float32) keep f32 (`Rgba`).
+//!
+//! The scalar definitions read a level through [`Grid`]: an in-memory
+//! [`Image`], or a level whose tiles live in the tile cache
+//! ([`super::cache`]), so one definition serves both.
 
 use glam::Vec4;
 
 use crate::color::Rgba;
+use crate::image::Image;
+
+/// One level's texels as the scalar definitions read them.
+pub(crate) trait Grid {
+    /// The stored texel format.
+    type T: Texel;
+    /// Width in texels.
+    fn width(&self) -> u32;
+    /// Height in texels.
+    fn height(&self) -> u32;
+    /// The texel at (x, y), which is inside the level.
+    fn texel(&self, x: u32, y: u32) -> Self::T;
+}
+
+impl<T: Texel> Grid for Image<T> {
+    type T = T;
+    #[inline(always)]
+    fn width(&self) -> u32 {
+        Image::width(self)
+    }
+    #[inline(always)]
+    fn height(&self) -> u32 {
+        Image::height(self)
+    }
+    #[inline(always)]
+    fn texel(&self, x: u32, y: u32) -> T {
+        self.texels()[y as usize * Image::width(self) as usize + x as usize]
+    }
+}
 
 /// A texel format the kernels are monomorphized over.
 pub(crate) trait Texel: Copy + Send + Sync + 'static {

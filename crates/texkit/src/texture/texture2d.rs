@@ -7,12 +7,13 @@ use std::sync::Arc;
 use glam::Vec2;
 use rayon::prelude::*;
 
+use super::cache::Micro;
 use super::coord::TexCoord;
 use super::filter::FilterOptions;
 use super::lookup::{self, Sampling};
 use super::mipmap::{Levels, MipFilter, MipMap};
 use super::simd::Sampler;
-use super::texel::Texel;
+use super::texel::Grid;
 use super::wrap::Wrap2;
 use crate::color::Rgba;
 use crate::error::{Error, Result};
@@ -169,10 +170,22 @@ impl Texture2D {
 
     /// One lookup, in linear light.
     #[must_use]
+    ///
+    /// A cached texture's unreadable tiles read as the border colour here;
+    /// [`Texture2D::sample_many`] reports them.
     pub fn sample(&self, coord: TexCoord) -> Rgba {
         let mut out = [Rgba::TRANSPARENT];
         self.run(|_| coord, &mut out);
+        drop(self.mip.take_error());
         out[0]
+    }
+
+    /// The error for a filter a cached texture cannot serve (`sat`).
+    fn check_cached(&self) -> Result<()> {
+        if self.options.filter == super::Filter::Sat && self.mip.is_cached() {
+            self.mip.summed_area_table()?;
+        }
+        Ok(())
     }
 
     /// Many lookups at once, in parallel: `out[i]` is the lookup of
@@ -188,8 +201,9 @@ impl Texture2D {
                 ),
             ));
         }
+        self.check_cached()?;
         self.run(|i| coords[i], out);
-        Ok(())
+        self.mip.take_error().map_or(Ok(()), Err)
     }
 
     /// [`sample_many`](Self::sample_many) from flat arrays, as numpy holds
@@ -224,8 +238,9 @@ impl Texture2D {
                 dy.map_or(Vec2::ZERO, |d| pair(d, i)),
             )
         };
+        self.check_cached()?;
         self.run(get, out);
-        Ok(())
+        self.mip.take_error().map_or(Ok(()), Err)
     }
 
     /// Lookups at given levels of detail, as GLSL's `textureLod`: `lods[i]`
@@ -253,39 +268,41 @@ impl Texture2D {
             ));
         }
         let s = self.sampling();
-        fn go<T: Texel>(
-            levels: &[Image<T>],
-            uvs: &[Vec2],
-            lods: &[f32],
+        fn go<G: Grid>(
+            levels: &[G],
+            (uvs, lods): (&[Vec2], &[f32]),
             blend: LevelBlend,
             s: &Sampling,
             out: &mut [Rgba],
         ) {
             let last = levels.len() - 1;
-            out.par_chunks_mut(CHUNK)
-                .zip(uvs.par_chunks(CHUNK).zip(lods.par_chunks(CHUNK)))
-                .for_each(|(o, (u, d))| {
-                    for ((o, &uv), &d) in o.iter_mut().zip(u).zip(d) {
-                        *o = match blend {
-                            LevelBlend::Linear => lookup::trilinear_at(levels, uv, d, s),
-                            LevelBlend::Floor => {
-                                let k = if d > 0.0 {
-                                    (d.floor() as usize).min(last)
-                                } else {
-                                    0
-                                };
-                                lookup::bilinear(&levels[k], uv, s)
-                            }
-                        }
-                        .into();
+            for ((o, &uv), &d) in out.iter_mut().zip(uvs).zip(lods) {
+                *o = match blend {
+                    LevelBlend::Linear => lookup::trilinear_at(levels, uv, d, s),
+                    LevelBlend::Floor => {
+                        let k = if d > 0.0 {
+                            (d.floor() as usize).min(last)
+                        } else {
+                            0
+                        };
+                        lookup::bilinear(&levels[k], uv, s)
                     }
-                });
+                }
+                .into();
+            }
         }
-        match &self.mip.levels {
-            Levels::Unorm16(l) => go(l, uvs, lods, blend, &s, out),
-            Levels::Float(l) => go(l, uvs, lods, blend, &s, out),
-        }
-        Ok(())
+        out.par_chunks_mut(CHUNK)
+            .zip(uvs.par_chunks(CHUNK).zip(lods.par_chunks(CHUNK)))
+            .for_each(|(o, at)| match &self.mip.levels {
+                Levels::Unorm16(l) => go(l, at, blend, &s, o),
+                Levels::Float(l) => go(l, at, blend, &s, o),
+                Levels::Cached(c) => {
+                    let micro = Micro::default();
+                    go(&c.grids(&micro, self.border), at, blend, &s, o);
+                    c.finish(&micro);
+                }
+            });
+        self.mip.take_error().map_or(Ok(()), Err)
     }
 
     /// The settings every lookup kernel reads.

@@ -87,6 +87,8 @@ impl<'a> Avx2<'a> {
         let texels = match &mip.levels {
             Levels::Unorm16(l) => Texels::Unorm16(l.iter().map(|l| l.texels()).collect()),
             Levels::Float(l) => Texels::Float(l.iter().map(|l| l.texels()).collect()),
+            // Tiles are read one texel at a time: the scalar definitions.
+            Levels::Cached(_) => return None,
         };
         Some(Avx2 {
             texels,

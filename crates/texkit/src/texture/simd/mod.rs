@@ -46,16 +46,16 @@ use std::sync::OnceLock;
 
 use glam::{Vec2, Vec4};
 
+use super::cache::Micro;
 use super::coord::TexCoord;
 use super::filter::{level_of_detail, Filter};
 use super::lookup::{self, Sampling};
 use super::mipmap::Levels;
 use super::sat::{self, SummedAreaTable};
-use super::texel::Texel;
+use super::texel::Grid;
 use super::texture2d::Texture2D;
 use crate::color::Rgba;
 use crate::error::{Error, Result};
-use crate::image::Image;
 
 /// The environment variable that chooses the path: `auto` (the default:
 /// the widest form the CPU has) or `off` (the portable path).
@@ -245,9 +245,9 @@ impl<'a> Sampler<'a> {
             unsafe { lanes.sample_with(get, out) };
             return;
         }
-        fn each<T: Texel>(
+        fn each<G: Grid>(
             s: &Sampler<'_>,
-            l: &[Image<T>],
+            l: &[G],
             get: impl Fn(usize) -> TexCoord,
             out: &mut [Rgba],
         ) {
@@ -258,6 +258,11 @@ impl<'a> Sampler<'a> {
         match &self.tex.mipmap().levels {
             Levels::Unorm16(l) => each(self, l, get, out),
             Levels::Float(l) => each(self, l, get, out),
+            Levels::Cached(c) => {
+                let micro = Micro::default();
+                each(self, &c.grids(&micro, self.tex.border()), get, out);
+                c.finish(&micro);
+            }
         }
     }
 
@@ -277,15 +282,24 @@ impl<'a> Sampler<'a> {
         }
         let out = out.as_flattened_mut();
         let get = |k: usize| planes.at((first + k) as f32);
+        fn each<G: Grid>(
+            s: &Sampler<'_>,
+            l: &[G],
+            get: impl Fn(usize) -> TexCoord,
+            out: &mut [Vec4],
+        ) {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = s.definition(l, &get(k));
+            }
+        }
         match &self.tex.mipmap().levels {
-            Levels::Unorm16(l) => out
-                .iter_mut()
-                .enumerate()
-                .for_each(|(k, o)| *o = self.definition(l, &get(k))),
-            Levels::Float(l) => out
-                .iter_mut()
-                .enumerate()
-                .for_each(|(k, o)| *o = self.definition(l, &get(k))),
+            Levels::Unorm16(l) => each(self, l, get, out),
+            Levels::Float(l) => each(self, l, get, out),
+            Levels::Cached(c) => {
+                let micro = Micro::default();
+                each(self, &c.grids(&micro, self.tex.border()), get, out);
+                c.finish(&micro);
+            }
         }
     }
 
@@ -293,7 +307,7 @@ impl<'a> Sampler<'a> {
     /// uv gives the border colour, non-finite derivatives count as zero.
     /// The portable path's one match over the filters.
     #[inline]
-    fn definition<T: Texel>(&self, levels: &[Image<T>], c: &TexCoord) -> Vec4 {
+    fn definition<G: Grid>(&self, levels: &[G], c: &TexCoord) -> Vec4 {
         let s = &self.sampling;
         if !c.uv.is_finite() {
             return s.border;

@@ -7,6 +7,7 @@ use glam::{Vec2, Vec4};
 
 use super::*;
 use crate::image::ColorSpace;
+use crate::image::Image;
 use crate::texture::{FilterOptions, LodRule, MipFilter, MipMap, Wrap2, WrapMode};
 
 /// xorshift64: reproducible test inputs in [0, 1).

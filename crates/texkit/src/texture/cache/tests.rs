@@ -1,0 +1,221 @@
+use std::path::PathBuf;
+
+use glam::Vec2;
+
+use super::*;
+use crate::texture::simd::Sampler;
+use crate::texture::tiled::{read_pyramid, write_tiled, SampleFormat, TiledOptions};
+use crate::texture::{
+    Filter, FilterOptions, MipFilter, MipMap, TexCoord, Texture2D, Wrap2, WrapMode,
+};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("texkit-cache-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// A 300 x 200 float texture (edge tiles are partial) in 32 x 32 tiles.
+fn tiled_file(name: &str, seed: u32) -> PathBuf {
+    let img = Image::from_fn(300, 200, |x, y| {
+        let h = (x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663) ^ seed) % 1000;
+        Rgba::new(
+            h as f32 / 999.0,
+            x as f32 / 299.0,
+            y as f32 / 199.0,
+            ((x / 7 + y / 5) % 2) as f32,
+        )
+    })
+    .unwrap();
+    let wrap = Wrap2::default();
+    let mip = MipMap::from_image(img, MipFilter::Box, wrap).unwrap();
+    let path = scratch(name);
+    let options = TiledOptions {
+        tile: 32,
+        format: SampleFormat::Float,
+        ..TiledOptions::default()
+    };
+    write_tiled(&path, &mip, wrap, MipFilter::Box, &options).unwrap();
+    path
+}
+
+fn coords(n: usize) -> Vec<TexCoord> {
+    (0..n)
+        .map(|i| {
+            let f = i as f32 * 0.618_034;
+            let d = 10f32.powf((i % 5) as f32 * 0.5 - 3.5);
+            TexCoord::new(
+                Vec2::new(f.fract() * 3.0 - 1.0, (f * 1.7).fract() * 1.2 - 0.1),
+                Vec2::new(d, d * 0.3 * ((i % 3) as f32 - 1.0)),
+                Vec2::new(-d * 0.2, d * (1.0 + (i % 5) as f32)),
+            )
+        })
+        .collect()
+}
+
+fn budget(tile: u32) -> CacheOptions {
+    CacheOptions {
+        max_memory: min_budget(tile, rayon::current_num_threads()),
+        ..CacheOptions::default()
+    }
+}
+
+#[test]
+fn every_filter_reads_the_same_through_the_cache() {
+    let path = tiled_file("filters.exr", 1);
+    let (mip, _) = read_pyramid(&path).unwrap();
+    let memory = Texture2D::new(mip);
+    // The smallest budget, so tiles are evicted and read again mid-batch.
+    let ts = TextureSystem::new(budget(32)).unwrap();
+    let cached = ts.open(&path).unwrap();
+    assert!(cached.mipmap().is_cached());
+    let cs = coords(1000);
+    for filter in Filter::ALL.into_iter().filter(|&f| f != Filter::Sat) {
+        for wrap in [
+            WrapMode::Repeat,
+            WrapMode::Clamp,
+            WrapMode::Mirror,
+            WrapMode::Border,
+        ] {
+            let options = FilterOptions::new(filter).with_max_aniso(8);
+            let m = memory.clone().with_filter(options).with_wrap(wrap);
+            let c = cached.clone().with_filter(options).with_wrap(wrap);
+            let mut want = vec![Rgba::default(); cs.len()];
+            Sampler::portable(&m).sample_with(|i| cs[i], &mut want);
+            let mut got = vec![Rgba::default(); cs.len()];
+            c.sample_many(&cs, &mut got).unwrap();
+            for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                let err = (g.to_vec4() - w.to_vec4()).abs().max_element();
+                assert!(
+                    err <= 1e-6,
+                    "{filter} {wrap} lookup {i}: {g:?} against {w:?}"
+                );
+            }
+        }
+    }
+    let s = ts.stats();
+    assert!(s.evictions > 0 && s.redundant_tiles > 0, "{s}");
+    assert!(s.peak_cache_bytes <= s.budget_bytes + rayon::current_num_threads() * 32 * 32 * 16);
+    // sat needs level 0 whole: refused, naming the alternatives.
+    let e = cached
+        .with_filter(Filter::Sat)
+        .sample_many(&cs[..1], &mut [Rgba::default()])
+        .unwrap_err();
+    assert!(e.to_string().contains("ewa"), "{e}");
+}
+
+#[test]
+fn a_small_budget_gives_the_unlimited_result_and_holds() {
+    let paths: Vec<PathBuf> = (0..3)
+        .map(|k| tiled_file(&format!("budget{k}.exr"), k))
+        .collect();
+    let small = TextureSystem::new(CacheOptions {
+        max_open_files: 1,
+        ..budget(32)
+    })
+    .unwrap();
+    let big = TextureSystem::default();
+    let cs = coords(20_000);
+    for p in &paths {
+        let run = |ts: &TextureSystem| {
+            let t = ts.open(p).unwrap().with_filter(Filter::Ewa);
+            let mut out = vec![Rgba::default(); cs.len()];
+            t.sample_many(&cs, &mut out).unwrap();
+            out
+        };
+        assert_eq!(run(&small), run(&big));
+    }
+    let s = small.stats();
+    let threads = rayon::current_num_threads();
+    assert!(
+        s.peak_cache_bytes <= s.budget_bytes + threads * 32 * 32 * 16,
+        "{s}"
+    );
+    assert!(s.peak_open_files <= 1 + threads, "{s}");
+    assert!(s.tiles_read > 0 && s.hits > 0 && s.micro_hits > 0, "{s}");
+    let b = big.stats();
+    assert_eq!(b.evictions, 0);
+    assert_eq!(b.redundant_tiles, 0);
+    assert!(b.hit_rate() > 0.9, "{b}");
+}
+
+#[test]
+fn budgets_and_files_the_cache_cannot_use_are_refused() {
+    let e = TextureSystem::new(CacheOptions {
+        max_memory: 1000,
+        ..CacheOptions::default()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("minimum") && e.contains("MB"), "{e}");
+    assert!(TextureSystem::new(CacheOptions {
+        max_open_files: 0,
+        ..CacheOptions::default()
+    })
+    .is_err());
+    let ts = TextureSystem::default();
+    let png = scratch("flat.png");
+    Image::new(4, 4, Rgba::WHITE)
+        .unwrap()
+        .save(&png, crate::image::ColorSpace::Srgb)
+        .unwrap();
+    let e = ts.open(&png).unwrap_err().to_string();
+    assert!(e.contains("flat.png"), "{e}");
+    assert!(ts.open(&scratch("none.exr")).is_err());
+}
+
+#[test]
+fn corrupt_tiles_fail_or_read_as_the_border() {
+    let path = tiled_file("corrupt.exr", 2);
+    let mut bytes = std::fs::read(&path).unwrap();
+    // Garble the chunk data after the offset tables (the headers stay valid).
+    let n = bytes.len();
+    for b in &mut bytes[n / 3..n - 16] {
+        *b ^= 0x5A;
+    }
+    std::fs::write(&path, &bytes).unwrap();
+    let ts = TextureSystem::default();
+    let t = ts.open(&path).unwrap().with_filter(Filter::Bilinear);
+    let cs = coords(500);
+    let mut out = vec![Rgba::default(); cs.len()];
+    let e = t.sample_many(&cs, &mut out).unwrap_err().to_string();
+    assert!(e.contains("corrupt.exr") && e.contains("level"), "{e}");
+    ts.set_options(CacheOptions {
+        on_missing: OnMissing::Border,
+        ..ts.options()
+    })
+    .unwrap();
+    t.sample_many(&cs, &mut out).unwrap();
+    assert!(ts.stats().failed_tiles > 0);
+    assert!(out.contains(&Rgba::TRANSPARENT));
+}
+
+#[test]
+fn a_file_changed_on_disk_is_read_again() {
+    let path = scratch("changing.exr");
+    let ts = TextureSystem::default();
+    let mut seen = Vec::new();
+    for value in [0.25f32, 0.75] {
+        let img = Image::new(
+            70,
+            40 + (value * 8.0) as u32,
+            Rgba::new(value, value, value, 1.0),
+        )
+        .unwrap();
+        let mip = MipMap::from_image(img, MipFilter::Box, Wrap2::default()).unwrap();
+        write_tiled(
+            &path,
+            &mip,
+            Wrap2::default(),
+            MipFilter::Box,
+            &TiledOptions::default(),
+        )
+        .unwrap();
+        let t = ts.open(&path).unwrap().with_filter(Filter::Nearest);
+        seen.push(t.sample(TexCoord::point(0.5, 0.5)).r);
+    }
+    assert_eq!(seen, [0.25, 0.75]);
+    assert_eq!(ts.stats().files, 1);
+    ts.invalidate(&path);
+    assert_eq!(ts.stats().files, 0);
+}
