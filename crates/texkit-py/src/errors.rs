@@ -23,7 +23,7 @@ pub(crate) fn err(e: texkit::Error) -> PyErr {
     let kind = match &e {
         E::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => "not_found",
         E::Io { .. } => "io",
-        E::Decode { .. } | E::Encode { .. } => "image",
+        E::Decode { .. } | E::Encode { .. } | E::Tile { .. } => "image",
         E::Parse { .. } | E::Scene { .. } => "scene",
         E::TooLarge { .. } | E::OverBudget { .. } => "size",
         E::UnknownValue { .. } => "unknown_value",

@@ -6,6 +6,7 @@
 //! the Python layer registers with `_set_errors`.
 
 mod arrays;
+mod cache;
 mod envmap;
 mod errors;
 mod procedural;
@@ -15,6 +16,7 @@ mod texture;
 use pyo3::prelude::*;
 
 use arrays::{load_image, save_image};
+use cache::TextureSystem;
 use envmap::{env_convert, env_irradiance, env_sample, env_sh9};
 use errors::{_set_errors, err};
 use procedural::{noise, solid};
@@ -37,6 +39,7 @@ fn build_info() -> PyResult<std::collections::HashMap<&'static str, String>> {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Texture>()?;
     m.add_class::<SummedAreaTable>()?;
+    m.add_class::<TextureSystem>()?;
     m.add_function(wrap_pyfunction!(_set_errors, m)?)?;
     m.add_function(wrap_pyfunction!(render_toml, m)?)?;
     m.add_function(wrap_pyfunction!(save_image, m)?)?;

@@ -18,6 +18,13 @@ pub(crate) struct Texture {
     inner: Texture2D,
 }
 
+impl Texture {
+    /// The Python object of a texture.
+    pub(crate) fn wrap(inner: Texture2D) -> Texture {
+        Texture { inner }
+    }
+}
+
 #[pymethods]
 impl Texture {
     /// From (H, W, 4) uint8 texels; `srgb` decodes the colour channels.
@@ -103,12 +110,16 @@ impl Texture {
         dx: Option<PyReadonlyArray2<'py, f32>>,
         dy: Option<PyReadonlyArray2<'py, f32>>,
         filter: &str,
-        wrap: &str,
+        wrap: Option<&str>,
         border: [f32; 4],
         out: Option<Bound<'py, PyArray2<f32>>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let options: FilterOptions = parse(filter)?;
-        let wrap = Wrap2::both(parse::<WrapMode>(wrap)?);
+        // None: the texture's own wrap (a tiled file's, from its metadata).
+        let wrap = match wrap {
+            Some(w) => Wrap2::both(parse::<WrapMode>(w)?),
+            None => self.inner.wrap(),
+        };
         let uvs = rows::<f32, 2>(&uv)?;
         let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
         let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;

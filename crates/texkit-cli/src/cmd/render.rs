@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
+use texkit::texture::OnMissing;
 use texkit::{Aov, ColorSpace, FilterOptions, Interp, Scene};
 
 use crate::args::library;
@@ -32,6 +33,17 @@ pub struct Args {
     /// What to write: color, uv (u, v, mip level D, hit), depth or normal.
     #[arg(long, default_value = "color", value_parser = library::<Aov>)]
     aov: Aov,
+    /// The tile cache's budget for tiled textures, in MB (default: the
+    /// scene's `texture_cache_mb`, else 1024).
+    #[arg(long, value_name = "MB")]
+    texture_cache_mb: Option<f64>,
+    /// An unreadable tile of a tiled texture: error (default: the scene's)
+    /// fails the render, border reads the border colour.
+    #[arg(long, value_parser = library::<OnMissing>)]
+    on_missing: Option<OnMissing>,
+    /// Print the tile cache's statistics after the render.
+    #[arg(long)]
+    stats: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -58,6 +70,17 @@ pub fn run(a: Args) -> Result<()> {
             *t = t.clone().with_filter(f);
         }
     }
+    let mut cache = scene.texture_cache.options();
+    if let Some(mb) = a.texture_cache_mb {
+        if !(mb.is_finite() && mb > 0.0 && mb <= 1e9) {
+            bail!("--texture-cache-mb {mb}: expected a positive number of megabytes");
+        }
+        cache.max_memory = (mb * f64::from(1 << 20)) as usize;
+    }
+    if let Some(m) = a.on_missing {
+        cache.on_missing = m;
+    }
+    scene.texture_cache.set_options(cache)?;
     let tiles = Tiles::new("tiles");
     let image = texkit::render(&scene, a.aov, &|done, total| tiles.update(done, total))?;
     let elapsed = tiles.finish();
@@ -74,5 +97,8 @@ pub fn run(a: Args) -> Result<()> {
         f64::from(o.width) * f64::from(o.height) / elapsed / 1e6,
         a.output.display()
     );
+    if a.stats {
+        eprintln!("{}", scene.texture_cache.stats());
+    }
     Ok(())
 }

@@ -37,6 +37,7 @@ __all__ = [
     "save_image",
     "Texture",
     "SummedAreaTable",
+    "TextureSystem",
     "texture",
     "render",
     "compare",
@@ -144,7 +145,7 @@ class Texture:
         duv_dx=None,
         duv_dy=None,
         filter: str = "trilinear",
-        wrap: str = "repeat",
+        wrap: Optional[str] = "repeat",
         lod: str = "component",
         max_aniso: int = 16,
         border: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
@@ -158,7 +159,8 @@ class Texture:
                 footprint's first axis, in uv units. None is a point lookup.
             duv_dy: (du/dy, dv/dy), the second axis.
             filter: nearest, bilinear, trilinear, aniso, ewa, sat or convolve.
-            wrap: repeat, clamp, mirror or border.
+            wrap: repeat, clamp, mirror or border; None keeps the texture's
+                own (a tiled file's, from its metadata).
             lod: component (the largest derivative component, as llvmpipe; the
                 default), axis (OpenGL's exact rule) or diagonal (the seed's Figure 24).
             max_aniso: Largest axis ratio aniso and ewa follow (1 to 64).
@@ -189,6 +191,70 @@ class Texture:
 
     def __repr__(self) -> str:
         return f"Texture({self.width} x {self.height}, {self._native.level_count()} levels)"
+
+
+class TextureSystem:
+    """A tile cache: opens tiled, mip-mapped files (made by ``texkit maketx``)
+    by name and keeps only the tiles lookups touch, under a memory budget,
+    as OpenImageIO's TextureSystem does.
+
+    Lookups give the same results as an in-memory :class:`Texture` of the
+    same texels. A file that changes on disk (size or modification time) is
+    read again. Untiled images (PNG, JPEG) are refused with a message
+    naming ``texkit maketx``.
+
+    Args:
+        max_memory_mb: Budget of decoded tiles, in MB (default 1024). Below
+            four tiles a thread is refused, naming the minimum.
+        max_open_files: File handles kept open (default 100).
+        on_missing: "error" (an unreadable tile raises) or "border" (its
+            texels read as the border colour, and are counted).
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, max_memory_mb: float = 1024, max_open_files: int = 100, on_missing: str = "error"):
+        self._native = _native.TextureSystem(float(max_memory_mb), int(max_open_files), str(on_missing))
+
+    def texture(self, path: Union[str, "os.PathLike[str]"]) -> Texture:
+        """The texture at ``path``, read through this cache."""
+        return Texture(self._native.open(os.fspath(path)))
+
+    def sample(
+        self,
+        path: Union[str, "os.PathLike[str]"],
+        uv,
+        duv_dx=None,
+        duv_dy=None,
+        filter: str = "trilinear",
+        wrap: Optional[str] = None,
+        **options,
+    ) -> np.ndarray:
+        """Filtered lookups of the file at ``path``: the arguments of
+        :meth:`Texture.sample`, except that ``wrap`` defaults to the file's
+        own wrap modes. ``filter="sat"`` is refused (it needs all of level 0
+        in memory)."""
+        return self.texture(path).sample(uv, duv_dx, duv_dy, filter=filter, wrap=wrap, **options)
+
+    def stats(self) -> dict:
+        """What the cache has done: tiles_read, bytes_read, hits, misses,
+        hit_rate, micro_hits, redundant_tiles, redundant_bytes, evictions,
+        failed_tiles, cache_bytes, peak_cache_bytes, index_bytes,
+        budget_bytes, files, open_files, peak_open_files, file_opens,
+        io_seconds."""
+        return {k: (v if k in ("hit_rate", "io_seconds") else int(v)) for k, v in self._native.stats()}
+
+    def invalidate(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Forgets ``path``: its tiles are dropped; the next lookup reads it again."""
+        self._native.invalidate(os.fspath(path))
+
+    def clear(self) -> None:
+        """Drops every tile and zeroes the statistics."""
+        self._native.clear()
+
+    def __repr__(self) -> str:
+        s = self.stats()
+        return f"TextureSystem({s['budget_bytes'] / 2**20:.1f} MB, {s['files']} files, {s['cache_bytes'] / 2**20:.1f} MB cached)"
 
 
 class SummedAreaTable:

@@ -85,9 +85,8 @@ pub(super) fn eval<'m>(
             })
             .collect();
         let mut texels = vec![crate::color::Rgba::TRANSPARENT; coords.len()];
-        scene.textures[t]
-            .sample_many(&coords, &mut texels)
-            .expect("lengths match");
+        // A cached texture's tile errors wait for the end of the frame.
+        scene.textures[t].sample_deferred(&coords, &mut texels);
         for (&k, c) in which.iter().zip(texels) {
             let f = &frags[k];
             let ch = pick(&scene.materials[f.material as usize]).expect("batched above");
@@ -104,7 +103,11 @@ fn point(scene: &Scene, to_object: &[Mat4], ch: &Channel, f: &Fragment) -> Vec4 
     let uv = || ch.transform.apply(TexCoord::new(f.uv, f.dx, f.dy));
     match ch.source {
         Source::Constant(c) => c,
-        Source::Texture(t) => scene.textures[t].sample(uv()).to_vec4(),
+        Source::Texture(t) => {
+            let mut c = [crate::color::Rgba::TRANSPARENT];
+            scene.textures[t].sample_deferred(&[uv()], &mut c);
+            c[0].to_vec4()
+        }
         Source::Solid(solid) => {
             solid.eval_rgba(to_object[f.object as usize].transform_point3(f.position))
         }

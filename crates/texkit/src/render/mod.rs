@@ -303,5 +303,11 @@ fn frame(
     // SAFETY: every pixel was written above (a panic there never gets here,
     // and a render past its deadline returned above).
     unsafe { pixels.set_len(count) };
+    // A tile of a cached texture that could not be read (the lookups read
+    // it as the border colour) fails the frame, unless the cache's
+    // `on_missing` is `border`.
+    if let Some(e) = scene.textures.iter().find_map(|t| t.mipmap().take_error()) {
+        return Err(e);
+    }
     Image::from_vec(out.width, out.height, pixels)
 }

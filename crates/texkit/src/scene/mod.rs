@@ -15,7 +15,7 @@ use crate::envmap::{EnvironmentMap, Generate};
 use crate::geometry::Mesh;
 use crate::material::Material;
 use crate::raster::Interp;
-use crate::texture::{FilterOptions, Texture2D};
+use crate::texture::{CacheOptions, FilterOptions, Texture2D, TextureSystem};
 
 /// Output settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -41,6 +41,9 @@ pub struct Output {
     /// nearest this many in front of the nearest opaque surface are
     /// composited, farther ones are dropped.
     pub transparency_layers: u32,
+    /// The budget and policies of the scene's tile cache
+    /// ([`Scene::texture_cache`]), which serves its tiled textures.
+    pub texture_cache: CacheOptions,
 }
 
 impl Default for Output {
@@ -55,6 +58,7 @@ impl Default for Output {
             environment: None,
             shadows: false,
             transparency_layers: 16,
+            texture_cache: CacheOptions::default(),
         }
     }
 }
@@ -114,6 +118,9 @@ pub struct Scene {
     pub horizon_maps: Vec<crate::surface::HorizonMap>,
     /// Raster solid textures, referred to by index from channels.
     pub volumes: Vec<crate::texture::volume::Texture3D>,
+    /// The tile cache the scene's tiled textures are read through (made
+    /// with `output.texture_cache`; clones of the scene share it).
+    pub texture_cache: TextureSystem,
 }
 
 impl Scene {
@@ -121,7 +128,6 @@ impl Scene {
     #[must_use]
     pub fn new(camera: Camera, output: Output) -> Self {
         Scene {
-            output,
             camera,
             textures: Vec::new(),
             materials: Vec::new(),
@@ -131,6 +137,9 @@ impl Scene {
             pending_environments: Vec::new(),
             horizon_maps: Vec::new(),
             volumes: Vec::new(),
+            // An invalid budget (which `Scene::load` refuses) keeps the defaults.
+            texture_cache: TextureSystem::new(output.texture_cache).unwrap_or_default(),
+            output,
         }
     }
 

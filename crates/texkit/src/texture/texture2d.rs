@@ -206,6 +206,15 @@ impl Texture2D {
         self.mip.take_error().map_or(Ok(()), Err)
     }
 
+    /// [`sample_many`](Self::sample_many) without its checks, for the
+    /// renderer: `coords` and `out` have one length, and a cached
+    /// texture's tile errors stay for [`MipMap::take_error`] (a `sat`
+    /// filter on a cached texture reads as trilinear).
+    pub(crate) fn sample_deferred(&self, coords: &[TexCoord], out: &mut [Rgba]) {
+        debug_assert_eq!(coords.len(), out.len());
+        self.run(|i| coords[i], out);
+    }
+
     /// [`sample_many`](Self::sample_many) from flat arrays, as numpy holds
     /// them: `uv` is (u, v) pairs, `dx` and `dy` (du, dv) pairs for each
     /// lookup, or `None` for point lookups; `out` has one colour a lookup.

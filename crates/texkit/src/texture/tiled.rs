@@ -234,6 +234,24 @@ pub fn write_tiled(
     })
 }
 
+/// Whether `path` is an OpenEXR file stored in tiles (its headers say so;
+/// anything unreadable is not). A tiled file that is not mip-mapped, or is
+/// damaged past its headers, is then an error of the tile cache's.
+#[must_use]
+pub fn is_tiled(path: &Path) -> bool {
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return false;
+    }
+    std::panic::catch_unwind(|| {
+        exr::meta::MetaData::read_from_buffered(std::io::BufReader::new(file), false)
+            .is_ok_and(|m| m.headers.iter().any(|h| h.blocks.has_tiles()))
+    })
+    .unwrap_or(false)
+}
+
 /// Opens a tiled, mip-mapped file and reads what it says about itself (its
 /// headers and offset tables; no texels).
 pub fn read_tiled_info(path: &Path) -> TkResult<TiledInfo> {

@@ -12,6 +12,9 @@
 //! # environment = "sky"         # an environment seen where no surface is (instead of background)
 //! shadows = false               # shadow rays to directional and point lights (through a BVH)
 //! transparency_layers = 16      # A-buffer depth: transparent fragments kept a sub-pixel (1 to 256)
+//! texture_cache_mb = 1024       # the tile cache's budget for tiled textures (`texkit maketx`)
+//! max_open_files = 100          # file handles the tile cache keeps open
+//! on_missing = "error"          # an unreadable tile: "error" fails the render, "border" reads the border colour
 //!
 //! [camera]
 //! position = [0, 1, 3]
@@ -121,6 +124,7 @@ use glam::Vec3;
 
 use super::{Camera, Output, Scene};
 use crate::error::{Error, Result};
+use crate::texture::CacheOptions;
 use schema::*;
 
 fn v3(a: V3) -> Vec3 {
@@ -233,6 +237,7 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
         environment: None,
         shadows: o.shadows.unwrap_or(d.shadows),
         transparency_layers: o.transparency_layers.unwrap_or(d.transparency_layers),
+        texture_cache: cache_options(o, d.texture_cache)?,
     };
     finite("output.background", &output.background.to_array())?;
     let c = &f.camera;
@@ -244,7 +249,9 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
         camera.fov_y = fov;
     }
     camera.view(output.width, output.height)?;
+    let cache = crate::texture::TextureSystem::new(output.texture_cache)?;
     let mut scene = Scene::new(camera, output);
+    scene.texture_cache = cache;
 
     let textures = named("texture", f.textures.iter().map(|t| t.name.as_str()))?;
     let texture_colors = textures::textures(&mut scene, &f.textures, dir)?;
@@ -275,6 +282,29 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
         environments::add(&mut scene, e, dir)?;
     }
     Ok(scene)
+}
+
+/// `[output]`'s tile-cache keys over the defaults `d`.
+fn cache_options(o: &FileOutput, d: CacheOptions) -> Result<CacheOptions> {
+    let max_memory = match o.texture_cache_mb {
+        None => d.max_memory,
+        Some(mb) if mb.is_finite() && mb > 0.0 && mb <= 1e9 => (mb * f64::from(1 << 20)) as usize,
+        Some(mb) => {
+            return Err(Error::scene(format!(
+                "output.texture_cache_mb = {mb}; expected a positive number of megabytes"
+            )))
+        }
+    };
+    Ok(CacheOptions {
+        max_memory,
+        max_open_files: o.max_open_files.unwrap_or(d.max_open_files),
+        on_missing: o
+            .on_missing
+            .as_deref()
+            .map(str::parse)
+            .transpose()?
+            .unwrap_or(d.on_missing),
+    })
 }
 
 /// Index by name, in file order; two entries with one name are an error.

@@ -66,6 +66,9 @@ pub(super) struct FileOutput {
     pub(super) environment: Option<String>,
     pub(super) shadows: Option<bool>,
     pub(super) transparency_layers: Option<u32>,
+    pub(super) texture_cache_mb: Option<f64>,
+    pub(super) max_open_files: Option<usize>,
+    pub(super) on_missing: Option<String>,
 }
 
 #[derive(Deserialize)]

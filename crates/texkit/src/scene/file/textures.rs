@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::image::ColorSpace;
 use crate::material::Source;
 use crate::scene::Scene;
-use crate::texture::{FilterOptions, MipFilter, MipMap, Texture2D, Wrap2};
+use crate::texture::{FilterOptions, MipFilter, MipMap, Texture2D, TextureSystem, Wrap2};
 
 /// The base colour a `procedural = { kind = ... }` texture gives; `rasters`
 /// names the raster textures (for texture bombing's stamp).
@@ -346,7 +346,7 @@ pub(super) fn volume(scene: &mut Scene, t: &FileTexture, file: &Path) -> Result<
     }))
 }
 
-pub(super) fn texture(t: &FileTexture, dir: &Files) -> Result<Texture2D> {
+pub(super) fn texture(t: &FileTexture, dir: &Files, cache: &TextureSystem) -> Result<Texture2D> {
     let filter: FilterOptions = match &t.filter {
         Some(f) => f.parse()?,
         None => FilterOptions::default(),
@@ -355,13 +355,12 @@ pub(super) fn texture(t: &FileTexture, dir: &Files) -> Result<Texture2D> {
         Some(l) => filter.with_lod(l.parse()?),
         None => filter,
     };
-    let wrap = Wrap2::both(
-        t.wrap
-            .as_deref()
-            .map(str::parse)
-            .transpose()?
-            .unwrap_or_default(),
-    );
+    let wrap: Option<Wrap2> = t
+        .wrap
+        .as_deref()
+        .map(str::parse)
+        .transpose()?
+        .map(Wrap2::both);
     let mip_filter: MipFilter = t
         .mip_filter
         .as_deref()
@@ -374,7 +373,18 @@ pub(super) fn texture(t: &FileTexture, dir: &Files) -> Result<Texture2D> {
         ColorSpace::Linear
     };
     let tex = match (&t.file, &t.pattern) {
-        (Some(file), None) => Texture2D::load(dir.path(file)?, space, mip_filter, wrap)?,
+        (Some(file), None) => {
+            let path = dir.path(file)?;
+            if crate::texture::tiled::is_tiled(&path) {
+                // Made by `maketx`: read through the tile cache, with the
+                // file's own wrap modes unless the scene names one.
+                let tex = cache.open(&path)?;
+                let wrap = wrap.unwrap_or(tex.wrap());
+                tex.with_wrap(wrap)
+            } else {
+                Texture2D::load(path, space, mip_filter, wrap.unwrap_or_default())?
+            }
+        }
         (None, Some(p)) => {
             let size = t.size.unwrap_or(256);
             if !(1..=4096).contains(&size) {
@@ -401,6 +411,7 @@ pub(super) fn texture(t: &FileTexture, dir: &Files) -> Result<Texture2D> {
                 "fence" => crate::procedural::pattern::fence(size, t.squares.unwrap_or(8))?,
                 other => return Err(Error::unknown("texture pattern", other, &PATTERNS)),
             };
+            let wrap = wrap.unwrap_or_default();
             Texture2D::new(MipMap::from_image(img, mip_filter, wrap)?).with_wrap(wrap)
         }
         _ => {
@@ -454,7 +465,8 @@ pub(super) fn textures(
         }
         rasters.push((t.name.as_str(), scene.textures.len()));
         texture_colors[i] = Source::Texture(scene.textures.len());
-        scene.add_texture(texture(t, dir)?);
+        let tex = texture(t, dir, &scene.texture_cache)?;
+        scene.add_texture(tex);
     }
     for (i, t) in files.iter().enumerate() {
         if let Some(table) = &t.procedural {

@@ -188,7 +188,7 @@ impl std::fmt::Display for CacheStats {
         let mb = |b: f64| b / f64::from(1 << 20);
         write!(
             f,
-            "texture cache: {} tiles read ({:.1} MB), hit rate {:.2}%, {} redundant ({:.1} MB), {} evicted, {} failed; peak {:.1} of {:.1} MB, index {:.2} MB; {} files, peak {} open, {} opens; {:.3} s in I/O",
+            "texture cache: {} tiles read ({:.1} MB), hit rate {:.2}%, {} redundant ({:.1} MB), {} evicted, {} failed; peak {:.3} of {:.3} MB, index {:.3} MB; {} files, peak {} open, {} opens; {:.3} s in I/O",
             self.tiles_read,
             mb(self.bytes_read as f64),
             100.0 * self.hit_rate(),
@@ -348,12 +348,17 @@ impl TextureSystem {
     /// evicted as new ones are read.
     pub fn set_options(&self, options: CacheOptions) -> Result<()> {
         let threads = rayon::current_num_threads();
-        let min = min_budget(8, threads);
+        // The largest tiles of the files already open set the minimum.
+        let tile = lock(&self.inner.files)
+            .values()
+            .map(|f| f.index.info.tile)
+            .fold(8, u32::max);
+        let min = min_budget(tile, threads);
         if options.max_memory < min {
             return Err(Error::invalid(
                 "texture cache budget",
                 format!(
-                    "{:.3} MB is below the minimum of {:.3} MB for 8 x 8 tiles on {threads} threads ({TILES_PER_THREAD} tiles a thread; 64 x 64 tiles need {:.3} MB)",
+                    "{:.3} MB is below the minimum of {:.3} MB for {tile} x {tile} tiles on {threads} threads ({TILES_PER_THREAD} tiles a thread; 64 x 64 tiles need {:.3} MB)",
                     options.max_memory as f64 / f64::from(1 << 20),
                     min as f64 / f64::from(1 << 20),
                     min_budget(64, threads) as f64 / f64::from(1 << 20)

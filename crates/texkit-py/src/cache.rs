@@ -1,0 +1,55 @@
+//! `TextureSystem`: the tile cache, opening tiled files by name.
+
+use pyo3::prelude::*;
+use texkit::texture::{CacheOptions, OnMissing, TextureSystem as System};
+
+use crate::errors::{err, parse, value_error};
+use crate::texture::Texture;
+
+/// A tile cache with a memory budget and a bound on open files.
+#[pyclass(module = "texkit._native", frozen)]
+pub(crate) struct TextureSystem {
+    inner: System,
+}
+
+#[pymethods]
+impl TextureSystem {
+    #[new]
+    fn new(max_memory_mb: f64, max_open_files: usize, on_missing: &str) -> PyResult<Self> {
+        if !(max_memory_mb.is_finite() && max_memory_mb > 0.0 && max_memory_mb <= 1e9) {
+            return Err(value_error(format!(
+                "max_memory_mb = {max_memory_mb}; expected a positive number of megabytes"
+            )));
+        }
+        let options = CacheOptions {
+            max_memory: (max_memory_mb * f64::from(1 << 20)) as usize,
+            max_open_files,
+            on_missing: parse::<OnMissing>(on_missing)?,
+        };
+        Ok(TextureSystem {
+            inner: System::new(options).map_err(err)?,
+        })
+    }
+
+    /// The texture at `path` (a tiled file), reopened if it changed on disk.
+    fn open(&self, py: Python<'_>, path: &str) -> PyResult<Texture> {
+        let path = std::path::PathBuf::from(path);
+        let tex = py.detach(|| self.inner.open(&path)).map_err(err)?;
+        Ok(Texture::wrap(tex))
+    }
+
+    /// Forgets `path`'s tiles and handle.
+    fn invalidate(&self, path: &str) {
+        self.inner.invalidate(std::path::Path::new(path));
+    }
+
+    /// Drops every tile and zeroes the statistics.
+    fn clear(&self) {
+        self.inner.clear();
+    }
+
+    /// The statistics, by name.
+    fn stats(&self) -> Vec<(&'static str, f64)> {
+        self.inner.stats().entries()
+    }
+}
