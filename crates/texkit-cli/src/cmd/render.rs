@@ -44,6 +44,10 @@ pub struct Args {
     /// Print the tile cache's statistics after the render.
     #[arg(long)]
     stats: bool,
+    /// Render N times in this process and report the fastest (the later
+    /// frames find the tile cache and the page cache warm).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeat: u32,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -81,19 +85,31 @@ pub fn run(a: Args) -> Result<()> {
         cache.on_missing = m;
     }
     scene.texture_cache.set_options(cache)?;
-    let tiles = Tiles::new("tiles");
-    let image = texkit::render(&scene, a.aov, &|done, total| tiles.update(done, total))?;
-    let elapsed = tiles.finish();
+    let mut best = f64::INFINITY;
+    let mut image = None;
+    for _ in 0..a.repeat {
+        let tiles = Tiles::new("tiles");
+        image = Some(texkit::render(&scene, a.aov, &|done, total| {
+            tiles.update(done, total)
+        })?);
+        best = best.min(tiles.finish());
+    }
+    let (image, elapsed) = (image.expect("at least one frame"), best);
     image.save(&a.output, ColorSpace::Srgb)?;
     let o = &scene.output;
     eprintln!(
-        "rendered {} x {} ({} x {} samples a pixel, {}) in {:.1} ms: {:.1} Mpixel/s -> {}",
+        "rendered {} x {} ({} x {} samples a pixel, {}) in {:.1} ms{}: {:.1} Mpixel/s -> {}",
         o.width,
         o.height,
         o.spp,
         o.spp,
         o.interp,
         elapsed * 1e3,
+        if a.repeat > 1 {
+            format!(" (fastest of {})", a.repeat)
+        } else {
+            String::new()
+        },
         f64::from(o.width) * f64::from(o.height) / elapsed / 1e6,
         a.output.display()
     );

@@ -89,13 +89,7 @@ pub(crate) fn bilinear_texel<G: Grid>(level: &G, x: f32, y: f32, s: &Sampling) -
     let (fx, fy) = (x - i as f32, y - j as f32);
     let [a, b, c, d] = if i >= 0 && j >= 0 && i < w as i32 - 1 && j < h as i32 - 1 {
         // All four inside: no wrapping.
-        let (i, j) = (i as u32, j as u32);
-        [
-            level.texel(i, j).load(),
-            level.texel(i + 1, j).load(),
-            level.texel(i, j + 1).load(),
-            level.texel(i + 1, j + 1).load(),
-        ]
+        level.quad(i as u32, j as u32).map(Texel::load)
     } else {
         let x0 = remap(i, w, s.wrap.u);
         let x1 = remap(i + 1, w, s.wrap.u);
@@ -144,11 +138,11 @@ pub(crate) fn bilinear_line<G: Grid>(
         for l in 0..wt.len() {
             let (i, j) = (ix[l] as i32, iy[l] as i32);
             if i >= 0 && j >= 0 && i < w - 1 && j < h - 1 {
-                let (i, j) = (i as u32, j as u32);
-                raw += level.texel(i, j).raw() * w00[l]
-                    + level.texel(i + 1, j).raw() * w10[l]
-                    + level.texel(i, j + 1).raw() * w01[l]
-                    + level.texel(i + 1, j + 1).raw() * w11[l];
+                let q = level.quad(i as u32, j as u32);
+                raw += q[0].raw() * w00[l]
+                    + q[1].raw() * w10[l]
+                    + q[2].raw() * w01[l]
+                    + q[3].raw() * w11[l];
             } else {
                 let m = (4 * g + l) as f32;
                 let (x, y) = (x0 + m * sx, y0 + m * sy);

@@ -23,6 +23,18 @@ pub(crate) trait Grid {
     fn height(&self) -> u32;
     /// The texel at (x, y), which is inside the level.
     fn texel(&self, x: u32, y: u32) -> Self::T;
+    /// The texels at (x, y), (x + 1, y), (x, y + 1) and (x + 1, y + 1),
+    /// all inside the level: bilinear's taps, read at once (a cached level
+    /// finds their tile once).
+    #[inline(always)]
+    fn quad(&self, x: u32, y: u32) -> [Self::T; 4] {
+        [
+            self.texel(x, y),
+            self.texel(x + 1, y),
+            self.texel(x, y + 1),
+            self.texel(x + 1, y + 1),
+        ]
+    }
 }
 
 impl<T: Texel> Grid for Image<T> {
@@ -38,6 +50,13 @@ impl<T: Texel> Grid for Image<T> {
     #[inline(always)]
     fn texel(&self, x: u32, y: u32) -> T {
         self.texels()[y as usize * Image::width(self) as usize + x as usize]
+    }
+    #[inline(always)]
+    fn quad(&self, x: u32, y: u32) -> [T; 4] {
+        let stride = Image::width(self) as usize;
+        let k = y as usize * stride + x as usize;
+        let t = self.texels();
+        [t[k], t[k + 1], t[k + stride], t[k + stride + 1]]
     }
 }
 

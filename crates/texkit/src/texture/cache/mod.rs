@@ -749,21 +749,53 @@ impl Grid for CachedLevel<'_> {
 
     #[inline]
     fn texel(&self, x: u32, y: u32) -> Rgba {
+        self.with_tile(x, y, |t| {
+            t.texels[((y & self.mask) * t.width + (x & self.mask)) as usize]
+        })
+    }
+
+    #[inline]
+    fn quad(&self, x: u32, y: u32) -> [Rgba; 4] {
+        if x & self.mask == self.mask || y & self.mask == self.mask {
+            // Across a tile edge: texel by texel.
+            return [
+                self.texel(x, y),
+                self.texel(x + 1, y),
+                self.texel(x, y + 1),
+                self.texel(x + 1, y + 1),
+            ];
+        }
+        let mut q = [self.border; 4];
+        self.with_tile(x, y, |t| {
+            let k = ((y & self.mask) * t.width + (x & self.mask)) as usize;
+            let w = t.width as usize;
+            q = [
+                t.texels[k],
+                t.texels[k + 1],
+                t.texels[k + w],
+                t.texels[k + w + 1],
+            ];
+            q[0]
+        });
+        q
+    }
+}
+
+impl CachedLevel<'_> {
+    /// `read` of the tile holding texel (x, y): from the micro-cache, else
+    /// the shared cache; the border colour when the tile cannot be read.
+    #[inline(always)]
+    fn with_tile(&self, x: u32, y: u32, mut read: impl FnMut(&Tile) -> Rgba) -> Rgba {
         let (tx, ty) = (x >> self.shift, y >> self.shift);
         let key = tile_key(self.pyramid.file.id, self.level, tx, ty);
-        let at = |t: &Tile| t.texels[((y & self.mask) * t.width + (x & self.mask)) as usize];
         let mut e = self.micro.entries.borrow_mut();
+        if e[0].0 != key && e[1].0 == key {
+            e.swap(0, 1);
+        }
         if e[0].0 == key {
             if let Some(t) = &e[0].1 {
                 self.micro.hits.set(self.micro.hits.get() + 1);
-                return at(t);
-            }
-        }
-        if e[1].0 == key {
-            e.swap(0, 1);
-            if let Some(t) = &e[0].1 {
-                self.micro.hits.set(self.micro.hits.get() + 1);
-                return at(t);
+                return read(t);
             }
         }
         match self
@@ -772,7 +804,7 @@ impl Grid for CachedLevel<'_> {
             .tile(&self.pyramid.file, self.level, tx, ty)
         {
             Ok(t) => {
-                let c = at(&t);
+                let c = read(&t);
                 e.swap(0, 1);
                 e[0] = (key, Some(t));
                 c
