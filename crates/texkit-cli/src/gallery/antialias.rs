@@ -436,3 +436,85 @@ fn sat_access() -> texkit::Result<Image<Rgba>> {
     let swatch = |c: Rgba| Image::new(96, 96, c);
     row(&[tex, swatch(fast)?, swatch(brute)?])
 }
+
+pub const FIG22_UDIM_SEAMS: Figure = Figure {
+    number: 22,
+    name: "udim_seams",
+    section: "4.2",
+    title: "Mip-mapping across the tiles of a UDIM set",
+    caption: "A plane textured by a UDIM set of 4 x 2 tiled files (1001 to 1014, each 256 x 256, \
+              a distinct colour under a fine checker), read through the tile cache with the \
+              trilinear filter. Left, texkit: the set is one mosaic, so footprints that cross a \
+              tile edge average the texels on both sides. Middle, each tile filtered alone and \
+              clamped at its edges, as OpenImageIO's TextureSystem does: hard, aliased steps \
+              along every seam. Right, their difference (x 4): on the seams, and at the set's outer \
+              edge, where the set (whose uv outside its tiles reads the border colour) fades \
+              to that colour.",
+    render: udim_seams,
+};
+
+/// Tile (u, v) of the figure's UDIM set: its colour under an 8-texel checker.
+fn udim_tile(u: u32, v: u32) -> texkit::Result<Image<Rgba>> {
+    let hue = (u + 4 * v) as f32 / 8.0;
+    let base = Rgba::new(
+        0.5 + 0.5 * (std::f32::consts::TAU * hue).cos(),
+        0.5 + 0.5 * (std::f32::consts::TAU * (hue + 0.33)).cos(),
+        0.5 + 0.5 * (std::f32::consts::TAU * (hue + 0.67)).cos(),
+        1.0,
+    );
+    Image::from_fn(256, 256, |x, y| {
+        let k = if (x / 8 + y / 8) % 2 == 0 { 1.0 } else { 0.35 };
+        Rgba::new(base.r * k, base.g * k, base.b * k, 1.0)
+    })
+}
+
+fn udim_seams() -> texkit::Result<Image<Rgba>> {
+    use texkit::texture::tiled::{write_tiled, SampleFormat, TiledOptions};
+    let dir = std::env::temp_dir().join(format!("texkit-gallery-udim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|source| texkit::Error::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let clamp = Wrap2::both(WrapMode::Clamp);
+    let options = TiledOptions {
+        format: SampleFormat::Float,
+        ..TiledOptions::default()
+    };
+    let camera = "[output]\nwidth = 384\nheight = 256\n\n[camera]\nposition = [0, 1.6, 1]\nlook_at = [0, 0, -5]\nfov_y = 55\n\n";
+    let (mut set, mut alone) = (String::from(camera), String::from(camera));
+    set += "[[textures]]\nname = \"set\"\nfile = \"tile.<UDIM>.exr\"\nfilter = \"trilinear\"\n\n\
+            [[materials]]\nname = \"set\"\nbase_color = \"set\"\nlighting = \"unlit\"\n\n\
+            [[objects]]\ntype = \"quad\"\nmaterial = \"set\"\n\
+            positions = [[-4, 0, 0], [4, 0, 0], [4, 0, -8], [-4, 0, -8]]\n\
+            uvs = [[0, 0], [4, 0], [4, 2], [0, 2]]\n\n";
+    for v in 0..2 {
+        for u in 0..4 {
+            let mip = MipMap::from_image(udim_tile(u, v)?, MipFilter::Box, clamp)?;
+            let name = format!("tile.{}.exr", 1001 + u + 10 * v);
+            write_tiled(&dir.join(&name), &mip, clamp, MipFilter::Box, &options)?;
+            let (x0, z0) = (-4.0 + 2.0 * u as f32, -4.0 * v as f32);
+            alone += &format!(
+                "[[textures]]\nname = \"t{u}{v}\"\nfile = \"{name}\"\nfilter = \"trilinear\"\nwrap = \"clamp\"\n\n\
+                 [[materials]]\nname = \"t{u}{v}\"\nbase_color = \"t{u}{v}\"\nlighting = \"unlit\"\n\n\
+                 [[objects]]\ntype = \"quad\"\nmaterial = \"t{u}{v}\"\n\
+                 positions = [[{x0}, 0, {z0}], [{x1}, 0, {z0}], [{x1}, 0, {z1}], [{x0}, 0, {z1}]]\n\
+                 uvs = [[0, 0], [1, 0], [1, 1], [0, 1]]\n\n",
+                x1 = x0 + 2.0,
+                z1 = z0 - 4.0,
+            );
+        }
+    }
+    let render_text = |text: &str| -> texkit::Result<Image<Rgba>> {
+        let scene = Scene::from_toml(text, &dir)?;
+        render(&scene, Aov::Color, &|_, _| {})
+    };
+    let (a, b) = (render_text(&set), render_text(&alone));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (a, b) = (a?, b?);
+    let diff = Image::from_fn(a.width(), a.height(), |x, y| {
+        let d = ((a.get(x, y).to_vec4() - b.get(x, y).to_vec4()).abs() * 4.0)
+            .min(texkit::glam::Vec4::ONE);
+        Rgba::new(d.x, d.y, d.z, 1.0)
+    })?;
+    row(&[a, b, diff])
+}

@@ -64,6 +64,7 @@ pub static FIGURES: &[Figure] = &[
     antialias::FIG20_FOOTPRINT,
     antialias::FIG21_CONVOLUTION,
     antialias::FIG22_PYRAMID,
+    antialias::FIG22_UDIM_SEAMS,
     materials::FIG22_ALPHA_COVERAGE,
     antialias::FIG23_STORAGE,
     antialias::FIG24_DIAGONALS,

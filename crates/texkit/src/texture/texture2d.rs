@@ -307,7 +307,14 @@ impl Texture2D {
                 Levels::Float(l) => go(l, at, blend, &s, o),
                 Levels::Cached(c) => {
                     let micro = Micro::default();
-                    go(&c.grids(&micro, self.border), at, blend, &s, o);
+                    let grids = c.grids(&micro, self.border);
+                    match c.uv_scale() {
+                        None => go(&grids, at, blend, &s, o),
+                        Some(k) => {
+                            let uvs: Vec<Vec2> = at.0.iter().map(|&uv| uv * k).collect();
+                            go(&grids, (&uvs, at.1), blend, &s, o);
+                        }
+                    }
                     c.finish(&micro);
                 }
             });

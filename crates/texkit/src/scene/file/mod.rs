@@ -24,7 +24,9 @@
 //!
 //! [[textures]]
 //! name = "bricks"
-//! file = "bricks.png"           # relative to the scene file; or, instead:
+//! file = "bricks.png"           # relative to the scene file: an image, a tiled file from
+//! #                             # `texkit maketx` (read through the tile cache) or a UDIM
+//! #                             # set of them ("wall.<UDIM>.exr"); or, instead:
 //! # pattern = "checker"         # built in: checker, zone_plate, test_card, bricks (a height field),
 //! #                             # fence (a wire mesh with alpha; squares = cells)
 //! # size = 256                  # pattern size in texels
@@ -213,6 +215,16 @@ impl Files<'_> {
         let path = self.dir.join(file);
         match self.root {
             None => Ok(path),
+            // A UDIM set's tiles are in the folder its pattern names.
+            Some(root) if crate::texture::cache::udim::is_udim(&path) => {
+                let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+                    return Err(Error::scene(format!(
+                        "'{}' names no file",
+                        crate::error::printable(&file.to_string_lossy())
+                    )));
+                };
+                Ok(crate::limits::within(root, dir, &file.to_string_lossy())?.join(name))
+            }
             Some(root) => crate::limits::within(root, &path, &file.to_string_lossy()),
         }
     }

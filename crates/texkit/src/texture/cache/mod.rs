@@ -33,20 +33,20 @@
 //! message naming `texkit maketx` (see docs/ARCHITECTURE.md).
 
 mod file;
+mod pyramid;
+pub mod udim;
 
-use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering::Relaxed};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
-use file::{key_file, tile_error, tile_key, CachedFile, Handles, Stamp};
+use file::{key_file, tile_key, CachedFile, Handles, Stamp};
+pub(crate) use pyramid::{CachedPyramid, Micro};
 
-use super::texel::Grid;
 use crate::color::Rgba;
 use crate::error::{Error, Result};
-use crate::image::Image;
 use crate::names::names;
 
 /// What a tile that cannot be read gives.
@@ -209,8 +209,8 @@ impl std::fmt::Display for CacheStats {
 
 /// A decoded tile, its bytes counted while it lives.
 pub(crate) struct Tile {
-    texels: Vec<Rgba>,
-    width: u32,
+    pub(crate) texels: Vec<Rgba>,
+    pub(crate) width: u32,
     live: Arc<AtomicUsize>,
 }
 
@@ -222,7 +222,7 @@ impl Drop for Tile {
 }
 
 /// A tile, or why it could not be read.
-type Loaded = std::result::Result<Arc<Tile>, Arc<str>>;
+pub(crate) type Loaded = std::result::Result<Arc<Tile>, Arc<str>>;
 
 struct Slot {
     key: u64,
@@ -282,7 +282,7 @@ struct Counters {
     peak: AtomicUsize,
 }
 
-struct Inner {
+pub(crate) struct Inner {
     budget: AtomicUsize,
     max_open: AtomicUsize,
     on_missing: Mutex<OnMissing>,
@@ -387,26 +387,34 @@ impl TextureSystem {
         }
     }
 
-    /// The texture at `path`: known files are reused unless their size or
-    /// modification time changed, in which case their tiles are dropped
-    /// and the file is opened again.
+    /// The texture at `path`, a tiled file or a UDIM set of them (a file
+    /// name with `<UDIM>`, `<UVTILE>`, `<u>`/`<v>` or `<U>`/`<V>`; see
+    /// [`udim`]). Known files are reused unless their size or modification
+    /// time changed, in which case their tiles are dropped and the file is
+    /// opened again. A plain file keeps the wrap modes it was made with; a
+    /// UDIM set reads the border colour outside its tiles.
     pub fn open(&self, path: &Path) -> Result<super::Texture2D> {
-        let file = self.file(path)?;
-        let info = &file.index.info;
-        let filter = info
-            .mip_filter
-            .as_deref()
-            .and_then(|f| f.parse().ok())
-            .unwrap_or_default();
-        let wrap = info.wrap;
-        let mip = super::mipmap::MipMap::cached(
-            CachedPyramid {
-                system: self.clone(),
-                file,
-                error: Mutex::new(None),
-            },
-            filter,
-        );
+        let (pyramid, wrap) = if udim::is_udim(path) {
+            let (found, cols, rows) = udim::find_tiles(path)?;
+            let mut files = vec![None; (cols * rows) as usize];
+            for (u, v, p) in found {
+                files[(v * cols + u) as usize] = Some(self.file(&p)?);
+            }
+            let wrap = super::Wrap2::both(super::WrapMode::Border);
+            (
+                CachedPyramid::new(self.clone(), path, files, (cols, rows))?,
+                wrap,
+            )
+        } else {
+            let file = self.file(path)?;
+            let wrap = file.index.info.wrap;
+            (
+                CachedPyramid::new(self.clone(), path, vec![Some(file)], (1, 1))?,
+                wrap,
+            )
+        };
+        let filter = pyramid.mip_filter();
+        let mip = super::mipmap::MipMap::cached(pyramid, filter);
         Ok(super::Texture2D::new(mip).with_wrap(wrap))
     }
 
@@ -525,7 +533,7 @@ impl TextureSystem {
     }
 
     /// Tile (tx, ty) of `level` of `file`, from the cache or read.
-    fn tile(&self, file: &CachedFile, level: usize, tx: u32, ty: u32) -> Loaded {
+    pub(crate) fn tile(&self, file: &CachedFile, level: usize, tx: u32, ty: u32) -> Loaded {
         let inner = &*self.inner;
         let key = tile_key(file.id, level, tx, ty);
         // Fibonacci hashing spreads neighbouring tiles over the shards.
@@ -615,206 +623,6 @@ impl TextureSystem {
                 inner.live.fetch_sub(need, Relaxed);
                 inner.counters.failed.fetch_add(1, Relaxed);
                 Err(Arc::from(format!("{e} (level {level}, tile {tx}, {ty})")))
-            }
-        }
-    }
-}
-
-/// A cached file as a mip pyramid: what `Levels::Cached` holds.
-pub(crate) struct CachedPyramid {
-    system: TextureSystem,
-    file: Arc<CachedFile>,
-    /// The first tile error of a lookup, for the caller to report.
-    error: Mutex<Option<String>>,
-}
-
-impl std::fmt::Debug for CachedPyramid {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "CachedPyramid({})", self.file.path().display())
-    }
-}
-
-impl CachedPyramid {
-    pub(crate) fn levels(&self) -> &[(u32, u32)] {
-        &self.file.index.info.levels
-    }
-
-    pub(crate) fn path(&self) -> &Path {
-        self.file.path()
-    }
-
-    /// One level as a grid for the scalar definitions, reading through
-    /// `micro`.
-    pub(crate) fn grids<'a>(&'a self, micro: &'a Micro, border: Rgba) -> Vec<CachedLevel<'a>> {
-        let t = self.file.index.info.tile;
-        self.levels()
-            .iter()
-            .enumerate()
-            .map(|(k, &(w, h))| CachedLevel {
-                pyramid: self,
-                level: k,
-                width: w,
-                height: h,
-                shift: t.trailing_zeros(),
-                mask: t - 1,
-                micro,
-                border,
-            })
-            .collect()
-    }
-
-    /// Adds a finished batch's micro-cache counts and keeps its first
-    /// error for [`CachedPyramid::take_error`] (under `on_missing =
-    /// border` errors are only counted).
-    pub(crate) fn finish(&self, micro: &Micro) {
-        let c = &self.system.inner.counters;
-        c.micro_hits.fetch_add(micro.hits.get(), Relaxed);
-        if let Some(e) = micro.error.take() {
-            if *lock(&self.system.inner.on_missing) == OnMissing::Error {
-                lock(&self.error).get_or_insert(e);
-            }
-        }
-    }
-
-    /// The first tile error since the last call.
-    pub(crate) fn take_error(&self) -> Option<Error> {
-        lock(&self.error)
-            .take()
-            .map(|message| tile_error(self.path().to_path_buf(), message))
-    }
-
-    /// Level `k`, whole, read through the cache.
-    pub(crate) fn level(&self, k: usize) -> Result<Image<Rgba>> {
-        let (w, h) = self.levels()[k];
-        let t = self.file.index.info.tile;
-        let mut img = Image::new(w, h, Rgba::TRANSPARENT)?;
-        for ty in 0..h.div_ceil(t) {
-            for tx in 0..w.div_ceil(t) {
-                let tile = self
-                    .system
-                    .tile(&self.file, k, tx, ty)
-                    .map_err(|e| tile_error(self.path().to_path_buf(), e.to_string()))?;
-                for (j, row) in tile.texels.chunks(tile.width as usize).enumerate() {
-                    for (i, &c) in row.iter().enumerate() {
-                        img.set(tx * t + i as u32, ty * t + j as u32, c);
-                    }
-                }
-            }
-        }
-        Ok(img)
-    }
-}
-
-/// A thread's last two tiles, so most texel reads touch no lock.
-pub(crate) struct Micro {
-    entries: RefCell<[(u64, Option<Arc<Tile>>); 2]>,
-    hits: Cell<u64>,
-    error: RefCell<Option<String>>,
-}
-
-impl Default for Micro {
-    fn default() -> Self {
-        Micro {
-            entries: RefCell::new([(u64::MAX, None), (u64::MAX, None)]),
-            hits: Cell::new(0),
-            error: RefCell::new(None),
-        }
-    }
-}
-
-/// One level of a cached pyramid, as the scalar definitions read it.
-pub(crate) struct CachedLevel<'a> {
-    pyramid: &'a CachedPyramid,
-    level: usize,
-    width: u32,
-    height: u32,
-    shift: u32,
-    mask: u32,
-    micro: &'a Micro,
-    border: Rgba,
-}
-
-impl Grid for CachedLevel<'_> {
-    type T = Rgba;
-
-    #[inline(always)]
-    fn width(&self) -> u32 {
-        self.width
-    }
-
-    #[inline(always)]
-    fn height(&self) -> u32 {
-        self.height
-    }
-
-    #[inline]
-    fn texel(&self, x: u32, y: u32) -> Rgba {
-        self.with_tile(x, y, |t| {
-            t.texels[((y & self.mask) * t.width + (x & self.mask)) as usize]
-        })
-    }
-
-    #[inline]
-    fn quad(&self, x: u32, y: u32) -> [Rgba; 4] {
-        if x & self.mask == self.mask || y & self.mask == self.mask {
-            // Across a tile edge: texel by texel.
-            return [
-                self.texel(x, y),
-                self.texel(x + 1, y),
-                self.texel(x, y + 1),
-                self.texel(x + 1, y + 1),
-            ];
-        }
-        let mut q = [self.border; 4];
-        self.with_tile(x, y, |t| {
-            let k = ((y & self.mask) * t.width + (x & self.mask)) as usize;
-            let w = t.width as usize;
-            q = [
-                t.texels[k],
-                t.texels[k + 1],
-                t.texels[k + w],
-                t.texels[k + w + 1],
-            ];
-            q[0]
-        });
-        q
-    }
-}
-
-impl CachedLevel<'_> {
-    /// `read` of the tile holding texel (x, y): from the micro-cache, else
-    /// the shared cache; the border colour when the tile cannot be read.
-    #[inline(always)]
-    fn with_tile(&self, x: u32, y: u32, mut read: impl FnMut(&Tile) -> Rgba) -> Rgba {
-        let (tx, ty) = (x >> self.shift, y >> self.shift);
-        let key = tile_key(self.pyramid.file.id, self.level, tx, ty);
-        let mut e = self.micro.entries.borrow_mut();
-        if e[0].0 != key && e[1].0 == key {
-            e.swap(0, 1);
-        }
-        if e[0].0 == key {
-            if let Some(t) = &e[0].1 {
-                self.micro.hits.set(self.micro.hits.get() + 1);
-                return read(t);
-            }
-        }
-        match self
-            .pyramid
-            .system
-            .tile(&self.pyramid.file, self.level, tx, ty)
-        {
-            Ok(t) => {
-                let c = read(&t);
-                e.swap(0, 1);
-                e[0] = (key, Some(t));
-                c
-            }
-            Err(message) => {
-                self.micro
-                    .error
-                    .borrow_mut()
-                    .get_or_insert_with(|| message.to_string());
-                self.border
             }
         }
     }

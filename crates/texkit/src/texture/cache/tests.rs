@@ -3,6 +3,7 @@ use std::path::PathBuf;
 use glam::Vec2;
 
 use super::*;
+use crate::image::Image;
 use crate::texture::simd::Sampler;
 use crate::texture::tiled::{read_pyramid, write_tiled, SampleFormat, TiledOptions};
 use crate::texture::{
@@ -218,4 +219,88 @@ fn a_file_changed_on_disk_is_read_again() {
     assert_eq!(ts.stats().files, 1);
     ts.invalidate(&path);
     assert_eq!(ts.stats().files, 0);
+}
+
+#[test]
+fn a_udim_set_filters_across_its_seams_as_one_texture() {
+    // One 128 x 64 image, and the same cut into tiles 1001 and 1002: the
+    // set must read exactly as the whole (box levels of power-of-two
+    // halves are the halves' levels).
+    let whole = Image::from_fn(128, 64, |x, y| {
+        Rgba::new(
+            ((x * 7 + y * 13) % 17) as f32 / 16.0,
+            x as f32 / 127.0,
+            y as f32 / 63.0,
+            1.0,
+        )
+    })
+    .unwrap();
+    let options = TiledOptions {
+        tile: 16,
+        format: SampleFormat::Float,
+        ..TiledOptions::default()
+    };
+    let border = Wrap2::both(WrapMode::Border);
+    let write = |img: Image<Rgba>, name: &str| {
+        let mip = MipMap::from_image(img, MipFilter::Box, border).unwrap();
+        let path = scratch(name);
+        write_tiled(&path, &mip, border, MipFilter::Box, &options).unwrap();
+        path
+    };
+    let piece = |x0: u32| Image::from_fn(64, 64, |x, y| whole.get(x0 + x, y)).unwrap();
+    write(piece(0), "wall.1001.exr");
+    write(piece(64), "wall.1002.exr");
+    let (mip, _) = read_pyramid(&write(whole.clone(), "whole.exr")).unwrap();
+    let memory = Texture2D::new(mip).with_wrap(border);
+    let ts = TextureSystem::default();
+    let set = ts.open(&scratch("wall.<UDIM>.exr")).unwrap();
+    assert_eq!(set.mipmap().size(), (128, 64));
+    let cs = coords(2000);
+    for filter in [
+        Filter::Nearest,
+        Filter::Bilinear,
+        Filter::Trilinear,
+        Filter::Aniso,
+        Filter::Ewa,
+    ] {
+        let m = memory.clone().with_filter(filter);
+        let c = set.clone().with_filter(filter);
+        let mut want = vec![Rgba::default(); cs.len()];
+        let half = Vec2::new(0.5, 1.0);
+        let mut got = vec![Rgba::default(); cs.len()];
+        let udim: Vec<TexCoord> = cs
+            .iter()
+            .map(|c| TexCoord::new(c.uv * Vec2::new(1.0, 0.5), c.dx, c.dy))
+            .collect();
+        // The coordinates above, in the set's uv: u in [0, 2), v in [0, 1).
+        let want2: Vec<TexCoord> = udim
+            .iter()
+            .map(|c| TexCoord::new(c.uv * half, c.dx * half, c.dy * half))
+            .collect();
+        Sampler::portable(&m).sample_with(|i| want2[i], &mut want);
+        c.sample_many(&udim, &mut got).unwrap();
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            let err = (g.to_vec4() - w.to_vec4()).abs().max_element();
+            assert!(
+                err <= 1e-6,
+                "{filter} lookup {i} at {:?}: {g:?} against {w:?}",
+                udim[i].uv
+            );
+        }
+    }
+    // A missing tile reads as the border colour.
+    std::fs::remove_file(scratch("wall.1002.exr")).unwrap();
+    write(piece(0), "wall.1003.exr");
+    let gap = ts
+        .open(&scratch("wall.<UDIM>.exr"))
+        .unwrap()
+        .with_filter(Filter::Nearest);
+    assert_eq!(gap.mipmap().size(), (192, 64));
+    assert_eq!(gap.sample(TexCoord::point(1.5, 0.5)), Rgba::TRANSPARENT);
+    assert_eq!(gap.sample(TexCoord::point(2.25, 0.5)), whole.get(16, 32));
+    let e = ts
+        .open(&scratch("none.<UDIM>.exr"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("none.1001.exr"), "{e}");
 }

@@ -185,6 +185,13 @@ impl RowPlanes {
     }
 }
 
+/// A lookup in a UDIM set's uv, in its mosaic's: uv and derivatives times
+/// `k` (1 / columns, 1 / rows).
+#[inline(always)]
+fn scaled(c: TexCoord, k: Vec2) -> TexCoord {
+    TexCoord::new(c.uv * k, c.dx * k, c.dy * k)
+}
+
 /// A texture ready for lookups on the path of this process.
 pub(crate) struct Sampler<'a> {
     tex: &'a Texture2D,
@@ -260,7 +267,11 @@ impl<'a> Sampler<'a> {
             Levels::Float(l) => each(self, l, get, out),
             Levels::Cached(c) => {
                 let micro = Micro::default();
-                each(self, &c.grids(&micro, self.tex.border()), get, out);
+                let grids = c.grids(&micro, self.tex.border());
+                match c.uv_scale() {
+                    None => each(self, &grids, get, out),
+                    Some(k) => each(self, &grids, |i| scaled(get(i), k), out),
+                }
                 c.finish(&micro);
             }
         }
@@ -297,7 +308,11 @@ impl<'a> Sampler<'a> {
             Levels::Float(l) => each(self, l, get, out),
             Levels::Cached(c) => {
                 let micro = Micro::default();
-                each(self, &c.grids(&micro, self.tex.border()), get, out);
+                let grids = c.grids(&micro, self.tex.border());
+                match c.uv_scale() {
+                    None => each(self, &grids, get, out),
+                    Some(k) => each(self, &grids, |i| scaled(get(i), k), out),
+                }
                 c.finish(&micro);
             }
         }

@@ -1,0 +1,330 @@
+//! A cached texture as the lookups see it: one tiled file, or a UDIM set
+//! of them as one mosaic ([`super::udim`]), each level a [`Grid`] whose
+//! texels come from the tile cache through a thread's micro-cache.
+
+use std::cell::{Cell, RefCell};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering::Relaxed;
+use std::sync::{Arc, Mutex};
+
+use super::file::{tile_error, tile_key, CachedFile};
+use super::{lock, OnMissing, TextureSystem, Tile};
+use crate::color::Rgba;
+use crate::error::{Error, Result};
+use crate::image::Image;
+use crate::texture::texel::Grid;
+use crate::texture::MipFilter;
+
+/// What `Levels::Cached` holds.
+pub(crate) struct CachedPyramid {
+    system: TextureSystem,
+    /// The name it was opened by (a UDIM pattern for a set).
+    name: PathBuf,
+    /// The files, row-major over the set's columns and rows (one for a
+    /// plain file); `None` where a UDIM tile is missing.
+    files: Vec<Option<Arc<CachedFile>>>,
+    cols: u32,
+    rows: u32,
+    /// Each level's size in one file (every file of a set the same).
+    file_levels: Vec<(u32, u32)>,
+    /// Each level's size in the mosaic.
+    levels: Vec<(u32, u32)>,
+    tile: u32,
+    /// The first tile error of a lookup, for the caller to report.
+    error: Mutex<Option<String>>,
+}
+
+impl std::fmt::Debug for CachedPyramid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "CachedPyramid({})", self.name.display())
+    }
+}
+
+impl CachedPyramid {
+    /// The pyramid of `files` (`cols` x `rows`, at least one present),
+    /// which must agree in size, levels and tile size.
+    pub(crate) fn new(
+        system: TextureSystem,
+        name: &Path,
+        files: Vec<Option<Arc<CachedFile>>>,
+        (cols, rows): (u32, u32),
+    ) -> Result<CachedPyramid> {
+        let first = files
+            .iter()
+            .flatten()
+            .next()
+            .expect("a pyramid has a file")
+            .clone();
+        let info = &first.index.info;
+        for f in files.iter().flatten() {
+            let other = &f.index.info;
+            if other.levels != info.levels || other.tile != info.tile {
+                return Err(Error::invalid(
+                    "texture",
+                    format!(
+                        "{}: {} is {} x {} in tiles of {}, {} is {} x {} in tiles of {}; the tiles of a UDIM set must match",
+                        name.display(),
+                        first.path().display(),
+                        info.levels[0].0,
+                        info.levels[0].1,
+                        info.tile,
+                        f.path().display(),
+                        other.levels[0].0,
+                        other.levels[0].1,
+                        other.tile
+                    ),
+                ));
+            }
+        }
+        let levels = info
+            .levels
+            .iter()
+            .map(|&(w, h)| (w * cols, h * rows))
+            .collect();
+        Ok(CachedPyramid {
+            system,
+            name: name.to_path_buf(),
+            cols,
+            rows,
+            file_levels: info.levels.clone(),
+            levels,
+            tile: info.tile,
+            files,
+            error: Mutex::new(None),
+        })
+    }
+
+    /// The build filter the (first) file names.
+    pub(crate) fn mip_filter(&self) -> MipFilter {
+        self.files
+            .iter()
+            .flatten()
+            .next()
+            .and_then(|f| f.index.info.mip_filter.as_deref())
+            .and_then(|f| f.parse().ok())
+            .unwrap_or_default()
+    }
+
+    /// Each level's size in the mosaic (one file's for a plain file).
+    pub(crate) fn levels(&self) -> &[(u32, u32)] {
+        &self.levels
+    }
+
+    pub(crate) fn path(&self) -> &Path {
+        &self.name
+    }
+
+    /// What uv and its derivatives are multiplied by to address the
+    /// mosaic: (1 / columns, 1 / rows); `None` for a plain file.
+    pub(crate) fn uv_scale(&self) -> Option<glam::Vec2> {
+        (self.cols * self.rows > 1)
+            .then(|| glam::Vec2::new(1.0 / self.cols as f32, 1.0 / self.rows as f32))
+    }
+
+    /// Every level as a grid for the scalar definitions, reading through
+    /// `micro`.
+    pub(crate) fn grids<'a>(&'a self, micro: &'a Micro, border: Rgba) -> Vec<CachedLevel<'a>> {
+        self.levels
+            .iter()
+            .zip(&self.file_levels)
+            .enumerate()
+            .map(|(k, (&(w, h), &(fw, fh)))| CachedLevel {
+                pyramid: self,
+                level: k,
+                width: w,
+                height: h,
+                file_width: fw,
+                file_height: fh,
+                shift: self.tile.trailing_zeros(),
+                mask: self.tile - 1,
+                micro,
+                border,
+            })
+            .collect()
+    }
+
+    /// Adds a finished batch's micro-cache counts and keeps its first
+    /// error for [`CachedPyramid::take_error`] (under `on_missing =
+    /// border` errors are only counted).
+    pub(crate) fn finish(&self, micro: &Micro) {
+        let inner = &self.system.inner;
+        inner
+            .counters
+            .micro_hits
+            .fetch_add(micro.hits.get(), Relaxed);
+        if let Some(e) = micro.error.take() {
+            if *lock(&inner.on_missing) == OnMissing::Error {
+                lock(&self.error).get_or_insert(e);
+            }
+        }
+    }
+
+    /// The first tile error since the last call.
+    pub(crate) fn take_error(&self) -> Option<Error> {
+        lock(&self.error)
+            .take()
+            .map(|message| tile_error(self.name.clone(), message))
+    }
+
+    /// Level `k`, whole (the mosaic of a set, missing tiles transparent),
+    /// read through the cache.
+    pub(crate) fn level(&self, k: usize) -> Result<Image<Rgba>> {
+        let (w, h) = self.levels[k];
+        let (fw, fh) = self.file_levels[k];
+        let t = self.tile;
+        let mut img = Image::new(w, h, Rgba::TRANSPARENT)?;
+        for (i, file) in self.files.iter().enumerate() {
+            let Some(file) = file else { continue };
+            let (x0, y0) = ((i as u32 % self.cols) * fw, (i as u32 / self.cols) * fh);
+            for ty in 0..fh.div_ceil(t) {
+                for tx in 0..fw.div_ceil(t) {
+                    let tile = self
+                        .system
+                        .tile(file, k, tx, ty)
+                        .map_err(|e| tile_error(file.path().to_path_buf(), e.to_string()))?;
+                    for (j, row) in tile.texels.chunks(tile.width as usize).enumerate() {
+                        for (i, &c) in row.iter().enumerate() {
+                            img.set(x0 + tx * t + i as u32, y0 + ty * t + j as u32, c);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(img)
+    }
+}
+
+/// A thread's last two tiles, so most texel reads touch no lock.
+pub(crate) struct Micro {
+    entries: RefCell<[(u64, Option<Arc<Tile>>); 2]>,
+    hits: Cell<u64>,
+    error: RefCell<Option<String>>,
+}
+
+impl Default for Micro {
+    fn default() -> Self {
+        Micro {
+            entries: RefCell::new([(u64::MAX, None), (u64::MAX, None)]),
+            hits: Cell::new(0),
+            error: RefCell::new(None),
+        }
+    }
+}
+
+/// One level of a cached pyramid, as the scalar definitions read it.
+pub(crate) struct CachedLevel<'a> {
+    pyramid: &'a CachedPyramid,
+    level: usize,
+    width: u32,
+    height: u32,
+    /// The level's size in one file of a set.
+    file_width: u32,
+    file_height: u32,
+    shift: u32,
+    mask: u32,
+    micro: &'a Micro,
+    border: Rgba,
+}
+
+impl Grid for CachedLevel<'_> {
+    type T = Rgba;
+
+    #[inline(always)]
+    fn width(&self) -> u32 {
+        self.width
+    }
+
+    #[inline(always)]
+    fn height(&self) -> u32 {
+        self.height
+    }
+
+    #[inline]
+    fn texel(&self, x: u32, y: u32) -> Rgba {
+        self.with_tile(x, y, |t, x, y| {
+            t.texels[((y & self.mask) * t.width + (x & self.mask)) as usize]
+        })
+    }
+
+    #[inline]
+    fn quad(&self, x: u32, y: u32) -> [Rgba; 4] {
+        // In the coordinates of the file holding the texel.
+        let single = self.pyramid.files.len() == 1;
+        let inside = |x: u32, n: u32| {
+            let x = if single { x } else { x % n };
+            x & self.mask != self.mask && x + 1 < n
+        };
+        if !(inside(x, self.file_width) && inside(y, self.file_height)) {
+            // Across the edge of a tile or of a file of a set: one by one.
+            return [
+                self.texel(x, y),
+                self.texel(x + 1, y),
+                self.texel(x, y + 1),
+                self.texel(x + 1, y + 1),
+            ];
+        }
+        let mut q = [self.border; 4];
+        self.with_tile(x, y, |t, x, y| {
+            let k = ((y & self.mask) * t.width + (x & self.mask)) as usize;
+            let w = t.width as usize;
+            q = [
+                t.texels[k],
+                t.texels[k + 1],
+                t.texels[k + w],
+                t.texels[k + w + 1],
+            ];
+            q[0]
+        });
+        q
+    }
+}
+
+impl CachedLevel<'_> {
+    /// `read(tile, x, y)` of the tile holding texel (x, y), with (x, y) in
+    /// its file's level: from the micro-cache, else the shared cache. The
+    /// border colour where a set has no file, or the tile cannot be read.
+    #[inline(always)]
+    fn with_tile(&self, x: u32, y: u32, mut read: impl FnMut(&Tile, u32, u32) -> Rgba) -> Rgba {
+        let p = self.pyramid;
+        let (file, x, y) = if p.files.len() == 1 {
+            (&p.files[0], x, y)
+        } else {
+            let (c, r) = (x / self.file_width, y / self.file_height);
+            (
+                &p.files[(r * p.cols + c) as usize],
+                x - c * self.file_width,
+                y - r * self.file_height,
+            )
+        };
+        let Some(file) = file else {
+            return self.border;
+        };
+        let (tx, ty) = (x >> self.shift, y >> self.shift);
+        let key = tile_key(file.id, self.level, tx, ty);
+        let mut e = self.micro.entries.borrow_mut();
+        if e[0].0 != key && e[1].0 == key {
+            e.swap(0, 1);
+        }
+        if e[0].0 == key {
+            if let Some(t) = &e[0].1 {
+                self.micro.hits.set(self.micro.hits.get() + 1);
+                return read(t, x, y);
+            }
+        }
+        match p.system.tile(file, self.level, tx, ty) {
+            Ok(t) => {
+                let c = read(&t, x, y);
+                e.swap(0, 1);
+                e[0] = (key, Some(t));
+                c
+            }
+            Err(message) => {
+                self.micro
+                    .error
+                    .borrow_mut()
+                    .get_or_insert_with(|| message.to_string());
+                self.border
+            }
+        }
+    }
+}
