@@ -81,15 +81,49 @@ pub fn csv(bytes: &[u8]) -> Result<()> {
 }
 
 /// A tiled texture file (`texkit maketx`'s format): its headers, then
-/// every level.
+/// every level, read whole and then through the tile cache (its chunk
+/// index, every tile, and lookups of every filter it serves).
 pub fn tiled(bytes: &[u8]) -> Result<()> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static N: AtomicUsize = AtomicUsize::new(0);
     let path = sandbox().join(format!("tiled-{}.exr", N.fetch_add(1, Ordering::Relaxed)));
     std::fs::write(&path, bytes).map_err(|e| crate::error::Error::io(&path, e))?;
-    let result = crate::texture::tiled::read_pyramid(&path).map(drop);
+    let whole = crate::texture::tiled::read_pyramid(&path).map(drop);
+    let cached = cached_lookups(&path);
     let _ = std::fs::remove_file(&path);
-    result
+    whole.and(cached)
+}
+
+fn cached_lookups(path: &std::path::Path) -> Result<()> {
+    use crate::texture::{CacheOptions, Filter, TexCoord, TextureSystem};
+    let ts = TextureSystem::new(CacheOptions {
+        max_memory: 16 << 20,
+        ..CacheOptions::default()
+    })?;
+    let tex = ts.open(path)?;
+    for k in 0..tex.mipmap().level_count() {
+        tex.mipmap().try_level(k)?;
+    }
+    let coords: Vec<TexCoord> = (0..64)
+        .map(|i| {
+            let t = i as f32 / 8.0;
+            TexCoord::new(
+                glam::Vec2::new(t.fract() * 1.5 - 0.2, t / 7.0),
+                glam::Vec2::new(0.01 * t, 0.0),
+                glam::Vec2::new(0.0, 0.2),
+            )
+        })
+        .collect();
+    let mut out = vec![crate::color::Rgba::TRANSPARENT; coords.len()];
+    for f in [
+        Filter::Nearest,
+        Filter::Trilinear,
+        Filter::Aniso,
+        Filter::Ewa,
+    ] {
+        tex.clone().with_filter(f).sample_many(&coords, &mut out)?;
+    }
+    Ok(())
 }
 
 /// Runs the target `name` (one of [`TARGETS`]) on `bytes`.

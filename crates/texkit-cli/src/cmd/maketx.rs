@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use texkit::texture::tiled::{
-    read_tiled_info, write_tiled, SampleFormat, TileCompression, TiledOptions,
+    read_tiled_info, write_tiled_with_progress, SampleFormat, TileCompression, TiledOptions,
 };
 use texkit::Wrap2;
 
@@ -45,13 +45,17 @@ pub fn run(a: Args) -> Result<()> {
         format: a.format,
         compression: a.compression,
     };
-    write_tiled(
+    // The bar counts thousandths of the tiles written (shown after a second).
+    let bar = crate::progress::Tiles::new("written");
+    write_tiled_with_progress(
         &a.out,
         tex.mipmap(),
         Wrap2::both(a.build.wrap),
         a.build.filter,
         &options,
+        &mut |p| bar.update((p * 1000.0) as usize, 1000),
     )?;
+    bar.finish();
     let info = read_tiled_info(&a.out)?;
     let (w, h) = info.levels[0];
     let bytes = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);

@@ -102,3 +102,43 @@ fn eight_tiled_textures_render_the_same_under_a_one_megabyte_budget() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("minimum"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_corrupt_tiled_texture_fails_the_render_or_reads_as_the_border() {
+    let dir = scratch("cache-corrupt");
+    let png = dir.join("t.png");
+    texkit_ok(&["bake", "checker", "--size", "256", "-o", s(&png)]);
+    let exr = dir.join("t.exr");
+    texkit_ok(&["maketx", s(&png), "-o", s(&exr), "--compression", "none"]);
+    // Garble the tiles, keeping the headers and offset tables.
+    let mut bytes = std::fs::read(&exr).unwrap();
+    let n = bytes.len();
+    for b in &mut bytes[n / 2..] {
+        *b ^= 0xA5;
+    }
+    std::fs::write(&exr, &bytes).unwrap();
+    let toml = dir.join("scene.toml");
+    std::fs::write(
+        &toml,
+        "[camera]\nposition = [0, 0, 2]\nlook_at = [0, 0, 0]\n\n[[textures]]\nname = \"t\"\nfile = \"t.exr\"\n\n[[materials]]\nname = \"m\"\nbase_color = \"t\"\nlighting = \"unlit\"\n\n[[objects]]\ntype = \"quad\"\nmaterial = \"m\"\npositions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]\nuvs = [[0, 1], [1, 1], [1, 0], [0, 0]]\n",
+    )
+    .unwrap();
+    let out = dir.join("out.png");
+    let o = texkit(&["render", s(&toml), "-o", s(&out)]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("t.exr") && e.contains("level"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!out.exists());
+    let o = texkit_ok(&[
+        "render",
+        s(&toml),
+        "-o",
+        s(&out),
+        "--on-missing",
+        "border",
+        "--stats",
+    ]);
+    assert!(!stderr(&o).contains(" 0 failed"), "{}", stderr(&o));
+    assert!(out.exists());
+}

@@ -162,6 +162,19 @@ pub fn write_tiled(
     filter: MipFilter,
     options: &TiledOptions,
 ) -> TkResult<()> {
+    write_tiled_with_progress(path, pyramid, wrap, filter, options, &mut |_| {})
+}
+
+/// [`write_tiled`], calling `progress(fraction)` as tiles are written
+/// (0 to 1), for a progress bar.
+pub fn write_tiled_with_progress(
+    path: &Path,
+    pyramid: &MipMap,
+    wrap: Wrap2,
+    filter: MipFilter,
+    options: &TiledOptions,
+    progress: &mut dyn FnMut(f64),
+) -> TkResult<()> {
     let tile = options.tile;
     if !(8..=4096).contains(&tile) || !tile.is_power_of_two() {
         return Err(TkError::invalid(
@@ -177,27 +190,45 @@ pub fn write_tiled(
             format!("{count} levels for {w} x {h}; a tiled file stores the whole chain"),
         ));
     }
-    let levels: Vec<Image<Rgba>> = (0..count).map(|k| pyramid.level(k)).collect();
-    let channel = |c: usize| {
-        let data = levels
-            .iter()
-            .map(|img| {
-                let values = img.texels().iter().map(|t| t.to_vec4()[c]);
-                match options.format {
-                    SampleFormat::Half => FlatSamples::F16(values.map(f16::from_f32).collect()),
-                    _ => FlatSamples::F32(values.collect()),
-                }
+    // One level at a time into the four channels' samples: a float
+    // pyramid's levels are borrowed, not copied (a 16384^2 pyramid is
+    // 5.3 GB in f32).
+    let mut data: [Vec<FlatSamples>; 4] = Default::default();
+    let mut sha1 = String::new();
+    for k in 0..count {
+        let owned;
+        let img = match &pyramid.levels {
+            super::mipmap::Levels::Float(l) => &l[k],
+            _ => {
+                owned = pyramid.level(k);
+                &owned
+            }
+        };
+        if k == 0 {
+            sha1 = sha1_of(img, options.format);
+        }
+        for (c, d) in data.iter_mut().enumerate() {
+            let values = img.texels().iter().map(|t| t.to_vec4()[c]);
+            d.push(match options.format {
+                SampleFormat::Half => FlatSamples::F16(values.map(f16::from_f32).collect()),
+                _ => FlatSamples::F32(values.collect()),
+            });
+        }
+    }
+    let channels = AnyChannels::sort(
+        data.into_iter()
+            .zip(["R", "G", "B", "A"])
+            .map(|(level_data, name)| {
+                AnyChannel::new(
+                    name,
+                    Levels::Mip {
+                        rounding_mode: RoundingMode::Down,
+                        level_data,
+                    },
+                )
             })
-            .collect();
-        AnyChannel::new(
-            ["R", "G", "B", "A"][c],
-            Levels::Mip {
-                rounding_mode: RoundingMode::Down,
-                level_data: data,
-            },
-        )
-    };
-    let channels = AnyChannels::sort((0..4).map(channel).collect());
+            .collect(),
+    );
     let encoding = Encoding {
         compression: match options.compression {
             TileCompression::Piz => Compression::PIZ,
@@ -214,7 +245,7 @@ pub fn write_tiled(
             .insert(Text::from(key), AttributeValue::Text(Text::from(value)));
     };
     text("oiio:ColorSpace", "lin_rec709");
-    text("oiio:SHA-1", &sha1_of(&levels[0], options.format));
+    text("oiio:SHA-1", &sha1);
     text("texkit:mipfilter", filter.name());
     // OpenEXR's own `wrapmodes` attribute, in OpenImageIO's words.
     attributes.wrap_mode_name = Some(Text::from(
@@ -226,6 +257,7 @@ pub fn write_tiled(
         image
             .write()
             .non_parallel()
+            .on_progress(progress)
             .to_buffered(out)
             .map_err(|e| TkError::Encode {
                 path: path.to_path_buf(),

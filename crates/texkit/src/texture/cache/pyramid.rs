@@ -137,6 +137,10 @@ impl CachedPyramid {
                 file_height: fh,
                 shift: self.tile.trailing_zeros(),
                 mask: self.tile - 1,
+                single_key: match &self.files[..] {
+                    [Some(f)] => Some(tile_key(f.id, k, 0, 0)),
+                    _ => None,
+                },
                 micro,
                 border,
             })
@@ -194,9 +198,16 @@ impl CachedPyramid {
     }
 }
 
-/// A thread's last two tiles, so most texel reads touch no lock.
+/// A thread's micro-cache: one tile for the even levels and one for the
+/// odd, so the two levels a trilinear, aniso or EWA lookup blends each
+/// keep theirs, and most texel reads touch no lock. Each slot's key and
+/// texels are also kept in cells, for the inlined fast path of
+/// [`CachedLevel`].
 pub(crate) struct Micro {
-    entries: RefCell<[(u64, Option<Arc<Tile>>); 2]>,
+    slots: RefCell<[(u64, Option<Arc<Tile>>); 2]>,
+    /// Each slot's key and a pointer to its tile (null when empty).
+    keys: [Cell<u64>; 2],
+    tiles: [Cell<*const Tile>; 2],
     hits: Cell<u64>,
     error: RefCell<Option<String>>,
 }
@@ -204,10 +215,33 @@ pub(crate) struct Micro {
 impl Default for Micro {
     fn default() -> Self {
         Micro {
-            entries: RefCell::new([(u64::MAX, None), (u64::MAX, None)]),
+            slots: RefCell::new([(u64::MAX, None), (u64::MAX, None)]),
+            keys: [Cell::new(u64::MAX), Cell::new(u64::MAX)],
+            tiles: [Cell::new(std::ptr::null()), Cell::new(std::ptr::null())],
             hits: Cell::new(0),
             error: RefCell::new(None),
         }
+    }
+}
+
+impl Micro {
+    /// The tile in `slot`, if its key is `key`.
+    #[inline(always)]
+    fn get(&self, slot: usize, key: u64) -> Option<&Tile> {
+        if self.keys[slot].get() != key {
+            return None;
+        }
+        self.hits.set(self.hits.get() + 1);
+        // SAFETY: `tiles[slot]` points at the tile `slots[slot]` holds an
+        // `Arc` of (`put` sets both), and `&self` keeps `slots` alive; a
+        // `Micro` is one thread's (it is not `Sync`).
+        unsafe { self.tiles[slot].get().as_ref() }
+    }
+
+    fn put(&self, slot: usize, key: u64, tile: Arc<Tile>) {
+        self.keys[slot].set(key);
+        self.tiles[slot].set(Arc::as_ptr(&tile));
+        self.slots.borrow_mut()[slot] = (key, Some(tile));
     }
 }
 
@@ -222,6 +256,8 @@ pub(crate) struct CachedLevel<'a> {
     file_height: u32,
     shift: u32,
     mask: u32,
+    /// A plain file's key of tile (0, 0) of this level (`None` for a set).
+    single_key: Option<u64>,
     micro: &'a Micro,
     border: Rgba,
 }
@@ -239,17 +275,53 @@ impl Grid for CachedLevel<'_> {
         self.height
     }
 
-    #[inline]
+    #[inline(always)]
     fn texel(&self, x: u32, y: u32) -> Rgba {
+        if let Some(t) = self.front(x, y) {
+            return t.texels[((y & self.mask) * t.width + (x & self.mask)) as usize];
+        }
+        self.texel_slow(x, y)
+    }
+
+    #[inline(always)]
+    fn quad(&self, x: u32, y: u32) -> [Rgba; 4] {
+        if x & self.mask != self.mask && y & self.mask != self.mask {
+            if let Some(t) = self.front(x, y) {
+                let k = ((y & self.mask) * t.width + (x & self.mask)) as usize;
+                let w = t.width as usize;
+                return [
+                    t.texels[k],
+                    t.texels[k + 1],
+                    t.texels[k + w],
+                    t.texels[k + w + 1],
+                ];
+            }
+        }
+        self.quad_slow(x, y)
+    }
+}
+
+impl CachedLevel<'_> {
+    /// The micro-cache's tile for this level when it holds texel (x, y)
+    /// of a plain file: the inlined path of nearly every read.
+    #[inline(always)]
+    fn front(&self, x: u32, y: u32) -> Option<&Tile> {
+        let base = self.single_key?;
+        let key = base | (u64::from(x >> self.shift) << 17) | u64::from(y >> self.shift);
+        self.micro.get(self.level & 1, key)
+    }
+
+    #[inline(never)]
+    fn texel_slow(&self, x: u32, y: u32) -> Rgba {
         self.with_tile(x, y, |t, x, y| {
             t.texels[((y & self.mask) * t.width + (x & self.mask)) as usize]
         })
     }
 
-    #[inline]
-    fn quad(&self, x: u32, y: u32) -> [Rgba; 4] {
+    #[inline(never)]
+    fn quad_slow(&self, x: u32, y: u32) -> [Rgba; 4] {
         // In the coordinates of the file holding the texel.
-        let single = self.pyramid.files.len() == 1;
+        let single = self.single_key.is_some();
         let inside = |x: u32, n: u32| {
             let x = if single { x } else { x % n };
             x & self.mask != self.mask && x + 1 < n
@@ -277,13 +349,10 @@ impl Grid for CachedLevel<'_> {
         });
         q
     }
-}
 
-impl CachedLevel<'_> {
     /// `read(tile, x, y)` of the tile holding texel (x, y), with (x, y) in
     /// its file's level: from the micro-cache, else the shared cache. The
     /// border colour where a set has no file, or the tile cannot be read.
-    #[inline(always)]
     fn with_tile(&self, x: u32, y: u32, mut read: impl FnMut(&Tile, u32, u32) -> Rgba) -> Rgba {
         let p = self.pyramid;
         let (file, x, y) = if p.files.len() == 1 {
@@ -301,21 +370,14 @@ impl CachedLevel<'_> {
         };
         let (tx, ty) = (x >> self.shift, y >> self.shift);
         let key = tile_key(file.id, self.level, tx, ty);
-        let mut e = self.micro.entries.borrow_mut();
-        if e[0].0 != key && e[1].0 == key {
-            e.swap(0, 1);
-        }
-        if e[0].0 == key {
-            if let Some(t) = &e[0].1 {
-                self.micro.hits.set(self.micro.hits.get() + 1);
-                return read(t, x, y);
-            }
+        let slot = self.level & 1;
+        if let Some(t) = self.micro.get(slot, key) {
+            return read(t, x, y);
         }
         match p.system.tile(file, self.level, tx, ty) {
             Ok(t) => {
                 let c = read(&t, x, y);
-                e.swap(0, 1);
-                e[0] = (key, Some(t));
+                self.micro.put(slot, key, t);
                 c
             }
             Err(message) => {
