@@ -58,3 +58,22 @@ def test_bad_budgets_files_and_filters_raise_texkit_errors(tiled, tmp_path):
     assert ts.stats()["files"] == 1
     ts.invalidate(tiled)
     assert ts.stats()["files"] == 0
+
+
+def test_a_udim_set_reads_across_its_seams(tmp_path, texkit_bin):
+    # Two tiles cut from one image: the set reads as the image does.
+    rng = np.random.default_rng(3)
+    whole = rng.random((64, 128, 4), dtype=np.float32)
+    for name, part in (("1001", whole[:, :64]), ("1002", whole[:, 64:]), ("whole", whole)):
+        src = tmp_path / f"{name}.src.exr"
+        texkit.save_image(src, np.ascontiguousarray(part))
+        subprocess.run([texkit_bin, "maketx", str(src), "-o", str(tmp_path / f"wall.{name}.exr"),
+                        "--format", "float", "--tile", "16", "--wrap", "border"],
+                       check=True, capture_output=True)
+    ts = texkit.TextureSystem()
+    uv = np.stack([rng.random(4000) * 2, rng.random(4000)], axis=1).astype(np.float32)
+    d = np.full((4000, 2), 0.004, np.float32)
+    got = ts.sample(tmp_path / "wall.<UDIM>.exr", uv, d, d * [1, -1], filter="ewa")
+    want = ts.sample(tmp_path / "wall.whole.exr", uv * [0.5, 1], d * [0.5, 1], d * [0.5, -1], filter="ewa")
+    assert np.abs(got - want).max() <= 1e-6
+    assert ts.stats()["files"] == 3

@@ -26,8 +26,8 @@
 //! Two threads missing the same tile wait for one read.
 //!
 //! Lookups through the cache run the scalar definitions
-//! ([`super::lookup`] and the technique files) reading texels through
-//! [`super::texel::Grid`]: the same results as an in-memory texture of the
+//! (`texture/lookup.rs` and the technique files) reading texels through
+//! `texel::Grid`: the same results as an in-memory texture of the
 //! same texels on the portable path, bit for bit (the AVX2 forms agree
 //! with those to 1e-6, aniso 1e-4). Untiled files are refused with a
 //! message naming `texkit maketx` (see docs/ARCHITECTURE.md).

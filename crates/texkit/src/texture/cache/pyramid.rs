@@ -234,7 +234,9 @@ impl Micro {
         self.hits.set(self.hits.get() + 1);
         // SAFETY: `tiles[slot]` points at the tile `slots[slot]` holds an
         // `Arc` of (`put` sets both), and `&self` keeps `slots` alive; a
-        // `Micro` is one thread's (it is not `Sync`).
+        // `Micro` is one thread's (it is neither `Send` nor `Sync`). The
+        // callers in this file read the tile before they next call `put`,
+        // which is what could drop it.
         unsafe { self.tiles[slot].get().as_ref() }
     }
 
