@@ -7,7 +7,7 @@ use std::sync::Arc;
 use glam::Vec2;
 use rayon::prelude::*;
 
-use super::cache::Micro;
+use super::cache::with_micro;
 use super::coord::TexCoord;
 use super::filter::FilterOptions;
 use super::lookup::{self, Sampling};
@@ -305,9 +305,8 @@ impl Texture2D {
             .for_each(|(o, at)| match &self.mip.levels {
                 Levels::Unorm16(l) => go(l, at, blend, &s, o),
                 Levels::Float(l) => go(l, at, blend, &s, o),
-                Levels::Cached(c) => {
-                    let micro = Micro::default();
-                    let grids = c.grids(&micro, self.border);
+                Levels::Cached(c) => with_micro(|micro| {
+                    let grids = c.grids(micro, self.border);
                     match c.uv_scale() {
                         None => go(&grids, at, blend, &s, o),
                         Some(k) => {
@@ -315,8 +314,8 @@ impl Texture2D {
                             go(&grids, (&uvs, at.1), blend, &s, o);
                         }
                     }
-                    c.finish(&micro);
-                }
+                    c.finish(micro);
+                }),
             });
         self.mip.take_error().map_or(Ok(()), Err)
     }

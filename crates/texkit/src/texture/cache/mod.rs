@@ -43,7 +43,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use file::{key_file, tile_key, CachedFile, Handles, Stamp};
-pub(crate) use pyramid::{CachedPyramid, Micro};
+pub(crate) use pyramid::{with_micro, CachedPyramid};
 
 use crate::color::Rgba;
 use crate::error::{Error, Result};
@@ -287,7 +287,6 @@ pub(crate) struct Inner {
     max_open: AtomicUsize,
     on_missing: Mutex<OnMissing>,
     files: Mutex<HashMap<PathBuf, Arc<CachedFile>>>,
-    next_id: AtomicUsize,
     shards: Vec<Mutex<Shard>>,
     hand: AtomicUsize,
     handles: Handles,
@@ -332,7 +331,6 @@ impl TextureSystem {
                 max_open: AtomicUsize::new(1),
                 on_missing: Mutex::new(options.on_missing),
                 files: Mutex::new(HashMap::new()),
-                next_id: AtomicUsize::new(0),
                 shards: (0..SHARDS).map(|_| Mutex::default()).collect(),
                 hand: AtomicUsize::new(0),
                 handles: Handles::new(),
@@ -427,7 +425,10 @@ impl TextureSystem {
             }
             self.drop_file(&key, f.id);
         }
-        let id = self.inner.next_id.fetch_add(1, Relaxed) as u32;
+        // Ids are unique in the process: a thread's micro-cache serves
+        // every cache's textures.
+        static NEXT_ID: AtomicUsize = AtomicUsize::new(0);
+        let id = u32::try_from(NEXT_ID.fetch_add(1, Relaxed)).unwrap_or(u32::MAX);
         let f = Arc::new(CachedFile::open(path, id)?);
         let t = f.index.info.tile;
         let threads = rayon::current_num_threads();

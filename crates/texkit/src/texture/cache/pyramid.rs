@@ -124,27 +124,32 @@ impl CachedPyramid {
     /// Every level as a grid for the scalar definitions, reading through
     /// `micro`.
     pub(crate) fn grids<'a>(&'a self, micro: &'a Micro, border: Rgba) -> Vec<CachedLevel<'a>> {
-        self.levels
-            .iter()
-            .zip(&self.file_levels)
-            .enumerate()
-            .map(|(k, (&(w, h), &(fw, fh)))| CachedLevel {
-                pyramid: self,
-                level: k,
-                width: w,
-                height: h,
-                file_width: fw,
-                file_height: fh,
-                shift: self.tile.trailing_zeros(),
-                mask: self.tile - 1,
-                single_key: match &self.files[..] {
-                    [Some(f)] => Some(tile_key(f.id, k, 0, 0)),
-                    _ => None,
-                },
-                micro,
-                border,
-            })
+        (0..self.levels.len())
+            .map(|k| self.grid(k, micro, border))
             .collect()
+    }
+
+    /// Level `k` as a grid reading through `micro` (cheap: no allocation).
+    #[inline(always)]
+    pub(crate) fn grid<'a>(&'a self, k: usize, micro: &'a Micro, border: Rgba) -> CachedLevel<'a> {
+        let (w, h) = self.levels[k];
+        let (fw, fh) = self.file_levels[k];
+        CachedLevel {
+            pyramid: self,
+            level: k,
+            width: w,
+            height: h,
+            file_width: fw,
+            file_height: fh,
+            shift: self.tile.trailing_zeros(),
+            mask: self.tile - 1,
+            single_key: match &self.files[..] {
+                [Some(f)] => Some(tile_key(f.id, k, 0, 0)),
+                _ => None,
+            },
+            micro,
+            border,
+        }
     }
 
     /// Adds a finished batch's micro-cache counts and keeps its first
@@ -155,7 +160,7 @@ impl CachedPyramid {
         inner
             .counters
             .micro_hits
-            .fetch_add(micro.hits.get(), Relaxed);
+            .fetch_add(micro.hits.replace(0), Relaxed);
         if let Some(e) = micro.error.take() {
             if *lock(&inner.on_missing) == OnMissing::Error {
                 lock(&self.error).get_or_insert(e);
@@ -196,6 +201,17 @@ impl CachedPyramid {
         }
         Ok(img)
     }
+}
+
+thread_local! {
+    /// This thread's micro-cache, kept between batches (its tiles count in
+    /// their cache's budget; file ids are unique in the process).
+    static MICRO: Micro = Micro::default();
+}
+
+/// `f` of this thread's micro-cache.
+pub(crate) fn with_micro<R>(f: impl FnOnce(&Micro) -> R) -> R {
+    MICRO.with(f)
 }
 
 /// A thread's micro-cache: one tile for the even levels and one for the

@@ -81,8 +81,10 @@ fn every_filter_reads_the_same_through_the_cache() {
             let options = FilterOptions::new(filter).with_max_aniso(8);
             let m = memory.clone().with_filter(options).with_wrap(wrap);
             let c = cached.clone().with_filter(options).with_wrap(wrap);
+            // The in-memory texture on the same path (lanes or portable;
+            // test.sh runs both): the same texels, the same operations.
             let mut want = vec![Rgba::default(); cs.len()];
-            Sampler::portable(&m).sample_with(|i| cs[i], &mut want);
+            Sampler::new(&m).sample_with(|i| cs[i], &mut want);
             let mut got = vec![Rgba::default(); cs.len()];
             c.sample_many(&cs, &mut got).unwrap();
             for (i, (g, w)) in got.iter().zip(&want).enumerate() {
@@ -92,6 +94,10 @@ fn every_filter_reads_the_same_through_the_cache() {
                     "{filter} {wrap} lookup {i}: {g:?} against {w:?}"
                 );
             }
+            // Bilinear, trilinear and aniso have lane forms over cached tiles.
+            let lanes = Sampler::new(&m).in_lanes()
+                && matches!(filter, Filter::Bilinear | Filter::Trilinear | Filter::Aniso);
+            assert_eq!(Sampler::new(&c).in_lanes(), lanes, "{filter}");
         }
     }
     let s = ts.stats();
@@ -277,7 +283,7 @@ fn a_udim_set_filters_across_its_seams_as_one_texture() {
             .iter()
             .map(|c| TexCoord::new(c.uv * half, c.dx * half, c.dy * half))
             .collect();
-        Sampler::portable(&m).sample_with(|i| want2[i], &mut want);
+        Sampler::new(&m).sample_with(|i| want2[i], &mut want);
         c.sample_many(&udim, &mut got).unwrap();
         for (i, (g, w)) in got.iter().zip(&want).enumerate() {
             let err = (g.to_vec4() - w.to_vec4()).abs().max_element();

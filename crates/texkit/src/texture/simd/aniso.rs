@@ -13,7 +13,7 @@ use std::mem::MaybeUninit;
 use glam::Vec4;
 
 use super::avx2::{Avx2, Texels};
-use super::bilinear::{accumulate, add_border, LevelTaps};
+use super::bilinear::{accumulate, accumulate_cached, add_border, LevelTaps};
 use super::lanes::{bases, ellipse, finite_mask, reduce, Coords8};
 use crate::texture::aniso::probe_weights;
 use crate::texture::filter::MAX_ANISO_LIMIT;
@@ -76,9 +76,11 @@ impl Avx2<'_> {
             let mut first = MaybeUninit::uninit();
             let mut second = MaybeUninit::uninit();
             // Each lane's two levels are the same for all its probes.
+            let none = [[std::ptr::null(); 8]; 2];
             let (bases16, bases32) = match &self.texels {
-                Texels::Unorm16(l) => ([bases(l, k0), bases(l, k1)], [[std::ptr::null(); 8]; 2]),
+                Texels::Unorm16(l) => ([bases(l, k0), bases(l, k1)], none),
                 Texels::Float(l) => ([[std::ptr::null(); 8]; 2], [bases(l, k0), bases(l, k1)]),
+                Texels::Cached(_) => ([[std::ptr::null(); 8]; 2], none),
             };
             *out = [Vec4::ZERO; 8];
             for i in 0..count {
@@ -98,6 +100,9 @@ impl Avx2<'_> {
                 match &self.texels {
                     Texels::Unorm16(_) => accumulate(&bases16, taps, live, out),
                     Texels::Float(_) => accumulate(&bases32, taps, live, out),
+                    Texels::Cached(p) => {
+                        accumulate_cached(p, [k0, k1], taps, live, self.border, out)
+                    }
                 }
                 if with_border {
                     add_border(self.border, taps, live, out);

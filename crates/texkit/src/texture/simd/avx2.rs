@@ -11,6 +11,7 @@ use glam::Vec4;
 use super::lanes::{reduce, Coords8};
 use super::RowPlanes;
 use crate::color::Rgba;
+use crate::texture::cache::CachedPyramid;
 use crate::texture::coord::TexCoord;
 use crate::texture::filter::{Filter, LodRule};
 use crate::texture::lookup::Sampling;
@@ -87,8 +88,15 @@ impl<'a> Avx2<'a> {
         let texels = match &mip.levels {
             Levels::Unorm16(l) => Texels::Unorm16(l.iter().map(|l| l.texels()).collect()),
             Levels::Float(l) => Texels::Float(l.iter().map(|l| l.texels()).collect()),
-            // Tiles are read one texel at a time: the scalar definitions.
-            Levels::Cached(_) => return None,
+            // The taps of bilinear, trilinear and aniso read a cached level
+            // through the tile cache; nearest and EWA index levels directly
+            // and stay on the portable path.
+            Levels::Cached(c) => match filter {
+                LaneFilter::Bilinear | LaneFilter::Trilinear | LaneFilter::Aniso { .. } => {
+                    Texels::Cached(c)
+                }
+                LaneFilter::Nearest | LaneFilter::Ewa => return None,
+            },
         };
         Some(Avx2 {
             texels,
@@ -219,6 +227,8 @@ impl Avx2<'_> {
             let (base, bytes) = match &self.texels {
                 Texels::Unorm16(l) => (l[0].as_ptr().cast::<i8>(), 8),
                 Texels::Float(l) => (l[0].as_ptr().cast::<i8>(), 16),
+                // Tiles are not at addresses known ahead.
+                Texels::Cached(_) => return,
             };
             let zero = _mm256_setzero_si256();
             let (last_x, last_y) = (
@@ -304,17 +314,19 @@ impl Avx2<'_> {
     }
 }
 
-/// The levels' texels, in the format the source had.
+/// The levels' texels, in the format the source had, or the tile cache's
+/// pyramid (f32 tiles).
 pub(super) enum Texels<'a> {
     Unorm16(Vec<&'a [[u16; 4]]>),
     Float(Vec<&'a [Rgba]>),
+    Cached(&'a CachedPyramid),
 }
 
 impl Texels<'_> {
     pub(super) fn scale(&self) -> f32 {
         match self {
             Texels::Unorm16(_) => <[u16; 4] as Texel>::SCALE,
-            Texels::Float(_) => <Rgba as Texel>::SCALE,
+            Texels::Float(_) | Texels::Cached(_) => <Rgba as Texel>::SCALE,
         }
     }
 }

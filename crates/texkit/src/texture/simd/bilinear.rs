@@ -10,7 +10,9 @@ use glam::Vec4;
 
 use super::avx2::Avx2;
 use super::lanes::taps_v;
-use crate::texture::texel::Texel;
+use crate::color::Rgba;
+use crate::texture::cache::{with_micro, CachedPyramid};
+use crate::texture::texel::{Grid, Texel};
 
 /// One level's taps of eight lookups, the level blend folded into the weights.
 pub(super) struct LevelTaps {
@@ -96,6 +98,90 @@ pub(super) unsafe fn accumulate<T: Texel>(
                 }
             }
             *o = Vec4::from(acc);
+        }
+    }
+}
+
+/// [`accumulate`] for a pyramid in the tile cache (`levels[i]`: each
+/// lane's level for `taps[i]`): each lane's taps read through this thread's
+/// micro-cache, the four of a level found in one tile lookup when they are
+/// the 2 x 2 block of their first (no wrap between them), and summed in
+/// [`accumulate`]'s order, so the results are its results on the same
+/// texels. `border` is what a missing UDIM tile or an unreadable tile reads.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2 and FMA, into which it is inlined; the
+/// CPU must support AVX2 and FMA. `levels` and `taps` as for [`accumulate`]:
+/// every live lane's level exists and its tap indices are inside it.
+#[inline(always)]
+pub(super) unsafe fn accumulate_cached(
+    pyramid: &CachedPyramid,
+    levels: [__m256i; 2],
+    taps: &[&LevelTaps],
+    live: u32,
+    border: Vec4,
+    out: &mut [Vec4; 8],
+) {
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let mut ks = [[0i32; 8]; 2];
+        _mm256_storeu_si256(ks[0].as_mut_ptr().cast(), levels[0]);
+        _mm256_storeu_si256(ks[1].as_mut_ptr().cast(), levels[1]);
+        let border = Rgba::from(border);
+        // This thread's micro-cache, taken out of its closure: a closure
+        // is not compiled with this function's AVX2 and FMA, and its
+        // intrinsics would become calls.
+        let micro = with_micro(std::ptr::from_ref);
+        // SAFETY: a thread-local lives until its thread exits, which this
+        // call on the thread outlasts.
+        let micro = &*micro;
+        {
+            // Neighbouring lanes mostly share their levels: each level's
+            // grid is made once.
+            let mut grids = [None, None];
+            for (lane, o) in out.iter_mut().enumerate() {
+                if live & (1 << lane) == 0 {
+                    continue;
+                }
+                let mut acc: __m128 = (*o).into();
+                for ((t, k), made) in taps.iter().zip(&ks).zip(&mut grids) {
+                    let k = k[lane] as usize;
+                    let grid = match made {
+                        Some((at, g)) if *at == k => &*g,
+                        _ => &made.insert((k, pyramid.grid(k, micro, border))).1,
+                    };
+                    let w = grid.width();
+                    // Level widths are mostly powers of two: a shift.
+                    let at = |i: i32| {
+                        let i = i as u32;
+                        if w.is_power_of_two() {
+                            (i & (w - 1), i >> w.trailing_zeros())
+                        } else {
+                            (i % w, i / w)
+                        }
+                    };
+                    let i0 = t.idx[0][lane];
+                    let w = w as i32;
+                    let quad = t.idx[1][lane] == i0 + 1
+                        && t.idx[2][lane] == i0 + w
+                        && t.idx[3][lane] == i0 + w + 1;
+                    let texels = if quad {
+                        let (x, y) = at(i0);
+                        grid.quad(x, y)
+                    } else {
+                        std::array::from_fn(|j| {
+                            let (x, y) = at(t.idx[j][lane]);
+                            grid.texel(x, y)
+                        })
+                    };
+                    for (j, texel) in texels.iter().enumerate() {
+                        let texel = <Rgba as Texel>::raw_sse(texel);
+                        acc = _mm_fmadd_ps(texel, _mm_set1_ps(t.weight[j][lane]), acc);
+                    }
+                }
+                *o = Vec4::from(acc);
+            }
         }
     }
 }

@@ -46,7 +46,7 @@ use std::sync::OnceLock;
 
 use glam::{Vec2, Vec4};
 
-use super::cache::Micro;
+use super::cache::with_micro;
 use super::coord::TexCoord;
 use super::filter::{level_of_detail, Filter};
 use super::lookup::{self, Sampling};
@@ -168,6 +168,15 @@ pub(crate) struct RowPlanes {
 }
 
 impl RowPlanes {
+    /// The planes of uv times `k`: a UDIM set's lookups in its mosaic.
+    fn scaled(&self, k: Vec2) -> RowPlanes {
+        RowPlanes {
+            q: self.q,
+            u: self.u.map(|f| f * k.x),
+            v: self.v.map(|f| f * k.y),
+        }
+    }
+
     /// Lookup `k` sub-pixels along the row: uv = (U / Q, V / Q) and its
     /// exact derivatives d(F / Q) = (dF - (F / Q) dQ) / Q. The lane form
     /// does the same operations in the same order.
@@ -249,7 +258,18 @@ impl<'a> Sampler<'a> {
         #[cfg(target_arch = "x86_64")]
         if let Some(lanes) = &self.lanes {
             // SAFETY: `Avx2::new` succeeded, so the CPU has AVX2 and FMA.
-            unsafe { lanes.sample_with(get, out) };
+            unsafe {
+                match &self.tex.mipmap().levels {
+                    Levels::Cached(c) => {
+                        match c.uv_scale() {
+                            None => lanes.sample_with(get, out),
+                            Some(k) => lanes.sample_with(|i| scaled(get(i), k), out),
+                        }
+                        with_micro(|micro| c.finish(micro));
+                    }
+                    _ => lanes.sample_with(get, out),
+                }
+            }
             return;
         }
         fn each<G: Grid>(
@@ -265,15 +285,14 @@ impl<'a> Sampler<'a> {
         match &self.tex.mipmap().levels {
             Levels::Unorm16(l) => each(self, l, get, out),
             Levels::Float(l) => each(self, l, get, out),
-            Levels::Cached(c) => {
-                let micro = Micro::default();
-                let grids = c.grids(&micro, self.tex.border());
+            Levels::Cached(c) => with_micro(|micro| {
+                let grids = c.grids(micro, self.tex.border());
                 match c.uv_scale() {
                     None => each(self, &grids, get, out),
                     Some(k) => each(self, &grids, |i| scaled(get(i), k), out),
                 }
-                c.finish(&micro);
-            }
+                c.finish(micro);
+            }),
         }
     }
 
@@ -287,12 +306,21 @@ impl<'a> Sampler<'a> {
     ) {
         #[cfg(target_arch = "x86_64")]
         if let Some(lanes) = &self.lanes {
-            // SAFETY: as in `sample_with`.
-            unsafe { lanes.sample_row(planes, first, out) };
+            match &self.tex.mipmap().levels {
+                Levels::Cached(c) => {
+                    let scaled = c.uv_scale().map(|k| planes.scaled(k));
+                    // SAFETY: as in `sample_with`.
+                    unsafe { lanes.sample_row(scaled.as_ref().unwrap_or(planes), first, out) };
+                    with_micro(|micro| c.finish(micro));
+                }
+                // SAFETY: as in `sample_with`.
+                _ => unsafe { lanes.sample_row(planes, first, out) },
+            }
             return;
         }
         let out = out.as_flattened_mut();
         let get = |k: usize| planes.at((first + k) as f32);
+        // (UDIM sets scale uv in the `Levels::Cached` arm below.)
         fn each<G: Grid>(
             s: &Sampler<'_>,
             l: &[G],
@@ -306,15 +334,14 @@ impl<'a> Sampler<'a> {
         match &self.tex.mipmap().levels {
             Levels::Unorm16(l) => each(self, l, get, out),
             Levels::Float(l) => each(self, l, get, out),
-            Levels::Cached(c) => {
-                let micro = Micro::default();
-                let grids = c.grids(&micro, self.tex.border());
+            Levels::Cached(c) => with_micro(|micro| {
+                let grids = c.grids(micro, self.tex.border());
                 match c.uv_scale() {
                     None => each(self, &grids, get, out),
                     Some(k) => each(self, &grids, |i| scaled(get(i), k), out),
                 }
-                c.finish(&micro);
-            }
+                c.finish(micro);
+            }),
         }
     }
 

@@ -38,6 +38,7 @@ impl Avx2<'_> {
             match &self.texels {
                 Texels::Unorm16(l) => read(l[0], &at, hit, self.border, out),
                 Texels::Float(l) => read(l[0], &at, hit, self.border, out),
+                Texels::Cached(_) => unreachable!("Avx2::new keeps cached nearest scalar"),
             }
         }
     }

@@ -19,7 +19,7 @@ use std::mem::MaybeUninit;
 use glam::Vec4;
 
 use super::avx2::{Avx2, LaneFilter, Texels};
-use super::bilinear::{accumulate, add_border, LevelTaps};
+use super::bilinear::{accumulate, accumulate_cached, add_border, LevelTaps};
 use super::lanes::{bases, finite_mask, Coords8};
 use crate::texture::wrap::WrapMode;
 
@@ -81,6 +81,9 @@ impl Avx2<'_> {
                     }
                     Texels::Float(l) => {
                         accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
+                    }
+                    Texels::Cached(p) => {
+                        accumulate_cached(p, [k0, k1], taps, 0xff, self.border, &mut out[b]);
                     }
                 }
                 if with_border {
