@@ -111,7 +111,7 @@ impl TextureBombing {
             }
             let k = (1.0 / size) as f32;
             let t = stamp
-                .sample(TexCoord::new(local.as_vec2(), c.dx * k, c.dy * k))
+                .sample_deferred_one(TexCoord::new(local.as_vec2(), c.dx * k, c.dy * k))
                 .to_vec4();
             colour = colour.lerp(t.truncate().extend(1.0), t.w);
         }

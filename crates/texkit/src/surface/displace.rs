@@ -78,7 +78,7 @@ pub fn displaced(mesh: &Mesh, height: &Texture2D, k: f32) -> Result<Mesh> {
                 let nrm = lerp(a.normal, b.normal, c.normal).normalize_or_zero();
                 let (position, normal) = match Frame::from_tangents(pu, pv, nrm) {
                     Some(f) => {
-                        let h = tex.sample(TexCoord::point(uv.x, uv.y)).r;
+                        let h = tex.sample_deferred_one(TexCoord::point(uv.x, uv.y)).r;
                         (
                             p + f.n * (k * (h - 1.0) * f.scale),
                             super::bump::bumped(&f, k, super::bump::gradient(&heights, uv)),

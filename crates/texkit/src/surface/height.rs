@@ -21,6 +21,8 @@ impl Heights<'_> {
     /// h at uv.
     #[must_use]
     pub fn at(&self, uv: Vec2) -> f32 {
-        self.texture.sample(TexCoord::new(uv, self.dx, self.dy)).r
+        self.texture
+            .sample_deferred_one(TexCoord::new(uv, self.dx, self.dy))
+            .r
     }
 }

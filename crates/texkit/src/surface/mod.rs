@@ -232,7 +232,7 @@ pub(crate) fn apply(d: &Detail, textures: &[Texture2D], s: &Site) -> Surface {
     let normal_at = |uv: Vec2| -> Vec3 {
         if let Some(t) = d.normal_map {
             let c = textures[t]
-                .sample(TexCoord::new(uv, s.dx, s.dy))
+                .sample_deferred_one(TexCoord::new(uv, s.dx, s.dy))
                 .to_vec4()
                 .truncate();
             normal_map::perturbed(

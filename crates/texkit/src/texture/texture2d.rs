@@ -215,6 +215,14 @@ impl Texture2D {
         self.run(|i| coords[i], out);
     }
 
+    /// [`Texture2D::sample`] for the renderer: a cached texture's tile
+    /// errors stay for the end of the frame.
+    pub(crate) fn sample_deferred_one(&self, coord: TexCoord) -> Rgba {
+        let mut out = [Rgba::TRANSPARENT];
+        self.run(|_| coord, &mut out);
+        out[0]
+    }
+
     /// [`sample_many`](Self::sample_many) from flat arrays, as numpy holds
     /// them: `uv` is (u, v) pairs, `dx` and `dy` (du, dv) pairs for each
     /// lookup, or `None` for point lookups; `out` has one colour a lookup.
