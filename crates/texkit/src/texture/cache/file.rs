@@ -68,7 +68,7 @@ impl CachedFile {
         if id >= MAX_FILES {
             return Err(Error::invalid(
                 "texture cache",
-                format!("more than {MAX_FILES} files opened in one cache"),
+                format!("more than {MAX_FILES} tiled files opened in this process"),
             ));
         }
         crate::limits::check_input(path)?;

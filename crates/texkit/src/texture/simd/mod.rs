@@ -272,28 +272,7 @@ impl<'a> Sampler<'a> {
             }
             return;
         }
-        fn each<G: Grid>(
-            s: &Sampler<'_>,
-            l: &[G],
-            get: impl Fn(usize) -> TexCoord,
-            out: &mut [Rgba],
-        ) {
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = s.definition(l, &get(i)).into();
-            }
-        }
-        match &self.tex.mipmap().levels {
-            Levels::Unorm16(l) => each(self, l, get, out),
-            Levels::Float(l) => each(self, l, get, out),
-            Levels::Cached(c) => with_micro(|micro| {
-                let grids = c.grids(micro, self.tex.border());
-                match c.uv_scale() {
-                    None => each(self, &grids, get, out),
-                    Some(k) => each(self, &grids, |i| scaled(get(i), k), out),
-                }
-                c.finish(micro);
-            }),
-        }
+        self.definitions(get, out);
     }
 
     /// `N` blocks of eight lookups along a row of sub-pixels, the first
@@ -318,17 +297,20 @@ impl<'a> Sampler<'a> {
             }
             return;
         }
-        let out = out.as_flattened_mut();
-        let get = |k: usize| planes.at((first + k) as f32);
-        // (UDIM sets scale uv in the `Levels::Cached` arm below.)
-        fn each<G: Grid>(
+        self.definitions(|k| planes.at((first + k) as f32), out.as_flattened_mut());
+    }
+
+    /// `out[i]` = the scalar definition's lookup of `get(i)`, whatever
+    /// holds the levels (a UDIM set's uv scaled into its mosaic).
+    fn definitions<O: From<Vec4>>(&self, get: impl Fn(usize) -> TexCoord, out: &mut [O]) {
+        fn each<G: Grid, O: From<Vec4>>(
             s: &Sampler<'_>,
             l: &[G],
             get: impl Fn(usize) -> TexCoord,
-            out: &mut [Vec4],
+            out: &mut [O],
         ) {
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = s.definition(l, &get(k));
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = s.definition(l, &get(i)).into();
             }
         }
         match &self.tex.mipmap().levels {
