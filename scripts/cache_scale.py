@@ -7,8 +7,9 @@ installed (`maketx` from openimageio-tools).
 
 Usage: python3 scripts/cache_scale.py [--texkit target/release/texkit]
        [--dir /tmp/texkit-cache-scale] [--size 16384] [--budget 64]
-Needs about 4 GB of disk per 16384^2 float image and 10 GB of memory for
-the bake and maketx steps (texkit's maketx holds the image and its levels).
+Needs about 4 GB of disk per 16384^2 float image and 9 GB of memory for
+the bake step; texkit's maketx streams (a band of the input plus the levels
+above level 0, about 1.5 GB). --no-oiio skips OpenImageIO's maketx.
 """
 
 import argparse
@@ -40,14 +41,16 @@ def main():
     ap.add_argument("--dir", default="/tmp/texkit-cache-scale")
     ap.add_argument("--size", type=int, default=16384)
     ap.add_argument("--budget", type=float, default=64)
+    ap.add_argument("--no-oiio", action="store_true")
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
     src = os.path.join(a.dir, "wood.exr")
     tx = os.path.join(a.dir, "wood.tiled.exr")
     if not os.path.exists(src):
         timed(f"texkit bake wood {a.size}^2", [a.texkit, "bake", "wood", "--size", str(a.size), "-o", src])
-    timed("texkit maketx (half, zip)", [a.texkit, "maketx", src, "-o", tx])
-    oiio = shutil.which("maketx")
+    _, _, out = timed("texkit maketx (half, zip)", [a.texkit, "maketx", src, "-o", tx])
+    print(out.strip().splitlines()[-1])
+    oiio = None if a.no_oiio else shutil.which("maketx")
     if oiio:
         timed("OpenImageIO maketx (half, zip)",
               [oiio, src, "-o", os.path.join(a.dir, "wood.oiio.exr"), "-d", "half", "--compression", "zip"])

@@ -45,25 +45,55 @@ pub fn gltf(bytes: &[u8]) -> Result<()> {
     crate::geometry::gltf::parse_gltf_bytes(bytes, &dir.join("input.gltf"), Some(dir)).map(drop)
 }
 
-/// An image file of any format texkit decodes, then its pyramid.
+/// An image file of any format texkit decodes, then its pyramid; and the
+/// same bytes through `maketx`'s streaming readers.
 pub fn image(bytes: &[u8]) -> Result<()> {
     let path = sandbox().join("input");
-    let decoded = decode_bytes(bytes, &path, ColorSpace::Srgb, &Limits::DEFAULT)?;
-    let mip = match decoded {
-        crate::image::Decoded::Rgba8(img) => crate::texture::MipMap::from_rgba8(
-            &img,
-            ColorSpace::Srgb,
-            crate::texture::MipFilter::Box,
+    let whole = decode_bytes(bytes, &path, ColorSpace::Srgb, &Limits::DEFAULT).and_then(|d| {
+        match d {
+            crate::image::Decoded::Rgba8(img) => drop(crate::texture::MipMap::from_rgba8(
+                &img,
+                ColorSpace::Srgb,
+                crate::texture::MipFilter::Box,
+                crate::texture::WrapMode::Repeat.into(),
+            )),
+            crate::image::Decoded::Float(img) => drop(crate::texture::MipMap::from_image(
+                img,
+                crate::texture::MipFilter::Box,
+                crate::texture::WrapMode::Repeat.into(),
+            )?),
+        }
+        Ok(())
+    });
+    whole.and(maketx_of(bytes, "png"))
+}
+
+/// `texkit maketx` of `bytes` as an input file (its streaming readers).
+fn maketx_of(bytes: &[u8], ext: &str) -> Result<()> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    let input = sandbox().join(format!("maketx-{n}.{ext}"));
+    let out = sandbox().join(format!("maketx-{n}.tx.exr"));
+    std::fs::write(&input, bytes).map_err(|e| crate::error::Error::io(&input, e))?;
+    let options = crate::texture::tiled::TiledOptions {
+        tile: 8,
+        ..Default::default()
+    };
+    let made = crate::texture::tiled::maketx(
+        &input,
+        &out,
+        ColorSpace::Srgb,
+        (
+            crate::texture::MipFilter::Kaiser,
             crate::texture::WrapMode::Repeat.into(),
         ),
-        crate::image::Decoded::Float(img) => crate::texture::MipMap::from_image(
-            img,
-            crate::texture::MipFilter::Box,
-            crate::texture::WrapMode::Repeat.into(),
-        )?,
-    };
-    drop(mip);
-    Ok(())
+        &options,
+        &mut |_| {},
+    );
+    let _ = std::fs::remove_file(&input);
+    let _ = std::fs::remove_file(&out);
+    made.map(drop)
 }
 
 /// A CSV table as `texkit sample` and `texkit noise` read it; the first
@@ -91,7 +121,8 @@ pub fn tiled(bytes: &[u8]) -> Result<()> {
     let whole = crate::texture::tiled::read_pyramid(&path).map(drop);
     let cached = cached_lookups(&path);
     let _ = std::fs::remove_file(&path);
-    whole.and(cached)
+    // Level 0 of a tiled file streams into maketx too.
+    whole.and(cached).and(maketx_of(bytes, "exr"))
 }
 
 fn cached_lookups(path: &std::path::Path) -> Result<()> {

@@ -193,6 +193,13 @@ impl<T: Copy> Image<T> {
         &self.data[y as usize * w..(y as usize + 1) * w]
     }
 
+    /// Row `y`, to write.
+    #[inline]
+    pub fn row_mut(&mut self, y: u32) -> &mut [T] {
+        let w = self.width as usize;
+        &mut self.data[y as usize * w..(y as usize + 1) * w]
+    }
+
     /// The texels, giving up the image.
     #[must_use]
     pub fn into_vec(self) -> Vec<T> {
@@ -346,19 +353,9 @@ pub(crate) fn decode_bytes(
             // 16-bit integer sources: decode the transfer curve in f32.
             let rgba = img.into_rgba16();
             let (w, h) = rgba.dimensions();
-            let decode = |c: u16| {
-                let v = f32::from(c) / 65535.0;
-                match space {
-                    ColorSpace::Srgb => crate::color::srgb_to_linear(v),
-                    ColorSpace::Linear => v,
-                }
-            };
             let data = rgba
                 .pixels()
-                .map(|p| {
-                    let [r, g, b, a] = p.0;
-                    Rgba::new(decode(r), decode(g), decode(b), f32::from(a) / 65535.0)
-                })
+                .map(|p| decode_rgba16_texel(p.0, space))
                 .collect();
             Decoded::Float(Image::from_vec(w, h, data)?)
         }
@@ -450,23 +447,41 @@ impl Image<Rgba> {
 
 /// 8-bit RGBA to linear light through the decoding table.
 pub(crate) fn decode_rgba8(img: &Image<[u8; 4]>, space: ColorSpace) -> Image<Rgba> {
-    img.map(|&[r, g, b, a]| {
-        let alpha = f32::from(a) / 255.0;
+    img.map(|&t| decode_rgba8_texel(t, space))
+}
+
+/// An 8-bit texel in linear light: colour through the sRGB table (or as
+/// stored for linear data), alpha as stored.
+#[inline]
+pub(crate) fn decode_rgba8_texel([r, g, b, a]: [u8; 4], space: ColorSpace) -> Rgba {
+    let alpha = f32::from(a) / 255.0;
+    match space {
+        ColorSpace::Srgb => Rgba::new(
+            SRGB8_TO_LINEAR[r as usize],
+            SRGB8_TO_LINEAR[g as usize],
+            SRGB8_TO_LINEAR[b as usize],
+            alpha,
+        ),
+        ColorSpace::Linear => Rgba::new(
+            f32::from(r) / 255.0,
+            f32::from(g) / 255.0,
+            f32::from(b) / 255.0,
+            alpha,
+        ),
+    }
+}
+
+/// A 16-bit texel in linear light: the transfer curve decoded in f32.
+#[inline]
+pub(crate) fn decode_rgba16_texel([r, g, b, a]: [u16; 4], space: ColorSpace) -> Rgba {
+    let decode = |c: u16| {
+        let v = f32::from(c) / 65535.0;
         match space {
-            ColorSpace::Srgb => Rgba::new(
-                SRGB8_TO_LINEAR[r as usize],
-                SRGB8_TO_LINEAR[g as usize],
-                SRGB8_TO_LINEAR[b as usize],
-                alpha,
-            ),
-            ColorSpace::Linear => Rgba::new(
-                f32::from(r) / 255.0,
-                f32::from(g) / 255.0,
-                f32::from(b) / 255.0,
-                alpha,
-            ),
+            ColorSpace::Srgb => crate::color::srgb_to_linear(v),
+            ColorSpace::Linear => v,
         }
-    })
+    };
+    Rgba::new(decode(r), decode(g), decode(b), f32::from(a) / 65535.0)
 }
 
 fn bytemuck_f32(v: &[f32]) -> &[u8] {
@@ -492,7 +507,15 @@ pub fn write_atomically(
     let result = (|| {
         // Errors name `path`, the file the user asked for, not the
         // temporary one.
-        let file = File::create(&tmp).map_err(|e| Error::io(path, e))?;
+        // Readable too: a writer may patch what it wrote (tiled files
+        // fill in their SHA-1 last).
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&tmp)
+            .map_err(|e| Error::io(path, e))?;
         let mut w = BufWriter::new(file);
         write(&mut w)?;
         let file = w

@@ -149,6 +149,22 @@ fn refused(path: &Path, why: String) -> Error {
 /// Checks that `path` is a regular file of at most [`MAX_INPUT_BYTES`],
 /// following symbolic links, and returns its size.
 pub fn check_input(path: &Path) -> Result<u64> {
+    let len = check_regular_file(path)?;
+    if len > MAX_INPUT_BYTES {
+        return Err(refused(
+            path,
+            format!(
+                "is {len} bytes, larger than the input limit of {MAX_INPUT_BYTES} bytes (4 GiB)"
+            ),
+        ));
+    }
+    Ok(len)
+}
+
+/// Checks that `path` is a regular file (of any size: for inputs read a
+/// band at a time, never whole), following symbolic links, and returns its
+/// size.
+pub fn check_regular_file(path: &Path) -> Result<u64> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     let kind = meta.file_type();
     if !kind.is_file() {
@@ -160,15 +176,6 @@ pub fn check_input(path: &Path) -> Result<u64> {
         return Err(refused(
             path,
             format!("is {what}, not a regular file; texkit reads its inputs from regular files"),
-        ));
-    }
-    if meta.len() > MAX_INPUT_BYTES {
-        return Err(refused(
-            path,
-            format!(
-                "is {} bytes, larger than the input limit of {MAX_INPUT_BYTES} bytes (4 GiB)",
-                meta.len()
-            ),
         ));
     }
     Ok(meta.len())

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use texkit::texture::tiled::{
-    read_tiled_info, write_tiled_with_progress, SampleFormat, TileCompression, TiledOptions,
+    maketx, read_tiled_info, SampleFormat, TileCompression, TiledOptions,
 };
 use texkit::Wrap2;
 
@@ -16,7 +16,9 @@ use crate::args::library;
 /// Make a tiled, mip-mapped OpenEXR texture (every level stored in tiles).
 ///
 /// The pyramid is built in linear light with the chosen filter, as
-/// `texkit mipmap` builds it, and written to a temporary name first.
+/// `texkit mipmap` builds it, and written to a temporary name first. PNG
+/// and scan-line EXR inputs stream: only a band of the input and the
+/// levels above level 0 are held in memory.
 #[derive(clap::Args)]
 pub struct Args {
     /// The texture (PNG, JPEG, TGA, HDR or EXR).
@@ -39,7 +41,6 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let started = std::time::Instant::now();
-    let tex = a.build.load(&a.input)?;
     let options = TiledOptions {
         tile: a.tile,
         format: a.format,
@@ -47,11 +48,11 @@ pub fn run(a: Args) -> Result<()> {
     };
     // The bar counts thousandths of the tiles written (shown after a second).
     let bar = crate::progress::Tiles::new("written");
-    write_tiled_with_progress(
+    let report = maketx(
+        &a.input,
         &a.out,
-        tex.mipmap(),
-        Wrap2::both(a.build.wrap),
-        a.build.filter,
+        a.build.space(),
+        (a.build.filter, Wrap2::both(a.build.wrap)),
         &options,
         &mut |p| bar.update((p * 1000.0) as usize, 1000),
     )?;
@@ -60,7 +61,7 @@ pub fn run(a: Args) -> Result<()> {
     let (w, h) = info.levels[0];
     let bytes = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
     println!(
-        "wrote {}: {w} x {h}, {} levels, {} x {} tiles of {}, {} {}, {:.1} MiB in {:.2} s",
+        "wrote {}: {w} x {h}, {} levels, {} x {} tiles of {}, {} {}, {:.1} MiB in {:.2} s ({})",
         a.out.display(),
         info.levels.len(),
         info.tiles(0).0,
@@ -69,7 +70,12 @@ pub fn run(a: Args) -> Result<()> {
         a.format,
         a.compression,
         bytes as f64 / (1 << 20) as f64,
-        started.elapsed().as_secs_f64()
+        started.elapsed().as_secs_f64(),
+        if report.streamed {
+            "streamed"
+        } else {
+            "decoded whole"
+        }
     );
     Ok(())
 }

@@ -32,16 +32,16 @@ fn maketx_writes_a_tiled_pyramid_that_reads_back() {
     );
     let (pyramid, wrap) = texkit::texture::tiled::read_pyramid(&out).unwrap();
     assert_eq!(wrap, texkit::Wrap2::both(texkit::WrapMode::Clamp));
-    // The same pyramid as the library builds from the same file.
-    let tex = texkit::Texture2D::load(
-        &input,
-        ColorSpace::Linear,
+    // The pyramid the library builds in f32 from the same file's texels
+    // (maketx builds every level in f32, also from 8-bit inputs).
+    let mip = texkit::MipMap::from_image(
+        Image::load(&input, ColorSpace::Linear).unwrap(),
         texkit::MipFilter::Box,
-        texkit::WrapMode::Clamp,
+        texkit::Wrap2::both(texkit::WrapMode::Clamp),
     )
     .unwrap();
     for k in 0..pyramid.level_count() {
-        assert_eq!(pyramid.level(k).texels(), tex.mipmap().level(k).texels());
+        assert_eq!(pyramid.level(k).texels(), mip.level(k).texels());
     }
     texkit_fails_with(
         &["maketx", s(&input), "-o", s(&out), "--format", "double"],

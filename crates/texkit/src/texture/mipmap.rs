@@ -20,13 +20,15 @@
 
 use std::sync::{Arc, OnceLock};
 
-use glam::Vec4;
 use rayon::prelude::*;
 
 use super::cache::CachedPyramid;
+use super::downsample::build;
 use super::sat::SummedAreaTable;
 use super::texel::{srgb8_to_unorm16_table, Texel};
-use super::wrap::{remap, Wrap2, WrapMode};
+use super::wrap::Wrap2;
+#[cfg(test)]
+use super::wrap::WrapMode;
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::{ColorSpace, Image};
@@ -46,48 +48,6 @@ pub enum MipFilter {
 }
 
 names!(MipFilter, "mip filter", { Box => "box", Kaiser => "kaiser", Lanczos => "lanczos" });
-
-impl MipFilter {
-    /// The kernel's value at `x` output texels from the centre (not normalised).
-    fn weight(self, x: f32) -> f32 {
-        const RADIUS: f32 = 3.0;
-        let x = x.abs();
-        if x >= RADIUS {
-            return 0.0;
-        }
-        match self {
-            MipFilter::Box => 1.0,
-            MipFilter::Lanczos => sinc(x) * sinc(x / RADIUS),
-            MipFilter::Kaiser => {
-                const ALPHA: f32 = 4.0;
-                let t = x / RADIUS;
-                sinc(x) * bessel_i0(ALPHA * (1.0 - t * t).sqrt()) / bessel_i0(ALPHA)
-            }
-        }
-    }
-}
-
-fn sinc(x: f32) -> f32 {
-    if x.abs() < 1e-6 {
-        1.0
-    } else {
-        let px = std::f32::consts::PI * x;
-        px.sin() / px
-    }
-}
-
-/// The modified Bessel function of the first kind, order 0 (power series).
-fn bessel_i0(x: f32) -> f32 {
-    let (mut sum, mut term, q) = (1.0f32, 1.0f32, x * x / 4.0);
-    for k in 1..32 {
-        term *= q / (k * k) as f32;
-        sum += term;
-        if term < sum * 1e-9 {
-            break;
-        }
-    }
-    sum
-}
 
 /// The levels, in the texel format the source had.
 #[derive(Clone, Debug)]
@@ -539,129 +499,6 @@ impl MipMap {
 /// Channel cells of the packed layout (4 W H) over the cells of the RGB base
 /// (3 W H), minus one: exactly 1/3, whatever the size.
 pub const PACKED_STORAGE_OVERHEAD: f64 = 1.0 / 3.0;
-
-fn build<T: Texel>(base: Image<T>, filter: MipFilter, wrap: Wrap2) -> Vec<Image<T>> {
-    let n = level_count(base.width(), base.height());
-    let mut levels = Vec::with_capacity(n);
-    levels.push(base);
-    for _ in 1..n {
-        let prev = levels.last().expect("level 0 is present");
-        let next = match filter {
-            MipFilter::Box => box_down(prev),
-            MipFilter::Kaiser | MipFilter::Lanczos => windowed_down(prev, filter, wrap),
-        };
-        levels.push(next);
-    }
-    levels
-}
-
-fn half(n: u32) -> u32 {
-    (n / 2).max(1)
-}
-
-/// One 2 x 2 box step.
-fn box_down<T: Texel>(src: &Image<T>) -> Image<T> {
-    let (w, h) = (src.width(), src.height());
-    let (nw, nh) = (half(w), half(h));
-    let mut out = vec![T::store(Vec4::ZERO); nw as usize * nh as usize];
-    crate::image::advise_huge_pages(&out);
-    out.par_chunks_mut(nw as usize)
-        .with_min_len(8)
-        .enumerate()
-        .for_each(|(y, row)| {
-            let y0 = (2 * y as u32).min(h - 1);
-            let y1 = (2 * y as u32 + 1).min(h - 1);
-            let (r0, r1) = (src.row(y0), src.row(y1));
-            if w == 1 {
-                row[0] = T::average4(r0[0], r0[0], r1[0], r1[0]);
-            } else {
-                box_row(row, r0, r1);
-            }
-        });
-    Image::from_vec(nw, nh, out).expect("a level is smaller than the one above")
-}
-
-/// [`Texel::box_row`] on the widest SIMD the CPU has.
-fn box_row<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::texture::simd::avx2_allowed() {
-        /// `Texel::box_row` compiled with AVX2.
-        ///
-        /// # Safety
-        ///
-        /// The CPU must support AVX2; callers check it (`simd_path`,
-        /// `avx2_allowed`) before dispatching here.
-        #[target_feature(enable = "avx2")]
-        unsafe fn avx2<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
-            T::box_row(out, r0, r1);
-        }
-        // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
-        return unsafe { avx2(out, r0, r1) };
-    }
-    T::box_row(out, r0, r1);
-}
-
-/// Normalised taps for resampling an axis of `n_in` texels to `n_out`.
-fn taps(n_in: u32, n_out: u32, filter: MipFilter, mode: WrapMode) -> Vec<Vec<(u32, f32)>> {
-    let scale = n_in as f32 / n_out as f32;
-    let radius = 3.0 * scale;
-    let mode = if mode == WrapMode::Border {
-        WrapMode::Clamp
-    } else {
-        mode
-    };
-    (0..n_out)
-        .map(|i| {
-            let centre = (i as f32 + 0.5) * scale;
-            let first = (centre - radius).floor() as i32;
-            let last = (centre + radius).ceil() as i32;
-            let mut t: Vec<(u32, f32)> = (first..=last)
-                .filter_map(|j| {
-                    let w = filter.weight((j as f32 + 0.5 - centre) / scale);
-                    (w != 0.0).then(|| (remap(j, n_in, mode).expect("not border"), w))
-                })
-                .collect();
-            let sum: f32 = t.iter().map(|&(_, w)| w).sum();
-            for tap in &mut t {
-                tap.1 /= sum;
-            }
-            t
-        })
-        .collect()
-}
-
-/// One step with a separable windowed-sinc filter, computed in f32.
-fn windowed_down<T: Texel>(src: &Image<T>, filter: MipFilter, wrap: Wrap2) -> Image<T> {
-    let (w, h) = (src.width(), src.height());
-    let (nw, nh) = (half(w), half(h));
-    let tx = taps(w, nw, filter, wrap.u);
-    let ty = taps(h, nh, filter, wrap.v);
-    // Horizontal pass: h rows of nw texels.
-    let mut mid = vec![Vec4::ZERO; nw as usize * h as usize];
-    mid.par_chunks_mut(nw as usize)
-        .enumerate()
-        .for_each(|(y, row)| {
-            let s = src.row(y as u32);
-            for (o, t) in row.iter_mut().zip(&tx) {
-                *o = t.iter().map(|&(j, wt)| s[j as usize].load() * wt).sum();
-            }
-        });
-    // Vertical pass.
-    let mut out = vec![T::store(Vec4::ZERO); nw as usize * nh as usize];
-    crate::image::advise_huge_pages(&out);
-    out.par_chunks_mut(nw as usize)
-        .zip(&ty)
-        .for_each(|(row, t)| {
-            for (x, o) in row.iter_mut().enumerate() {
-                let v: Vec4 = t
-                    .iter()
-                    .map(|&(j, wt)| mid[j as usize * nw as usize + x] * wt)
-                    .sum();
-                *o = T::store(v.max(Vec4::ZERO));
-            }
-        });
-    Image::from_vec(nw, nh, out).expect("a level is smaller than the one above")
-}
 
 #[cfg(test)]
 mod tests {

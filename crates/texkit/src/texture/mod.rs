@@ -5,6 +5,7 @@ pub mod aniso;
 pub mod cache;
 pub mod convolve;
 pub mod coord;
+mod downsample;
 pub mod ewa;
 pub mod filter;
 pub mod footprint;

@@ -26,12 +26,17 @@ use exr::math::RoundingMode;
 use exr::meta::attribute::{AttributeValue, LevelMode, Text};
 use exr::prelude::*;
 
-use super::mipmap::{level_count, MipFilter, MipMap};
+use super::mipmap::MipMap;
 use super::wrap::{Wrap2, WrapMode};
 use crate::color::Rgba;
 use crate::error::{Error as TkError, Result as TkResult};
 use crate::image::Image;
 use crate::names::names;
+
+mod source;
+mod write;
+
+pub use write::{maketx, write_tiled, write_tiled_with_progress, MaketxReport};
 
 /// How tiles store a channel.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -139,133 +144,6 @@ fn parse_error(path: &Path, message: impl std::fmt::Display) -> TkError {
     }
 }
 
-/// The SHA-1 of a level's texels in the stored format, as hex.
-fn sha1_of(level: &Image<Rgba>, format: SampleFormat) -> String {
-    let mut h = sha1_smol::Sha1::new();
-    for t in level.texels() {
-        for c in t.to_vec4().to_array() {
-            match format {
-                SampleFormat::Half => h.update(&f16::from_f32(c).to_bits().to_le_bytes()),
-                _ => h.update(&c.to_le_bytes()),
-            }
-        }
-    }
-    h.digest().to_string()
-}
-
-/// Writes `pyramid` as a tiled, mip-mapped OpenEXR file (written to a
-/// temporary name and renamed), made for `wrap` and built with `filter`.
-pub fn write_tiled(
-    path: &Path,
-    pyramid: &MipMap,
-    wrap: Wrap2,
-    filter: MipFilter,
-    options: &TiledOptions,
-) -> TkResult<()> {
-    write_tiled_with_progress(path, pyramid, wrap, filter, options, &mut |_| {})
-}
-
-/// [`write_tiled`], calling `progress(fraction)` as tiles are written
-/// (0 to 1), for a progress bar.
-pub fn write_tiled_with_progress(
-    path: &Path,
-    pyramid: &MipMap,
-    wrap: Wrap2,
-    filter: MipFilter,
-    options: &TiledOptions,
-    progress: &mut dyn FnMut(f64),
-) -> TkResult<()> {
-    let tile = options.tile;
-    if !(8..=4096).contains(&tile) || !tile.is_power_of_two() {
-        return Err(TkError::invalid(
-            "tile size",
-            format!("{tile}; expected a power of two from 8 to 4096"),
-        ));
-    }
-    let (w, h) = pyramid.level_size(0);
-    let count = pyramid.level_count();
-    if count != level_count(w, h) {
-        return Err(TkError::invalid(
-            "pyramid",
-            format!("{count} levels for {w} x {h}; a tiled file stores the whole chain"),
-        ));
-    }
-    // One level at a time into the four channels' samples: a float
-    // pyramid's levels are borrowed, not copied (a 16384^2 pyramid is
-    // 5.3 GB in f32).
-    let mut data: [Vec<FlatSamples>; 4] = Default::default();
-    let mut sha1 = String::new();
-    for k in 0..count {
-        let owned;
-        let img = match &pyramid.levels {
-            super::mipmap::Levels::Float(l) => &l[k],
-            _ => {
-                owned = pyramid.level(k);
-                &owned
-            }
-        };
-        if k == 0 {
-            sha1 = sha1_of(img, options.format);
-        }
-        for (c, d) in data.iter_mut().enumerate() {
-            let values = img.texels().iter().map(|t| t.to_vec4()[c]);
-            d.push(match options.format {
-                SampleFormat::Half => FlatSamples::F16(values.map(f16::from_f32).collect()),
-                _ => FlatSamples::F32(values.collect()),
-            });
-        }
-    }
-    let channels = AnyChannels::sort(
-        data.into_iter()
-            .zip(["R", "G", "B", "A"])
-            .map(|(level_data, name)| {
-                AnyChannel::new(
-                    name,
-                    Levels::Mip {
-                        rounding_mode: RoundingMode::Down,
-                        level_data,
-                    },
-                )
-            })
-            .collect(),
-    );
-    let encoding = Encoding {
-        compression: match options.compression {
-            TileCompression::Piz => Compression::PIZ,
-            TileCompression::None => Compression::Uncompressed,
-            _ => Compression::ZIP16,
-        },
-        blocks: Blocks::Tiles(Vec2(tile as usize, tile as usize)),
-        line_order: LineOrder::Increasing,
-    };
-    let mut attributes = LayerAttributes::default();
-    let mut text = |key: &str, value: &str| {
-        attributes
-            .other
-            .insert(Text::from(key), AttributeValue::Text(Text::from(value)));
-    };
-    text("oiio:ColorSpace", "lin_rec709");
-    text("oiio:SHA-1", &sha1);
-    text("texkit:mipfilter", filter.name());
-    // OpenEXR's own `wrapmodes` attribute, in OpenImageIO's words.
-    attributes.wrap_mode_name = Some(Text::from(
-        format!("{},{}", oiio_wrap(wrap.u), oiio_wrap(wrap.v)).as_str(),
-    ));
-    let layer = Layer::new(Vec2(w as usize, h as usize), attributes, encoding, channels);
-    let image = exr::image::Image::from_layer(layer);
-    crate::image::write_atomically(path, |out| {
-        image
-            .write()
-            .non_parallel()
-            .on_progress(progress)
-            .to_buffered(out)
-            .map_err(|e| TkError::Encode {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
-    })
-}
-
 /// Whether `path` is an OpenEXR file stored in tiles (its headers say so;
 /// anything unreadable is not). A tiled file that is not mip-mapped, or is
 /// damaged past its headers, is then an error of the tile cache's.
@@ -323,28 +201,7 @@ fn info_of(path: &Path, headers: &[exr::meta::header::Header]) -> TkResult<Tiled
             ),
         ));
     }
-    let names: Vec<String> = header
-        .channels
-        .list
-        .iter()
-        .map(|c| c.name.to_string())
-        .collect();
-    // Channels are stored sorted by name. OpenImageIO's maketx leaves out
-    // alpha when the source has none; a single channel is grey.
-    let slots = match names.iter().map(String::as_str).collect::<Vec<_>>()[..] {
-        ["A", "B", "G", "R"] => vec![3, 2, 1, 0],
-        ["B", "G", "R"] => vec![2, 1, 0],
-        [_] => vec![GREY],
-        _ => {
-            return Err(parse_error(
-                path,
-                format!(
-                    "channels {}; expected R, G, B with or without A, or one channel",
-                    names.join(", ")
-                ),
-            ))
-        }
-    };
+    let slots = channel_slots(path, header)?;
     let size = header.layer_size;
     let levels = exr::meta::mip_map_levels(RoundingMode::Down, size)
         .map(|(_, s)| (s.0 as u32, s.1 as u32))
@@ -381,6 +238,30 @@ fn info_of(path: &Path, headers: &[exr::meta::header::Header]) -> TkResult<Tiled
         mip_filter: text("texkit:mipfilter"),
         slots,
     })
+}
+
+/// Where each channel of `header` goes in RGBA ([`GREY`]: R, G and B).
+fn channel_slots(path: &Path, header: &exr::meta::header::Header) -> TkResult<Vec<usize>> {
+    let names: Vec<String> = header
+        .channels
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    // Channels are stored sorted by name. OpenImageIO's maketx leaves out
+    // alpha when the source has none; a single channel is grey.
+    match names.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+        ["A", "B", "G", "R"] => Ok(vec![3, 2, 1, 0]),
+        ["B", "G", "R"] => Ok(vec![2, 1, 0]),
+        [_] => Ok(vec![GREY]),
+        _ => Err(parse_error(
+            path,
+            format!(
+                "channels {}; expected R, G, B with or without A, or one channel",
+                names.join(", ")
+            ),
+        )),
+    }
 }
 
 /// The tiles of level `level` that `want(tile_x, tile_y)` selects, read
@@ -432,7 +313,7 @@ pub fn read_tiles(
         reader
             .decompress_sequential(true, |meta, block| {
                 rows.put(
-                    info,
+                    &info.slots,
                     &meta.headers[block.index.layer],
                     &block,
                     (w, h),
@@ -558,7 +439,7 @@ impl ChunkIndex {
             let mut outside = false;
             BlockRows::default()
                 .put(
-                    &self.info,
+                    &self.info.slots,
                     &self.meta.headers[0],
                     &block,
                     (w, h),
@@ -598,7 +479,7 @@ impl BlockRows {
     /// level is an error.
     pub(crate) fn put(
         &mut self,
-        info: &TiledInfo,
+        slots: &[usize],
         header: &exr::meta::header::Header,
         block: &exr::block::UncompressedBlock,
         (w, h): (u32, u32),
@@ -632,7 +513,7 @@ impl BlockRows {
                 // Alpha is 1 where the file has none.
                 pending.resize(n, [0.0, 0.0, 0.0, 1.0]);
             }
-            let slot = info.slots[at.channel];
+            let slot = slots[at.channel];
             for (p, v) in pending.iter_mut().zip(row.iter()) {
                 if slot == GREY {
                     p[..3].fill(*v);
@@ -640,7 +521,7 @@ impl BlockRows {
                     p[slot] = *v;
                 }
             }
-            if at.channel + 1 == info.slots.len() {
+            if at.channel + 1 == slots.len() {
                 for (i, p) in pending.iter().enumerate() {
                     put(
                         (at.position.0 + i) as u32,
@@ -704,6 +585,7 @@ pub fn read_pyramid(path: &Path) -> TkResult<(MipMap, Wrap2)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::texture::mipmap::MipFilter;
 
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("texkit-tiled-{}", std::process::id()));
