@@ -6,7 +6,8 @@
 # tests (again on the portable lookup path, TEXKIT_SIMD=off), a short run
 # of the CLI mutation driver, then the
 # Python package (built by maturin into a virtual environment under
-# target/, reusing cargo test's artifacts) and its pytest suite, the tiled
+# target/, reusing cargo test's artifacts) and its pytest suite (with
+# texkit.distributed on a Dask LocalCluster on loopback), the tiled
 # texture files against OpenImageIO's tools, then the playground in
 # headless chromium driven by Selenium. Needs a Rust toolchain (cargo) and
 # Python 3.9+ with venv; crates and Python packages come from their
@@ -74,7 +75,10 @@ if ! "$PYTHON" -c 'import sys, venv; sys.exit(sys.version_info < (3, 9))' 2>/dev
 fi
 VENV=target/py-venv
 [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
-"$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7"
+# Dask and pyarrow for texkit.distributed (the package's `dask` extra),
+# pinned to the versions its tests ran on.
+"$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7" \
+  "dask[distributed,dataframe]==2026.8.0" "pyarrow==26.0.1"
 VIRTUAL_ENV="$PWD/$VENV" "$VENV/bin/maturin" develop --quiet --locked -m crates/texkit-py/Cargo.toml
 TEXKIT_BIN="$PWD/target/debug/texkit" "$VENV/bin/python" -m pytest -q crates/texkit-py/tests
 

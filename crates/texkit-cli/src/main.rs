@@ -21,6 +21,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Bake(cmd::bake::Args),
+    Batch(cmd::batch::Args),
     Compare(cmd::compare::Args),
     Envmap(cmd::envmap::Args),
     Gallery(cmd::gallery::Args),
@@ -80,6 +81,7 @@ fn main() -> std::process::ExitCode {
     }
     let result = match cli.command {
         Command::Bake(a) => cmd::bake::run(a),
+        Command::Batch(a) => cmd::batch::run(a),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Envmap(a) => cmd::envmap::run(a),
         Command::Gallery(a) => cmd::gallery::run(a),

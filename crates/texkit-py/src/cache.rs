@@ -53,3 +53,9 @@ impl TextureSystem {
         self.inner.stats().entries()
     }
 }
+
+/// Whether `path` is a tiled OpenEXR file (what the cache opens).
+#[pyfunction]
+pub(crate) fn is_tiled(path: &str) -> bool {
+    texkit::texture::tiled::is_tiled(std::path::Path::new(path))
+}

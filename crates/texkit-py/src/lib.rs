@@ -16,11 +16,11 @@ mod texture;
 use pyo3::prelude::*;
 
 use arrays::{load_image, save_image};
-use cache::TextureSystem;
+use cache::{is_tiled, TextureSystem};
 use envmap::{env_convert, env_irradiance, env_sample, env_sh9};
 use errors::{_set_errors, err};
 use procedural::{noise, solid};
-use scene::{compare_toml, render_toml};
+use scene::{compare_toml, maketx, render_toml};
 use texture::{SummedAreaTable, Texture};
 
 /// The library's version, the lookup path in use and the worker threads.
@@ -45,6 +45,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(save_image, m)?)?;
     m.add_function(wrap_pyfunction!(load_image, m)?)?;
     m.add_function(wrap_pyfunction!(compare_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(maketx, m)?)?;
+    m.add_function(wrap_pyfunction!(is_tiled, m)?)?;
     m.add_function(wrap_pyfunction!(noise, m)?)?;
     m.add_function(wrap_pyfunction!(solid, m)?)?;
     m.add_function(wrap_pyfunction!(env_convert, m)?)?;

@@ -11,9 +11,11 @@ use texkit::{render_reference, Aov, Scene};
 use crate::arrays::image_array;
 use crate::errors::{err, parse};
 
-/// Renders TOML scene text (paths relative to `base`).
+/// Renders TOML scene text (paths relative to `base`); `window` (x0, y0,
+/// x1, y1) renders only those pixels, each as the whole frame has it.
 #[pyfunction]
-#[pyo3(signature = (text, base, aov, width, height, spp))]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (text, base, aov, width, height, spp, window=None))]
 pub(crate) fn render_toml<'py>(
     py: Python<'py>,
     text: &str,
@@ -22,6 +24,7 @@ pub(crate) fn render_toml<'py>(
     width: Option<u32>,
     height: Option<u32>,
     spp: Option<u32>,
+    window: Option<(u32, u32, u32, u32)>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let aov: Aov = parse(aov)?;
     let (text, base) = (text.to_owned(), base.to_owned());
@@ -38,10 +41,53 @@ pub(crate) fn render_toml<'py>(
             if let Some(n) = spp {
                 s.output.spp = n;
             }
-            texkit::render(&s, aov, &|_, _| {})
+            let mut options = texkit::RenderOptions::new(aov);
+            if let Some((x0, y0, x1, y1)) = window {
+                options = options.with_window(texkit::Window { x0, y0, x1, y1 });
+            }
+            texkit::render_with(&s, &options, &|_, _| {})
         })
         .map_err(err)?;
     image_array(py, &img)
+}
+
+/// `texkit maketx`: the tiled, mip-mapped file `out` from the image
+/// `input` (streamed where its format allows); returns (width, height,
+/// levels, streamed).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (input, out, tile, format, filter, wrap, linear, compression))]
+pub(crate) fn maketx(
+    py: Python<'_>,
+    input: &str,
+    out: &str,
+    tile: u32,
+    format: &str,
+    filter: &str,
+    wrap: &str,
+    linear: bool,
+    compression: &str,
+) -> PyResult<(u32, u32, usize, bool)> {
+    use texkit::texture::tiled::{self, TiledOptions};
+    let options = TiledOptions {
+        tile,
+        format: parse(format)?,
+        compression: parse(compression)?,
+    };
+    let pair = (
+        parse::<texkit::MipFilter>(filter)?,
+        texkit::Wrap2::both(parse::<texkit::WrapMode>(wrap)?),
+    );
+    let space = if linear {
+        texkit::ColorSpace::Linear
+    } else {
+        texkit::ColorSpace::Srgb
+    };
+    let (input, out) = (Path::new(input), Path::new(out));
+    let r = py
+        .detach(|| tiled::maketx(input, out, space, pair, &options, &mut |_| {}))
+        .map_err(err)?;
+    Ok((r.size.0, r.size.1, r.levels, r.streamed))
 }
 
 /// `texkit compare` on TOML scene text: a list of dicts.

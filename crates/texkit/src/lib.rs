@@ -55,7 +55,7 @@ pub use crate::procedural::noise::Noise;
 pub use crate::raster::Interp;
 pub use crate::render::{
     bake_environments, render, render_reference, render_until, render_with, Aov, RenderOptions,
-    RenderPath,
+    RenderPath, Window,
 };
 pub use crate::scene::{Camera, Light, Scene};
 pub use crate::texture::volume::{Texture3D, Volume};

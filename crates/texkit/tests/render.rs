@@ -602,3 +602,50 @@ positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
     );
     assert_eq!(RenderPath::Direct.to_string(), "direct");
 }
+
+#[test]
+fn windows_of_a_frame_are_the_frame() {
+    // A textured scene on both paths (a general-path material on the
+    // second quad), cut at columns and rows off the tile grid.
+    let text = format!(
+        "{W1}\n[[textures]]\nname = \"c\"\npattern = \"test_card\"\nsize = 64\n\
+         [[materials]]\nname = \"lit\"\nbase_color = \"c\"\n\
+         [[objects]]\ntype = \"quad\"\nmaterial = \"lit\"\n\
+         positions = [[-1, 0.2, -3], [1, 0.2, -3], [1, 1.2, -3], [-1, 1.2, -3]]\n\
+         uvs = [[0, 0], [4, 0], [4, 4], [0, 4]]\n"
+    );
+    let scene = Scene::from_toml(&text, Path::new(".")).unwrap();
+    let whole = render(&scene, Aov::Color, &|_, _| {}).unwrap();
+    let cuts = [0, 45, 96, 200, 256];
+    for (&y0, &y1) in cuts.iter().zip(&cuts[1..]) {
+        for (&x0, &x1) in cuts.iter().zip(&cuts[1..]) {
+            let w = texkit::Window { x0, y0, x1, y1 };
+            let part = texkit::render_with(
+                &scene,
+                &RenderOptions::new(Aov::Color).with_window(w),
+                &|_, _| {},
+            )
+            .unwrap();
+            assert_eq!((part.width(), part.height()), (x1 - x0, y1 - y0));
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    assert_eq!(part.get(x - x0, y - y0), whole.get(x, y), "({x}, {y})");
+                }
+            }
+        }
+    }
+    let bad = texkit::Window {
+        x0: 10,
+        y0: 0,
+        x1: 300,
+        y1: 5,
+    };
+    let e = texkit::render_with(
+        &scene,
+        &RenderOptions::new(Aov::Color).with_window(bad),
+        &|_, _| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("inside the 256 x 256 frame"), "{e}");
+}

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bake;
+pub mod batch;
 pub mod compare;
 pub mod envmap;
 pub mod gallery;

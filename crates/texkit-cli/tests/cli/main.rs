@@ -12,6 +12,7 @@ mod common;
 pub(crate) use common::{s, scratch, texkit};
 
 mod bake;
+mod batch;
 mod cache;
 mod compare;
 mod envmap;

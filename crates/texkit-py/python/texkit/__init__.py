@@ -8,6 +8,9 @@ said otherwise. The main entry points:
 - :func:`texture`: nvdiffrast's ``dr.texture()`` on the CPU;
 - :func:`render` and :func:`compare`: the scanline renderer on a scene file
   or dict, and the filter / surface-detail comparison;
+- :func:`maketx`: a tiled, mip-mapped texture file for the tile cache
+  (:class:`TextureSystem`); :mod:`texkit.distributed` runs maketx, renders
+  and lookups over a Dask cluster (``pip install 'texkit[dask]'``);
 - :mod:`texkit.noise` (Perlin noise, solid textures), :mod:`texkit.envmap`
   (environment maps) and :class:`SummedAreaTable`.
 
@@ -41,6 +44,7 @@ __all__ = [
     "texture",
     "render",
     "compare",
+    "maketx",
     "noise",
     "envmap",
     "TexkitError",
@@ -333,6 +337,7 @@ def render(
     width: Optional[int] = None,
     height: Optional[int] = None,
     spp: Optional[int] = None,
+    window: Optional[Sequence[int]] = None,
 ) -> np.ndarray:
     """Renders a scene with the scanline renderer.
 
@@ -344,12 +349,55 @@ def render(
         width: Overrides ``output.width``.
         height: Overrides ``output.height``.
         spp: Overrides ``output.spp`` (N x N samples a pixel).
+        window: ``(x0, y0, x1, y1)``: only pixels x0 .. x1 - 1 of rows
+            y0 .. y1 - 1, each exactly as the whole frame has it (a frame
+            split into windows and put together again is the frame).
 
     Returns:
-        (H, W, 4) float32, linear light.
+        (H, W, 4) float32, linear light (the window's size with ``window``).
     """
     text, base = _scene_text(scene)
-    return _native.render_toml(text, base, aov, width, height, spp)
+    if window is not None:
+        x0, y0, x1, y1 = (int(v) for v in window)
+        if min(x0, y0, x1, y1) < 0:
+            raise InvalidArgumentError(f"window {tuple(window)}: coordinates must be at least 0")
+        window = (x0, y0, x1, y1)
+    return _native.render_toml(text, base, aov, width, height, spp, window)
+
+
+def maketx(
+    input: Union[str, "os.PathLike[str]"],
+    out: Union[str, "os.PathLike[str]"],
+    *,
+    tile: int = 64,
+    format: str = "half",
+    filter: str = "box",
+    wrap: str = "repeat",
+    linear: bool = False,
+    compression: str = "zip",
+) -> dict:
+    """``texkit maketx``: writes ``out``, a tiled, mip-mapped OpenEXR file of
+    the image ``input`` (OpenImageIO's ``maketx`` layout), the input of
+    :class:`TextureSystem`. PNG and EXR inputs stream (a band of rows at a
+    time); the file is written under a temporary name and renamed.
+
+    Args:
+        input: The image (PNG, JPEG, TGA, HDR or EXR).
+        out: The tiled file to write.
+        tile: Tile side, a power of two from 8 to 4096.
+        format: half or float.
+        filter: The pyramid's build filter: box, kaiser or lanczos.
+        wrap: The wrap mode it is made for: repeat, clamp, mirror or border.
+        linear: The input holds data, not sRGB colour.
+        compression: zip, piz or none.
+
+    Returns:
+        ``{"width", "height", "levels", "streamed"}``.
+    """
+    w, h, levels, streamed = _native.maketx(
+        os.fspath(input), os.fspath(out), int(tile), format, filter, wrap, bool(linear), compression
+    )
+    return {"width": w, "height": h, "levels": levels, "streamed": streamed}
 
 
 def compare(

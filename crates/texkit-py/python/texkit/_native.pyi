@@ -47,8 +47,18 @@ class SummedAreaTable:
     def box_mean(self, boxes: npt.NDArray[np.float64], wrap: str) -> F32: ...
 
 def render_toml(
-    text: str, base: str, aov: str, width: Optional[int], height: Optional[int], spp: Optional[int]
+    text: str,
+    base: str,
+    aov: str,
+    width: Optional[int],
+    height: Optional[int],
+    spp: Optional[int],
+    window: Optional[tuple] = None,
 ) -> F32: ...
+def is_tiled(path: str) -> bool: ...
+def maketx(
+    input: str, out: str, tile: int, format: str, filter: str, wrap: str, linear: bool, compression: str
+) -> tuple: ...
 def compare_toml(
     text: str, base: str, filters: Optional[str], details: Optional[str], reference_spp: int, runs: int
 ) -> list: ...

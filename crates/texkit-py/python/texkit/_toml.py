@@ -16,7 +16,7 @@ def _value(v: Any, where: str) -> str:
     if isinstance(v, float):
         if not math.isfinite(v):
             raise SceneError(f"{where} is {v}; scene numbers must be finite")
-        return repr(v)
+        return repr(float(v))  # numpy scalars repr as np.float64(...)
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
     if hasattr(v, "tolist"):

@@ -16,6 +16,8 @@ __all__ = [
     "FilterError",
     "EnvMapError",
     "ShapeError",
+    "MissingDependencyError",
+    "DistributedError",
 ]
 
 
@@ -61,6 +63,16 @@ class EnvMapError(InvalidArgumentError):
 
 class ShapeError(TexkitError, ValueError):
     """An array of the wrong shape or dtype."""
+
+
+class MissingDependencyError(TexkitError, ImportError):
+    """An optional dependency is not installed (the message names the
+    ``pip install`` that brings it)."""
+
+
+class DistributedError(TexkitError):
+    """A Dask cluster could not be reached or a distributed run could not
+    complete."""
 
 
 #: What the native module raises for each kind of Rust error.

@@ -101,6 +101,22 @@ pub struct RenderOptions {
     pub reference: Option<u32>,
     /// No tile starts after it; the render returns [`Error::TimeLimit`].
     pub deadline: Option<Instant>,
+    /// `Some`: only these pixels of the frame, each exactly as the whole
+    /// frame has it (a frame split into windows is the frame).
+    pub window: Option<Window>,
+}
+
+/// Pixels `x0 .. x1` x `y0 .. y1` of a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Window {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
 }
 
 impl RenderOptions {
@@ -131,6 +147,13 @@ impl RenderOptions {
     #[must_use]
     pub fn with_deadline(mut self, deadline: Instant) -> Self {
         self.deadline = Some(deadline);
+        self
+    }
+
+    /// Renders only `window` of the frame.
+    #[must_use]
+    pub fn with_window(mut self, window: Window) -> Self {
+        self.window = Some(window);
         self
     }
 }
@@ -264,19 +287,31 @@ fn frame(
         inner,
         direct: options.path != RenderPath::General,
     };
+    let window = window_of(options.window, out.width, out.height)?;
+    // The tiles that cover the window, rendered into a buffer of their own
+    // (`ox`, `oy` its origin in the frame), then cut to the window.
+    let (tx0, ty0) = (window.x0 / TILE, window.y0 / TILE);
+    let (tx1, ty1) = (window.x1.div_ceil(TILE), window.y1.div_ceil(TILE));
+    let (ox, oy) = (tx0 * TILE, ty0 * TILE);
+    let width = ((tx1 * TILE).min(out.width) - ox) as usize;
+    let height = ((ty1 * TILE).min(out.height) - oy) as usize;
     let done = AtomicUsize::new(0);
-    let total = bins.len();
-    let width = out.width as usize;
-    let count = width * out.height as usize;
+    let total = ((tx1 - tx0) * (ty1 - ty0)) as usize;
+    let count = width * height;
     let mut pixels: Vec<Rgba> = Vec::with_capacity(count);
     // A band of tiles a work item, each tile written in place; the tiles
-    // cover the image, every one writing each of its pixels.
+    // cover the buffer, every one writing each of its pixels.
     pixels.spare_capacity_mut()[..count]
         .par_chunks_mut(width * TILE as usize)
-        .zip(bins.par_chunks(tx as usize))
+        .zip(bins.par_chunks(tx as usize).skip(ty0 as usize))
         .enumerate()
         .for_each(|(r, (band, bins))| {
-            for (c, bin) in bins.iter().enumerate() {
+            for (c, bin) in bins
+                .iter()
+                .enumerate()
+                .take(tx1 as usize)
+                .skip(tx0 as usize)
+            {
                 if options
                     .deadline
                     .is_some_and(|d| late.load(Ordering::Relaxed) || Instant::now() > d)
@@ -284,9 +319,9 @@ fn frame(
                     late.store(true, Ordering::Relaxed);
                     return;
                 }
-                let (x0, y0) = (c as u32 * TILE, r as u32 * TILE);
+                let (x0, y0) = (c as u32 * TILE, oy + r as u32 * TILE);
                 let target = tile::Target {
-                    pixels: &mut band[x0 as usize..],
+                    pixels: &mut band[(x0 - ox) as usize..],
                     stride: width,
                 };
                 tile::render_tile(&frame, bin, (x0, y0), target);
@@ -309,5 +344,40 @@ fn frame(
     if let Some(e) = scene.textures.iter().find_map(|t| t.mipmap().take_error()) {
         return Err(e);
     }
-    Image::from_vec(out.width, out.height, pixels)
+    let all = Image::from_vec(width as u32, height as u32, pixels)?;
+    if (ox, oy, width as u32, height as u32)
+        == (
+            window.x0,
+            window.y0,
+            window.x1 - window.x0,
+            window.y1 - window.y0,
+        )
+    {
+        return Ok(all);
+    }
+    Image::from_fn(window.x1 - window.x0, window.y1 - window.y0, |x, y| {
+        all.get(window.x0 - ox + x, window.y0 - oy + y)
+    })
+}
+
+/// The window to render: `window`, checked against the frame, or the frame.
+fn window_of(window: Option<Window>, width: u32, height: u32) -> Result<Window> {
+    let Some(w) = window else {
+        return Ok(Window {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        });
+    };
+    if w.x0 >= w.x1 || w.y0 >= w.y1 || w.x1 > width || w.y1 > height {
+        return Err(Error::invalid(
+            "window",
+            format!(
+                "columns {} to {}, rows {} to {}; expected a non-empty window inside the {width} x {height} frame",
+                w.x0, w.x1, w.y0, w.y1
+            ),
+        ));
+    }
+    Ok(w)
 }

@@ -13,7 +13,8 @@
 //! Tiles of a band are compressed in parallel and written in increasing
 //! order. The `oiio:SHA-1` of level 0 is known only once level 0 is
 //! written, so the header carries a placeholder of the same length that is
-//! overwritten in place before the file is renamed into place.
+//! overwritten in place, and the header's attributes sorted by name, before
+//! the file is renamed into place: the same input makes the same bytes.
 
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::Path;
@@ -269,26 +270,50 @@ fn write_file(
             return Err(e);
         }
         written.map_err(|e| encode(e.to_string()))?;
-        patch_sha1(out, &digest).map_err(|e| TkError::io(path, e))
+        finish_header(out, &digest).map_err(|e| TkError::io(path, e))
     })
 }
 
-/// Overwrites the placeholder SHA-1 in the header of the file just written.
-fn patch_sha1(out: &mut std::io::BufWriter<std::fs::File>, digest: &str) -> std::io::Result<()> {
+/// Puts the header of the file just written in its final form: the SHA-1
+/// in place of its placeholder, and the attributes sorted by name, as
+/// OpenEXR's own library writes them (the `exr` crate writes its custom
+/// attributes in hash-map order, which differs between runs: sorted, the
+/// same input gives the same bytes). Both keep the header's length, so
+/// the offset tables after it stay right.
+fn finish_header(out: &mut std::io::BufWriter<std::fs::File>, digest: &str) -> std::io::Result<()> {
     out.flush()?;
     let file = out.get_mut();
     file.seek(SeekFrom::Start(0))?;
     let mut head = Vec::new();
     (&*file).take(1 << 20).read_to_end(&mut head)?;
-    // name, type name, 4-byte size, value.
+    let bad = || std::io::Error::other("the header just written does not parse");
+    // Magic and version, then (name, type, size, value) records up to an
+    // empty name.
+    let mut records: Vec<&[u8]> = Vec::new();
+    let mut at = 8;
+    while *head.get(at).ok_or_else(bad)? != 0 {
+        let start = at;
+        for _ in 0..2 {
+            at += head[at..].iter().position(|&b| b == 0).ok_or_else(bad)? + 1;
+        }
+        let size = head.get(at..at + 4).ok_or_else(bad)?;
+        let size = u32::from_le_bytes(size.try_into().expect("four bytes")) as usize;
+        at += 4 + size;
+        records.push(head.get(start..at).ok_or_else(bad)?);
+    }
+    let name = |r: &[u8]| r[..r.iter().position(|&b| b == 0).unwrap_or(0)].to_vec();
+    records.sort_by_key(|r| name(r));
+    let mut sorted: Vec<u8> = records.concat();
     let mut key = b"oiio:SHA-1\0string\0".to_vec();
     key.extend_from_slice(&40u32.to_le_bytes());
     key.extend_from_slice(SHA1_PENDING.as_bytes());
-    let Some(at) = head.windows(key.len()).position(|w| w == key) else {
-        return Err(std::io::Error::other("the header has no SHA-1 placeholder"));
-    };
-    file.seek(SeekFrom::Start((at + key.len() - 40) as u64))?;
-    file.write_all(digest.as_bytes())?;
+    let found = sorted
+        .windows(key.len())
+        .position(|w| w == key)
+        .ok_or_else(bad)?;
+    sorted[found + key.len() - 40..found + key.len()].copy_from_slice(digest.as_bytes());
+    file.seek(SeekFrom::Start(8))?;
+    file.write_all(&sorted)?;
     file.seek(SeekFrom::End(0))?;
     Ok(())
 }
@@ -536,6 +561,13 @@ mod tests {
             read_tiled_info(&out).unwrap().sha1,
             Some(h.digest().to_string())
         );
+        // The same input gives the same bytes (attributes sorted, not in
+        // hash-map order), and the header still reads.
+        let first = std::fs::read(&out).unwrap();
+        for _ in 0..4 {
+            make(&png, &out, ColorSpace::Srgb, pair).unwrap();
+            assert_eq!(std::fs::read(&out).unwrap(), first);
+        }
         // write_tiled of the same pyramid gives the same digest.
         let again = scratch("sha2.exr");
         write_tiled(&again, &got, pair.1, pair.0, &TiledOptions::default()).unwrap();
