@@ -8,7 +8,7 @@ use numpy::{
 use pyo3::prelude::*;
 use texkit::{ColorSpace, Image, Rgba};
 
-use crate::errors::{err, value_error};
+use crate::errors::{err, guard, value_error};
 
 /// Views `out` (rows of four f32) as colours.
 pub(crate) fn as_rgba(out: &mut [f32]) -> &mut [Rgba] {
@@ -88,10 +88,12 @@ pub(crate) fn save_image(
     path: &str,
     image: PyReadonlyArray3<'_, f32>,
 ) -> PyResult<()> {
-    let img = array_image(&image)?;
-    let path = path.to_owned();
-    py.detach(move || img.save(&path, ColorSpace::Srgb))
-        .map_err(err)
+    guard(|| {
+        let img = array_image(&image)?;
+        let path = path.to_owned();
+        py.detach(move || img.save(&path, ColorSpace::Srgb))
+            .map_err(err)
+    })
 }
 
 /// Reads an image file as (H, W, 4) linear float32.
@@ -101,12 +103,14 @@ pub(crate) fn load_image<'py>(
     path: &str,
     srgb: bool,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let space = if srgb {
-        ColorSpace::Srgb
-    } else {
-        ColorSpace::Linear
-    };
-    let path = path.to_owned();
-    let img = py.detach(move || Image::load(&path, space)).map_err(err)?;
-    image_array(py, &img)
+    guard(|| {
+        let space = if srgb {
+            ColorSpace::Srgb
+        } else {
+            ColorSpace::Linear
+        };
+        let path = path.to_owned();
+        let img = py.detach(move || Image::load(&path, space)).map_err(err)?;
+        image_array(py, &img)
+    })
 }

@@ -3,7 +3,7 @@
 use pyo3::prelude::*;
 use texkit::texture::{CacheOptions, OnMissing, TextureSystem as System};
 
-use crate::errors::{err, parse, value_error};
+use crate::errors::{err, guard, parse, value_error};
 use crate::texture::Texture;
 
 /// A tile cache with a memory budget and a bound on open files.
@@ -16,46 +16,56 @@ pub(crate) struct TextureSystem {
 impl TextureSystem {
     #[new]
     fn new(max_memory_mb: f64, max_open_files: usize, on_missing: &str) -> PyResult<Self> {
-        if !(max_memory_mb.is_finite() && max_memory_mb > 0.0 && max_memory_mb <= 1e9) {
-            return Err(value_error(format!(
-                "max_memory_mb = {max_memory_mb}; expected a positive number of megabytes"
-            )));
-        }
-        let options = CacheOptions {
-            max_memory: (max_memory_mb * f64::from(1 << 20)) as usize,
-            max_open_files,
-            on_missing: parse::<OnMissing>(on_missing)?,
-        };
-        Ok(TextureSystem {
-            inner: System::new(options).map_err(err)?,
+        guard(|| {
+            if !(max_memory_mb.is_finite() && max_memory_mb > 0.0 && max_memory_mb <= 1e9) {
+                return Err(value_error(format!(
+                    "max_memory_mb = {max_memory_mb}; expected a positive number of megabytes"
+                )));
+            }
+            let options = CacheOptions {
+                max_memory: (max_memory_mb * f64::from(1 << 20)) as usize,
+                max_open_files,
+                on_missing: parse::<OnMissing>(on_missing)?,
+            };
+            Ok(TextureSystem {
+                inner: System::new(options).map_err(err)?,
+            })
         })
     }
 
     /// The texture at `path` (a tiled file), reopened if it changed on disk.
     fn open(&self, py: Python<'_>, path: &str) -> PyResult<Texture> {
-        let path = std::path::PathBuf::from(path);
-        let tex = py.detach(|| self.inner.open(&path)).map_err(err)?;
-        Ok(Texture::wrap(tex))
+        guard(|| {
+            let path = std::path::PathBuf::from(path);
+            let tex = py.detach(|| self.inner.open(&path)).map_err(err)?;
+            Ok(Texture::wrap(tex))
+        })
     }
 
     /// Forgets `path`'s tiles and handle.
-    fn invalidate(&self, path: &str) {
-        self.inner.invalidate(std::path::Path::new(path));
+    fn invalidate(&self, path: &str) -> PyResult<()> {
+        guard(|| {
+            self.inner.invalidate(std::path::Path::new(path));
+            Ok(())
+        })
     }
 
     /// Drops every tile and zeroes the statistics.
-    fn clear(&self) {
-        self.inner.clear();
+    fn clear(&self) -> PyResult<()> {
+        guard(|| {
+            self.inner.clear();
+            Ok(())
+        })
     }
 
     /// The statistics, by name.
-    fn stats(&self) -> Vec<(&'static str, f64)> {
-        self.inner.stats().entries()
+    fn stats(&self) -> PyResult<Vec<(&'static str, f64)>> {
+        guard(|| Ok(self.inner.stats().entries()))
     }
 }
 
 /// Whether `path` is a tiled OpenEXR file (what the cache opens).
 #[pyfunction]
-pub(crate) fn is_tiled(path: &str) -> bool {
-    texkit::texture::tiled::is_tiled(std::path::Path::new(path))
+pub(crate) fn is_tiled(path: &str) -> PyResult<bool> {
+    guard(|| Ok(texkit::texture::tiled::is_tiled(std::path::Path::new(path))))
 }

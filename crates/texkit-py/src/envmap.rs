@@ -9,7 +9,7 @@ use texkit::glam::Vec3;
 use texkit::FilterOptions;
 
 use crate::arrays::{array_image, image_array, rgba_array, row, rows};
-use crate::errors::{err, parse, value_error};
+use crate::errors::{err, guard, parse, value_error};
 
 pub(crate) fn env_of(
     img: &PyReadonlyArray3<'_, f32>,
@@ -33,10 +33,12 @@ pub(crate) fn env_convert<'py>(
     size: u32,
     filter: &str,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let env = env_of(&image, kind, filter)?;
-    let to: EnvKind = parse(to)?;
-    let out = py.detach(move || env.convert(to, size)).map_err(err)?;
-    image_array(py, &out.to_image())
+    guard(|| {
+        let env = env_of(&image, kind, filter)?;
+        let to: EnvKind = parse(to)?;
+        let out = py.detach(move || env.convert(to, size)).map_err(err)?;
+        image_array(py, &out.to_image())
+    })
 }
 
 /// The diffuse (E / pi) map of an environment map image.
@@ -49,13 +51,15 @@ pub(crate) fn env_irradiance<'py>(
     to: &str,
     size: u32,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let env = env_of(&image, kind, "trilinear")?;
-    let method: IrradianceMethod = parse(method)?;
-    let to: EnvKind = parse(to)?;
-    let out = py
-        .detach(move || irradiance_map(&env, method, to, size))
-        .map_err(err)?;
-    image_array(py, &out.to_image())
+    guard(|| {
+        let env = env_of(&image, kind, "trilinear")?;
+        let method: IrradianceMethod = parse(method)?;
+        let to: EnvKind = parse(to)?;
+        let out = py
+            .detach(move || irradiance_map(&env, method, to, size))
+            .map_err(err)?;
+        image_array(py, &out.to_image())
+    })
 }
 
 /// The nine SH coefficients (9, 3) of an environment map image.
@@ -65,12 +69,14 @@ pub(crate) fn env_sh9<'py>(
     image: PyReadonlyArray3<'py, f32>,
     kind: &str,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let env = env_of(&image, kind, "trilinear")?;
-    let c = py.detach(move || env.sh9().coefficients);
-    let data: Vec<f32> = c.iter().flat_map(|v| v.to_array()).collect();
-    Ok(Array2::from_shape_vec((9, 3), data)
-        .map_err(|e| value_error(e.to_string()))?
-        .into_pyarray(py))
+    guard(|| {
+        let env = env_of(&image, kind, "trilinear")?;
+        let c = py.detach(move || env.sh9().coefficients);
+        let data: Vec<f32> = c.iter().flat_map(|v| v.to_array()).collect();
+        Ok(Array2::from_shape_vec((9, 3), data)
+            .map_err(|e| value_error(e.to_string()))?
+            .into_pyarray(py))
+    })
 }
 
 /// Filtered environment lookups: directions (n, 3) with derivatives or None.
@@ -85,19 +91,21 @@ pub(crate) fn env_sample<'py>(
     dy: Option<PyReadonlyArray2<'py, f32>>,
     filter: &str,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let env = env_of(&image, kind, filter)?;
-    let d = rows::<f32, 3>(&dirs)?;
-    let ddx = dx.as_ref().map(rows::<f32, 3>).transpose()?;
-    let ddy = dy.as_ref().map(rows::<f32, 3>).transpose()?;
-    let coords: Vec<EnvCoord> = (0..d.len() / 3)
-        .map(|i| {
-            let g = |a: Option<&[f32]>| a.map_or(Vec3::ZERO, |a| Vec3::from_array(row(a, i)));
-            EnvCoord {
-                dir: Vec3::from_array(row(d, i)),
-                dx: g(ddx),
-                dy: g(ddy),
-            }
-        })
-        .collect();
-    rgba_array(py, coords.len(), move |out| env.sample_many(&coords, out))
+    guard(|| {
+        let env = env_of(&image, kind, filter)?;
+        let d = rows::<f32, 3>(&dirs)?;
+        let ddx = dx.as_ref().map(rows::<f32, 3>).transpose()?;
+        let ddy = dy.as_ref().map(rows::<f32, 3>).transpose()?;
+        let coords: Vec<EnvCoord> = (0..d.len() / 3)
+            .map(|i| {
+                let g = |a: Option<&[f32]>| a.map_or(Vec3::ZERO, |a| Vec3::from_array(row(a, i)));
+                EnvCoord {
+                    dir: Vec3::from_array(row(d, i)),
+                    dx: g(ddx),
+                    dy: g(ddy),
+                }
+            })
+            .collect();
+        rgba_array(py, coords.len(), move |out| env.sample_many(&coords, out))
+    })
 }

@@ -37,7 +37,12 @@ pub(crate) fn err(e: texkit::Error) -> PyErr {
         } => "envmap",
         _ => "invalid",
     };
-    let message = texkit::error::one_line(&e.to_string());
+    class_error(kind, texkit::error::one_line(&e.to_string()))
+}
+
+/// The registered exception class of `kind` with `message` (ValueError
+/// before the classes are registered).
+fn class_error(kind: &str, message: String) -> PyErr {
     Python::attach(|py| {
         let class = ERRORS
             .get(py)
@@ -52,8 +57,38 @@ pub(crate) fn err(e: texkit::Error) -> PyErr {
     })
 }
 
+/// A bad argument: `InvalidArgumentError` (a `TexkitError` and a
+/// `ValueError`).
 pub(crate) fn value_error(message: impl Into<String>) -> PyErr {
-    PyValueError::new_err(message.into())
+    class_error("invalid", message.into())
+}
+
+/// Runs a binding's body. A Rust panic inside it (a bug) becomes
+/// `InternalError`, a `TexkitError`, with its message and a request to
+/// report it, instead of pyo3's `PanicException`, which derives from
+/// `BaseException` and escapes `except Exception`. Every `#[pyfunction]`
+/// and method runs its body through this.
+pub(crate) fn guard<T>(body: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)).unwrap_or_else(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        Err(class_error(
+            "internal",
+            format!(
+                "internal error: {}; this is a bug in texkit: please report it with texkit.build_info()",
+                texkit::error::one_line(&what)
+            ),
+        ))
+    })
+}
+
+/// Panics inside a guarded binding (tests of `guard`).
+#[pyfunction]
+pub(crate) fn _panic(message: &str) -> PyResult<()> {
+    guard(|| panic!("{message}"))
 }
 
 pub(crate) fn parse<T: std::str::FromStr<Err = texkit::Error>>(s: &str) -> PyResult<T> {

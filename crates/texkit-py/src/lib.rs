@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 use arrays::{load_image, save_image};
 use cache::{is_tiled, TextureSystem};
 use envmap::{env_convert, env_irradiance, env_sample, env_sh9};
-use errors::{_set_errors, err};
+use errors::{_panic, _set_errors, err, guard};
 use procedural::{noise, solid};
 use scene::{compare_toml, maketx, render_toml};
 use texture::{SummedAreaTable, Texture};
@@ -26,13 +26,15 @@ use texture::{SummedAreaTable, Texture};
 /// The library's version, the lookup path in use and the worker threads.
 #[pyfunction]
 fn build_info() -> PyResult<std::collections::HashMap<&'static str, String>> {
-    texkit::texture::simd::simd_disabled_by_env().map_err(err)?;
-    Ok([
-        ("version", env!("CARGO_PKG_VERSION").to_string()),
-        ("simd", texkit::simd_path().to_string()),
-        ("threads", rayon::current_num_threads().to_string()),
-    ]
-    .into())
+    guard(|| {
+        texkit::texture::simd::simd_disabled_by_env().map_err(err)?;
+        Ok([
+            ("version", env!("CARGO_PKG_VERSION").to_string()),
+            ("simd", texkit::simd_path().to_string()),
+            ("threads", rayon::current_num_threads().to_string()),
+        ]
+        .into())
+    })
 }
 
 #[pymodule]
@@ -41,6 +43,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<SummedAreaTable>()?;
     m.add_class::<TextureSystem>()?;
     m.add_function(wrap_pyfunction!(_set_errors, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic, m)?)?;
     m.add_function(wrap_pyfunction!(render_toml, m)?)?;
     m.add_function(wrap_pyfunction!(save_image, m)?)?;
     m.add_function(wrap_pyfunction!(load_image, m)?)?;

@@ -7,7 +7,7 @@ use texkit::procedural::noise::{fbm, turbulence, Noise};
 use texkit::procedural::solid::Solid;
 
 use crate::arrays::{rgba_array, row, rows};
-use crate::errors::{err, value_error};
+use crate::errors::{err, guard, value_error};
 
 /// Noise at points (n, 3), f64: kind perlin1985, improved, fbm, turbulence.
 #[pyfunction]
@@ -19,36 +19,38 @@ pub(crate) fn noise<'py>(
     seed: Option<u64>,
     octaves: u32,
 ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-    let flat = rows::<f64, 3>(&points)?;
-    let p: Vec<[f64; 3]> = (0..flat.len() / 3).map(|i| row(flat, i)).collect();
-    if !(1..=32).contains(&octaves) {
-        return Err(value_error(format!("octaves {octaves}; expected 1 to 32")));
-    }
-    let n = match (kind, seed) {
-        ("perlin1985", s) => Noise::classic(s.unwrap_or(0)),
-        ("improved" | "fbm" | "turbulence", Some(s)) => Noise::seeded(s),
-        ("improved" | "fbm" | "turbulence", None) => Noise::improved(),
-        (other, _) => {
-            return Err(value_error(format!(
+    guard(|| {
+        let flat = rows::<f64, 3>(&points)?;
+        let p: Vec<[f64; 3]> = (0..flat.len() / 3).map(|i| row(flat, i)).collect();
+        if !(1..=32).contains(&octaves) {
+            return Err(value_error(format!("octaves {octaves}; expected 1 to 32")));
+        }
+        let n = match (kind, seed) {
+            ("perlin1985", s) => Noise::classic(s.unwrap_or(0)),
+            ("improved" | "fbm" | "turbulence", Some(s)) => Noise::seeded(s),
+            ("improved" | "fbm" | "turbulence", None) => Noise::improved(),
+            (other, _) => {
+                return Err(value_error(format!(
                 "unknown noise '{other}'; expected one of: perlin1985, improved, fbm, turbulence"
             )))
-        }
-    };
-    let kind = kind.to_owned();
-    let out: Vec<f64> = py.detach(move || {
-        use rayon::prelude::*;
-        p.par_iter()
-            .map(|&[x, y, z]| {
-                let q = DVec3::new(x, y, z);
-                match kind.as_str() {
-                    "fbm" => fbm(&n, q, octaves, 2.0, 0.5),
-                    "turbulence" => turbulence(&n, q, octaves),
-                    _ => n.value(q),
-                }
-            })
-            .collect()
-    });
-    Ok(out.into_pyarray(py))
+            }
+        };
+        let kind = kind.to_owned();
+        let out: Vec<f64> = py.detach(move || {
+            use rayon::prelude::*;
+            p.par_iter()
+                .map(|&[x, y, z]| {
+                    let q = DVec3::new(x, y, z);
+                    match kind.as_str() {
+                        "fbm" => fbm(&n, q, octaves, 2.0, 0.5),
+                        "turbulence" => turbulence(&n, q, octaves),
+                        _ => n.value(q),
+                    }
+                })
+                .collect()
+        });
+        Ok(out.into_pyarray(py))
+    })
 }
 
 /// A solid texture (TOML keys of a scene file's `base_color = { solid = ... }`)
@@ -59,13 +61,15 @@ pub(crate) fn solid<'py>(
     points: PyReadonlyArray2<'py, f32>,
     toml: &str,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let s = Solid::from_toml(toml).map_err(err)?;
-    let flat = rows::<f32, 3>(&points)?;
-    let p: Vec<[f32; 3]> = (0..flat.len() / 3).map(|i| row(flat, i)).collect();
-    rgba_array(py, p.len(), move |out| {
-        for (o, q) in out.iter_mut().zip(p) {
-            *o = s.eval_rgba(Vec3::from_array(q)).into();
-        }
-        Ok(())
+    guard(|| {
+        let s = Solid::from_toml(toml).map_err(err)?;
+        let flat = rows::<f32, 3>(&points)?;
+        let p: Vec<[f32; 3]> = (0..flat.len() / 3).map(|i| row(flat, i)).collect();
+        rgba_array(py, p.len(), move |out| {
+            for (o, q) in out.iter_mut().zip(p) {
+                *o = s.eval_rgba(Vec3::from_array(q)).into();
+            }
+            Ok(())
+        })
     })
 }

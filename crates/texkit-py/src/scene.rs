@@ -9,7 +9,7 @@ use texkit::compare::{compare, detail_reference, parse_details, parse_filters, V
 use texkit::{render_reference, Aov, Scene};
 
 use crate::arrays::image_array;
-use crate::errors::{err, parse};
+use crate::errors::{err, guard, parse};
 
 /// Renders TOML scene text (paths relative to `base`); `window` (x0, y0,
 /// x1, y1) renders only those pixels, each as the whole frame has it.
@@ -26,29 +26,31 @@ pub(crate) fn render_toml<'py>(
     spp: Option<u32>,
     window: Option<(u32, u32, u32, u32)>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let aov: Aov = parse(aov)?;
-    let (text, base) = (text.to_owned(), base.to_owned());
-    let img = py
-        .detach(|| {
-            let mut s = Scene::from_toml(&text, Path::new(&base))?;
-            texkit::render::bake_environments(&mut s)?;
-            if let Some(w) = width {
-                s.output.width = w;
-            }
-            if let Some(h) = height {
-                s.output.height = h;
-            }
-            if let Some(n) = spp {
-                s.output.spp = n;
-            }
-            let mut options = texkit::RenderOptions::new(aov);
-            if let Some((x0, y0, x1, y1)) = window {
-                options = options.with_window(texkit::Window { x0, y0, x1, y1 });
-            }
-            texkit::render_with(&s, &options, &|_, _| {})
-        })
-        .map_err(err)?;
-    image_array(py, &img)
+    guard(|| {
+        let aov: Aov = parse(aov)?;
+        let (text, base) = (text.to_owned(), base.to_owned());
+        let img = py
+            .detach(|| {
+                let mut s = Scene::from_toml(&text, Path::new(&base))?;
+                texkit::render::bake_environments(&mut s)?;
+                if let Some(w) = width {
+                    s.output.width = w;
+                }
+                if let Some(h) = height {
+                    s.output.height = h;
+                }
+                if let Some(n) = spp {
+                    s.output.spp = n;
+                }
+                let mut options = texkit::RenderOptions::new(aov);
+                if let Some((x0, y0, x1, y1)) = window {
+                    options = options.with_window(texkit::Window { x0, y0, x1, y1 });
+                }
+                texkit::render_with(&s, &options, &|_, _| {})
+            })
+            .map_err(err)?;
+        image_array(py, &img)
+    })
 }
 
 /// `texkit maketx`: the tiled, mip-mapped file `out` from the image
@@ -68,26 +70,28 @@ pub(crate) fn maketx(
     linear: bool,
     compression: &str,
 ) -> PyResult<(u32, u32, usize, bool)> {
-    use texkit::texture::tiled::{self, TiledOptions};
-    let options = TiledOptions {
-        tile,
-        format: parse(format)?,
-        compression: parse(compression)?,
-    };
-    let pair = (
-        parse::<texkit::MipFilter>(filter)?,
-        texkit::Wrap2::both(parse::<texkit::WrapMode>(wrap)?),
-    );
-    let space = if linear {
-        texkit::ColorSpace::Linear
-    } else {
-        texkit::ColorSpace::Srgb
-    };
-    let (input, out) = (Path::new(input), Path::new(out));
-    let r = py
-        .detach(|| tiled::maketx(input, out, space, pair, &options, &mut |_| {}))
-        .map_err(err)?;
-    Ok((r.size.0, r.size.1, r.levels, r.streamed))
+    guard(|| {
+        use texkit::texture::tiled::{self, TiledOptions};
+        let options = TiledOptions {
+            tile,
+            format: parse(format)?,
+            compression: parse(compression)?,
+        };
+        let pair = (
+            parse::<texkit::MipFilter>(filter)?,
+            texkit::Wrap2::both(parse::<texkit::WrapMode>(wrap)?),
+        );
+        let space = if linear {
+            texkit::ColorSpace::Linear
+        } else {
+            texkit::ColorSpace::Srgb
+        };
+        let (input, out) = (Path::new(input), Path::new(out));
+        let r = py
+            .detach(|| tiled::maketx(input, out, space, pair, &options, &mut |_| {}))
+            .map_err(err)?;
+        Ok((r.size.0, r.size.1, r.levels, r.streamed))
+    })
 }
 
 /// `texkit compare` on TOML scene text: a list of dicts.
@@ -102,50 +106,52 @@ pub(crate) fn compare_toml<'py>(
     reference_spp: u32,
     runs: u32,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let (text, base) = (text.to_owned(), base.to_owned());
-    let (filters, details) = (filters.map(str::to_owned), details.map(str::to_owned));
-    let rows = py
-        .detach(move || {
-            let mut scene = Scene::from_toml(&text, Path::new(&base))?;
-            texkit::render::bake_environments(&mut scene)?;
-            let (variants, reference) = match &details {
-                Some(d) => (
-                    parse_details(d)?
-                        .into_iter()
-                        .map(Variant::Detail)
-                        .collect::<Vec<_>>(),
-                    detail_reference(&scene, reference_spp.clamp(1, 8), &|_, _| {})?,
-                ),
-                None => {
-                    let f = filters
-                        .as_deref()
-                        .unwrap_or("nearest,bilinear,trilinear,aniso,ewa,sat");
-                    let mut s = scene.clone();
-                    s.output.spp = reference_spp;
-                    (
-                        parse_filters(f)?.into_iter().map(Variant::Filter).collect(),
-                        render_reference(&s, 4 * reference_spp, &|_, _| {})?,
-                    )
-                }
-            };
-            compare(&scene, &variants, &reference, runs, &|_| {})
-        })
-        .map_err(err)?;
-    rows.into_iter()
-        .map(|r| {
-            let d = PyDict::new(py);
-            let kind = match r.variant {
-                Variant::Filter(_) => "filter",
-                Variant::Detail(_) => "detail",
-            };
-            d.set_item(kind, r.variant.to_string())?;
-            d.set_item("rmse", r.rmse)?;
-            d.set_item("psnr", r.psnr)?;
-            d.set_item("ssim", r.ssim)?;
-            d.set_item("ms", r.ms)?;
-            d.set_item("mpixels_per_s", r.mpixels_per_s)?;
-            d.set_item("image", image_array(py, &r.image)?)?;
-            Ok(d)
-        })
-        .collect()
+    guard(|| {
+        let (text, base) = (text.to_owned(), base.to_owned());
+        let (filters, details) = (filters.map(str::to_owned), details.map(str::to_owned));
+        let rows = py
+            .detach(move || {
+                let mut scene = Scene::from_toml(&text, Path::new(&base))?;
+                texkit::render::bake_environments(&mut scene)?;
+                let (variants, reference) = match &details {
+                    Some(d) => (
+                        parse_details(d)?
+                            .into_iter()
+                            .map(Variant::Detail)
+                            .collect::<Vec<_>>(),
+                        detail_reference(&scene, reference_spp.clamp(1, 8), &|_, _| {})?,
+                    ),
+                    None => {
+                        let f = filters
+                            .as_deref()
+                            .unwrap_or("nearest,bilinear,trilinear,aniso,ewa,sat");
+                        let mut s = scene.clone();
+                        s.output.spp = reference_spp;
+                        (
+                            parse_filters(f)?.into_iter().map(Variant::Filter).collect(),
+                            render_reference(&s, 4 * reference_spp, &|_, _| {})?,
+                        )
+                    }
+                };
+                compare(&scene, &variants, &reference, runs, &|_| {})
+            })
+            .map_err(err)?;
+        rows.into_iter()
+            .map(|r| {
+                let d = PyDict::new(py);
+                let kind = match r.variant {
+                    Variant::Filter(_) => "filter",
+                    Variant::Detail(_) => "detail",
+                };
+                d.set_item(kind, r.variant.to_string())?;
+                d.set_item("rmse", r.rmse)?;
+                d.set_item("psnr", r.psnr)?;
+                d.set_item("ssim", r.ssim)?;
+                d.set_item("ms", r.ms)?;
+                d.set_item("mpixels_per_s", r.mpixels_per_s)?;
+                d.set_item("image", image_array(py, &r.image)?)?;
+                Ok(d)
+            })
+            .collect()
+    })
 }

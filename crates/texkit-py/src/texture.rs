@@ -10,7 +10,7 @@ use texkit::texture::{LevelBlend, SummedAreaTable as Sat};
 use texkit::{ColorSpace, FilterOptions, MipFilter, MipMap, Rgba, Texture2D, Wrap2, WrapMode};
 
 use crate::arrays::{array_image, as_rgba, image_array, rgba_array, row, rows};
-use crate::errors::{err, parse, value_error};
+use crate::errors::{err, guard, parse, value_error};
 
 /// A mip-mapped texture.
 #[pyclass(module = "texkit._native", frozen)]
@@ -30,73 +30,82 @@ impl Texture {
     /// From (H, W, 4) uint8 texels; `srgb` decodes the colour channels.
     #[staticmethod]
     fn from_rgba8(py: Python<'_>, data: PyReadonlyArray3<'_, u8>, srgb: bool) -> PyResult<Self> {
-        let shape = data.shape().to_vec();
-        let bytes = data.as_slice().map_err(|e| value_error(e.to_string()))?;
-        let space = if srgb {
-            ColorSpace::Srgb
-        } else {
-            ColorSpace::Linear
-        };
-        let (w, h) = (
-            u32::try_from(shape[1]).map_err(|_| value_error("width beyond 2^32"))?,
-            u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
-        );
-        // Decoded straight from numpy's buffer, with the GIL released.
-        let mip = py
-            .detach(|| {
-                MipMap::from_rgba8_bytes(w, h, bytes, space, MipFilter::Box, Wrap2::default())
+        guard(|| {
+            let shape = data.shape().to_vec();
+            let bytes = data.as_slice().map_err(|e| value_error(e.to_string()))?;
+            let space = if srgb {
+                ColorSpace::Srgb
+            } else {
+                ColorSpace::Linear
+            };
+            let (w, h) = (
+                u32::try_from(shape[1]).map_err(|_| value_error("width beyond 2^32"))?,
+                u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
+            );
+            // Decoded straight from numpy's buffer, with the GIL released.
+            let mip = py
+                .detach(|| {
+                    MipMap::from_rgba8_bytes(w, h, bytes, space, MipFilter::Box, Wrap2::default())
+                })
+                .map_err(err)?;
+            Ok(Texture {
+                inner: Texture2D::new(mip),
             })
-            .map_err(err)?;
-        Ok(Texture {
-            inner: Texture2D::new(mip),
         })
     }
 
     /// From (H, W, 4) float32 texels in linear light.
     #[staticmethod]
     fn from_float(py: Python<'_>, data: PyReadonlyArray3<'_, f32>) -> PyResult<Self> {
-        let img = array_image(&data)?;
-        let inner = py.detach(|| Texture2D::from_image(img)).map_err(err)?;
-        Ok(Texture { inner })
+        guard(|| {
+            let img = array_image(&data)?;
+            let inner = py.detach(|| Texture2D::from_image(img)).map_err(err)?;
+            Ok(Texture { inner })
+        })
     }
 
     /// Reads an image file.
     #[staticmethod]
     fn load(py: Python<'_>, path: &str, srgb: bool) -> PyResult<Self> {
-        let space = if srgb {
-            ColorSpace::Srgb
-        } else {
-            ColorSpace::Linear
-        };
-        let path = path.to_owned();
-        let inner = py
-            .detach(|| Texture2D::load(&path, space, MipFilter::Box, WrapMode::Repeat))
-            .map_err(err)?;
-        Ok(Texture { inner })
+        guard(|| {
+            let space = if srgb {
+                ColorSpace::Srgb
+            } else {
+                ColorSpace::Linear
+            };
+            let path = path.to_owned();
+            let inner = py
+                .detach(|| Texture2D::load(&path, space, MipFilter::Box, WrapMode::Repeat))
+                .map_err(err)?;
+            Ok(Texture { inner })
+        })
     }
 
     #[getter]
-    fn width(&self) -> u32 {
-        self.inner.width()
+    fn width(&self) -> PyResult<u32> {
+        guard(|| Ok(self.inner.width()))
     }
 
     #[getter]
-    fn height(&self) -> u32 {
-        self.inner.height()
+    fn height(&self) -> PyResult<u32> {
+        guard(|| Ok(self.inner.height()))
     }
 
-    fn level_count(&self) -> usize {
-        self.inner.mipmap().level_count()
+    fn level_count(&self) -> PyResult<usize> {
+        guard(|| Ok(self.inner.mipmap().level_count()))
     }
 
     fn level<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        if k >= self.level_count() {
-            return Err(value_error(format!(
-                "level {k}; the pyramid has levels 0 to {}",
-                self.level_count() - 1
-            )));
-        }
-        image_array(py, &self.inner.mipmap().level(k))
+        guard(|| {
+            let n = self.inner.mipmap().level_count();
+            if k >= n {
+                return Err(value_error(format!(
+                    "level {k}; the pyramid has levels 0 to {}",
+                    n - 1
+                )));
+            }
+            image_array(py, &self.inner.mipmap().level(k))
+        })
     }
 
     /// Filtered lookups: uv (n, 2), derivatives (n, 2) each or None; into
@@ -114,40 +123,42 @@ impl Texture {
         border: [f32; 4],
         out: Option<Bound<'py, PyArray2<f32>>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let options: FilterOptions = parse(filter)?;
-        // None: the texture's own wrap (a tiled file's, from its metadata).
-        let wrap = match wrap {
-            Some(w) => Wrap2::both(parse::<WrapMode>(w)?),
-            None => self.inner.wrap(),
-        };
-        let uvs = rows::<f32, 2>(&uv)?;
-        let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
-        let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;
-        let n = uvs.len() / 2;
-        let tex = self
-            .inner
-            .clone()
-            .with_filter(options)
-            .with_wrap(wrap)
-            .with_border(Rgba::new(border[0], border[1], border[2], border[3]));
-        let Some(out) = out else {
-            return rgba_array(py, n, move |o| tex.sample_arrays(uvs, dxs, dys, o));
-        };
-        {
-            let mut view = out.readwrite();
-            if view.shape() != [n, 4] {
-                return Err(value_error(format!(
-                    "out must have shape ({n}, 4) for {n} lookups; got {:?}",
-                    view.shape()
-                )));
+        guard(|| {
+            let options: FilterOptions = parse(filter)?;
+            // None: the texture's own wrap (a tiled file's, from its metadata).
+            let wrap = match wrap {
+                Some(w) => Wrap2::both(parse::<WrapMode>(w)?),
+                None => self.inner.wrap(),
+            };
+            let uvs = rows::<f32, 2>(&uv)?;
+            let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
+            let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;
+            let n = uvs.len() / 2;
+            let tex = self
+                .inner
+                .clone()
+                .with_filter(options)
+                .with_wrap(wrap)
+                .with_border(Rgba::new(border[0], border[1], border[2], border[3]));
+            let Some(out) = out else {
+                return rgba_array(py, n, move |o| tex.sample_arrays(uvs, dxs, dys, o));
+            };
+            {
+                let mut view = out.readwrite();
+                if view.shape() != [n, 4] {
+                    return Err(value_error(format!(
+                        "out must have shape ({n}, 4) for {n} lookups; got {:?}",
+                        view.shape()
+                    )));
+                }
+                let o = view
+                    .as_slice_mut()
+                    .map_err(|_| value_error("out must be C-contiguous float32"))?;
+                py.detach(|| tex.sample_arrays(uvs, dxs, dys, as_rgba(o)))
+                    .map_err(err)?;
             }
-            let o = view
-                .as_slice_mut()
-                .map_err(|_| value_error("out must be C-contiguous float32"))?;
-            py.detach(|| tex.sample_arrays(uvs, dxs, dys, as_rgba(o)))
-                .map_err(err)?;
-        }
-        Ok(out)
+            Ok(out)
+        })
     }
 
     /// Lookups at explicit mip levels (n,), blended ("linear") or the level
@@ -161,30 +172,32 @@ impl Texture {
         wrap: &str,
         border: [f32; 4],
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let blend = match blend {
-            "linear" => LevelBlend::Linear,
-            "floor" => LevelBlend::Floor,
-            other => {
-                return Err(value_error(format!(
-                    "unknown level blend '{other}'; expected linear or floor"
-                )))
-            }
-        };
-        let flat = rows::<f32, 2>(&uv)?;
-        let uvs: Vec<Vec2> = (0..flat.len() / 2)
-            .map(|i| Vec2::from_array(row(flat, i)))
-            .collect();
-        let lods = levels
-            .as_slice()
-            .map_err(|e| value_error(e.to_string()))?
-            .to_vec();
-        let tex = self
-            .inner
-            .clone()
-            .with_wrap(Wrap2::both(parse::<WrapMode>(wrap)?))
-            .with_border(Rgba::new(border[0], border[1], border[2], border[3]));
-        rgba_array(py, uvs.len(), move |out| {
-            tex.sample_at_levels(&uvs, &lods, blend, out)
+        guard(|| {
+            let blend = match blend {
+                "linear" => LevelBlend::Linear,
+                "floor" => LevelBlend::Floor,
+                other => {
+                    return Err(value_error(format!(
+                        "unknown level blend '{other}'; expected linear or floor"
+                    )))
+                }
+            };
+            let flat = rows::<f32, 2>(&uv)?;
+            let uvs: Vec<Vec2> = (0..flat.len() / 2)
+                .map(|i| Vec2::from_array(row(flat, i)))
+                .collect();
+            let lods = levels
+                .as_slice()
+                .map_err(|e| value_error(e.to_string()))?
+                .to_vec();
+            let tex = self
+                .inner
+                .clone()
+                .with_wrap(Wrap2::both(parse::<WrapMode>(wrap)?))
+                .with_border(Rgba::new(border[0], border[1], border[2], border[3]));
+            rgba_array(py, uvs.len(), move |out| {
+                tex.sample_at_levels(&uvs, &lods, blend, out)
+            })
         })
     }
 }
@@ -199,20 +212,22 @@ pub(crate) struct SummedAreaTable {
 impl SummedAreaTable {
     #[new]
     fn new(py: Python<'_>, data: PyReadonlyArray3<'_, f32>) -> PyResult<Self> {
-        let shape = data.shape();
-        if shape[2] != 4 {
-            return Err(value_error(format!("expected (H, W, 4), got {shape:?}")));
-        }
-        let (w, h) = (
-            u32::try_from(shape[1]).map_err(|_| value_error("width beyond 2^32"))?,
-            u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
-        );
-        let texels = data.as_slice().map_err(|e| value_error(e.to_string()))?;
-        // Read in place from numpy's buffer, with the GIL released.
-        let inner = py
-            .detach(|| Sat::from_rgba_floats(w, h, texels))
-            .map_err(err)?;
-        Ok(SummedAreaTable { inner })
+        guard(|| {
+            let shape = data.shape();
+            if shape[2] != 4 {
+                return Err(value_error(format!("expected (H, W, 4), got {shape:?}")));
+            }
+            let (w, h) = (
+                u32::try_from(shape[1]).map_err(|_| value_error("width beyond 2^32"))?,
+                u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
+            );
+            let texels = data.as_slice().map_err(|e| value_error(e.to_string()))?;
+            // Read in place from numpy's buffer, with the GIL released.
+            let inner = py
+                .detach(|| Sat::from_rgba_floats(w, h, texels))
+                .map_err(err)?;
+            Ok(SummedAreaTable { inner })
+        })
     }
 
     /// Box means: boxes (n, 4) as x0, y0, x1, y1 in texels.
@@ -222,15 +237,17 @@ impl SummedAreaTable {
         boxes: PyReadonlyArray2<'py, f64>,
         wrap: &str,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let flat = rows::<f64, 4>(&boxes)?;
-        let b: Vec<[f64; 4]> = (0..flat.len() / 4).map(|i| row(flat, i)).collect();
-        let wrap = Wrap2::both(parse::<WrapMode>(wrap)?);
-        let table = &self.inner;
-        rgba_array(py, b.len(), move |out| {
-            for (o, [x0, y0, x1, y1]) in out.iter_mut().zip(b) {
-                *o = table.box_mean(x0, y0, x1, y1, wrap, Rgba::TRANSPARENT);
-            }
-            Ok(())
+        guard(|| {
+            let flat = rows::<f64, 4>(&boxes)?;
+            let b: Vec<[f64; 4]> = (0..flat.len() / 4).map(|i| row(flat, i)).collect();
+            let wrap = Wrap2::both(parse::<WrapMode>(wrap)?);
+            let table = &self.inner;
+            rgba_array(py, b.len(), move |out| {
+                for (o, [x0, y0, x1, y1]) in out.iter_mut().zip(b) {
+                    *o = table.box_mean(x0, y0, x1, y1, wrap, Rgba::TRANSPARENT);
+                }
+                Ok(())
+            })
         })
     }
 }

@@ -120,3 +120,21 @@ def test_memory_budget_refuses_before_allocating():
     assert "refused:" in out.stdout, out.stdout + out.stderr
     assert "over the memory budget of 16.0 MiB" in out.stdout
     assert "TEXKIT_MAX_MEMORY" in out.stdout
+
+
+def test_a_panic_is_an_internal_error_not_a_base_exception():
+    # Every binding runs its body through one guard; _panic is a binding
+    # that panics.
+    with pytest.raises(texkit.errors.InternalError, match="boom.*bug in texkit"):
+        texkit._native._panic("boom")
+    assert issubclass(texkit.errors.InternalError, Exception)
+    # The case the issue found (an empty uv map) is an empty result.
+    tex = np.ones((1, 8, 8, 3), np.float32)
+    assert texkit.texture(tex, np.zeros((1, 0, 0, 2), np.float32)).shape == (1, 0, 0, 3)
+
+
+def test_documented_errors_are_texkit_errors():
+    with pytest.raises(texkit.TexkitError, match="unknown noise 'foo'"):
+        texkit.noise.perlin([[1, 2, 3]], kind="foo")
+    with pytest.raises(texkit.errors.InvalidArgumentError):
+        texkit.TextureSystem(max_memory_mb=-1)

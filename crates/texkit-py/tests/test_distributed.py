@@ -73,7 +73,7 @@ def test_maketx_many_equals_serial_maketx_skips_and_retries(cluster, tmp_path, t
     assert len(rep.workers) == 2, rep.workers
     serial = tmp_path / "serial"
     serial.mkdir()
-    for p in inputs[:6]:
+    for p in inputs:
         s = serial / (p.stem + ".exr")
         subprocess.run([texkit_bin, "maketx", str(p), "-o", str(s)], check=True, capture_output=True)
         assert s.read_bytes() == (out / (p.stem + ".exr")).read_bytes(), p
@@ -206,8 +206,6 @@ def test_sample_table_keeps_rows_and_matches_texture_sample(cluster, tmp_path):
     # Missing columns, a missing derivative, a corrupt partition.
     with pytest.raises(texkit.InvalidArgumentError, match="no column.*dudz"):
         tkd.sample_table(tex_path, table, out, derivatives=("dudx", "dvdx", "dudy", "dudz"), client=client)
-    with pytest.raises(texkit.InvalidArgumentError, match="needs derivatives"):
-        tkd.sample_table(tex_path, table, out, client=client)
     (table / "part.3.parquet").write_bytes(b"PAR1 garbage PAR1")
     rep = tkd.sample_table(tex_path, table, tmp_path / "out2", derivatives=("dudx", "dvdx", "dudy", "dvdy"), client=client, progress=False)
     assert len(rep.done) == parts - 1 and len(rep.failed) == 1
@@ -254,3 +252,18 @@ def test_sample_table_reads_tiled_files_through_the_tile_cache(cluster, tmp_path
     got = pd.read_parquet(tmp_path / "out")[list("rgba")].to_numpy()
     want = texkit.TextureSystem().sample(tiled, uv, filter="bilinear")
     assert np.abs(got - want).max() <= 1e-6
+
+
+def test_without_dask_import_texkit_works_and_the_functions_name_the_install(tmp_path):
+    code = (
+        "import sys; sys.modules['distributed'] = None; sys.modules['dask'] = None\n"
+        "import texkit\n"
+        "from texkit import distributed as d\n"
+        "try:\n"
+        "    d.maketx_many([], 'out')\n"
+        "except texkit.errors.MissingDependencyError as e:\n"
+        "    print(e)\n"
+    )
+    p = subprocess.run([os.sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "pip install 'texkit[dask]'" in p.stdout, p.stdout

@@ -33,12 +33,13 @@ pub struct Args {
     /// A solid texture's parameter, key=value (repeatable).
     #[arg(long = "param")]
     params: Vec<String>,
-    /// The box's low corner in the solid's space.
-    #[arg(long, default_value = "-1,-1,-1")]
-    min: String,
-    /// The box's high corner.
-    #[arg(long, default_value = "1,1,1")]
-    max: String,
+    /// The box's low corner in the solid's space (default -4,-4,-4 for
+    /// wood, so its rings show; -1,-1,-1 for the others).
+    #[arg(long, allow_hyphen_values = true)]
+    min: Option<String>,
+    /// The box's high corner (default 4,4,4 for wood, else 1,1,1).
+    #[arg(long, allow_hyphen_values = true)]
+    max: Option<String>,
 }
 
 const PATTERNS: [&str; 3] = ["checker", "zone_plate", "test_card"];
@@ -74,7 +75,9 @@ pub fn run(a: Args) -> Result<()> {
             "zone_plate" => zone_plate_image(w)?,
             _ => test_card(w)?,
         };
-        return save_image(&img, &a, &ext);
+        save_image(&img, &a, &ext)?;
+        eprintln!("wrote {}", a.output.display());
+        return Ok(());
     }
     let mut toml = format!("solid = \"{}\"\n", a.kind);
     for p in &a.params {
@@ -84,7 +87,18 @@ pub fn run(a: Args) -> Result<()> {
         toml.push_str(&format!("{} = {}\n", k.trim(), v.trim()));
     }
     let solid = Solid::from_toml(&toml)?;
-    let (min, max) = (parse_point(&a.min, "--min")?, parse_point(&a.max, "--max")?);
+    // Wood's rings are bands of r^2 one unit wide: the box of -1..1 holds
+    // two of them, -4..4 about thirty.
+    let half = if a.kind == "wood" { "4" } else { "1" };
+    let corner = |given: &Option<String>, sign: &str| {
+        given
+            .clone()
+            .unwrap_or_else(|| format!("{sign}{half},{sign}{half},{sign}{half}"))
+    };
+    let (min, max) = (
+        parse_point(&corner(&a.min, "-"), "--min")?,
+        parse_point(&corner(&a.max, ""), "--max")?,
+    );
     if min.cmpge(max).any() {
         bail!("--min {min} and --max {max}: expected min < max on every axis");
     }

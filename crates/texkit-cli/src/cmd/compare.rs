@@ -81,12 +81,13 @@ pub fn run(a: Args) -> Result<()> {
             .with_context(|| format!("reading the reference {}", path.display()))?,
         None if a.details.is_some() => {
             let spp = a.reference_spp.clamp(1, 8);
+            eprintln!(
+                "reference: displaced geometry, {spp} x {spp} samples a pixel, shadow rays ..."
+            );
             let tiles = Tiles::new("reference tiles");
             let r = detail_reference(&scene, spp, &|d, t| tiles.update(d, t))?;
             let secs = tiles.finish();
-            if !a.json {
-                eprintln!("reference: displaced geometry, {spp} x {spp} samples a pixel, shadow rays, {secs:.1} s");
-            }
+            eprintln!("reference: {secs:.1} s");
             r
         }
         None => {
@@ -98,23 +99,25 @@ pub fn run(a: Args) -> Result<()> {
             }
             let mut s = scene.clone();
             s.output.spp = a.reference_spp;
+            // Stage lines on stderr in every mode (stdout holds the table or
+            // the JSON); the bar shows on a terminal.
+            eprintln!(
+                "reference: {0} x {0} sub-pixels, up to {1} x {1} samples a pixel ...",
+                a.reference_spp,
+                4 * a.reference_spp
+            );
             let tiles = Tiles::new("reference tiles");
             let r = texkit::render_reference(&s, 4 * a.reference_spp, &|d, t| tiles.update(d, t))?;
             let secs = tiles.finish();
-            if !a.json {
-                eprintln!(
-                    "reference: {0} x {0} sub-pixels, up to {1} x {1} samples a pixel, {secs:.1} s",
-                    a.reference_spp,
-                    4 * a.reference_spp
-                );
-            }
+            eprintln!("reference: {secs:.1} s");
             r
         }
     };
+    let total = variants.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let rows = compare(&scene, &variants, &reference, a.runs, &|f| {
-        if !a.json {
-            eprintln!("rendering with {f}");
-        }
+        let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        eprintln!("[{k}/{total}] rendering with {f}");
     })?;
     if a.json {
         println!("{}", json(&rows));
@@ -123,9 +126,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some(dir) = &a.out {
         write_outputs(dir, &reference, &rows, a.heat_scale)?;
-        if !a.json {
-            eprintln!("wrote {}", dir.join("compare.html").display());
-        }
+        eprintln!("wrote {}", dir.join("compare.html").display());
     }
     Ok(())
 }

@@ -143,11 +143,11 @@ pub fn run(a: Args) -> Result<()> {
             let out = env.convert(c.to, size)?;
             out.save(&c.output)?;
             eprintln!(
-                "{} {} -> {} {size}: {}",
+                "wrote {} ({} {} -> {} {size})",
+                c.output.display(),
                 env.kind(),
                 c.input.input.display(),
-                c.to,
-                c.output.display()
+                c.to
             );
         }
         Command::Irradiance(i) => {
@@ -155,6 +155,7 @@ pub fn run(a: Args) -> Result<()> {
             let kind = i.to.unwrap_or(env.kind());
             let out = irradiance_map(&env, i.method, kind, i.size)?;
             out.save(&i.output)?;
+            eprintln!("wrote {}", i.output.display());
             if i.compare {
                 let e = sh9_error(&env, &sphere_directions(2000));
                 println!(
@@ -189,6 +190,7 @@ pub fn run(a: Args) -> Result<()> {
                 &exclude,
             )?;
             env.save(&g.output)?;
+            eprintln!("wrote {}", g.output.display());
         }
     }
     Ok(())

@@ -60,7 +60,7 @@ pub fn run(a: Args) -> Result<()> {
     let info = read_tiled_info(&a.out)?;
     let (w, h) = info.levels[0];
     let bytes = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
-    println!(
+    eprintln!(
         "wrote {}: {w} x {h}, {} levels, {} x {} tiles of {}, {} {}, {:.1} MiB in {:.2} s ({})",
         a.out.display(),
         info.levels.len(),

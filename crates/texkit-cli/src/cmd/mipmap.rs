@@ -120,6 +120,7 @@ pub fn run(a: Args) -> Result<()> {
         std::fs::rename(staging.0.join(name), &to)
             .with_context(|| format!("cannot move {} into place", to.display()))?;
     }
+    eprintln!("wrote {} files to {}", written.len(), a.out.display());
     let (w, h) = mip.size();
     let base = u64::from(w) * u64::from(h);
     let extra = (mip.memory_overhead() * base as f64).round() as u64;

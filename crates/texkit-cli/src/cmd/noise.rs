@@ -80,5 +80,8 @@ pub fn run(a: Args) -> Result<()> {
         .expect("writing to a String");
     }
     write_output(a.output.as_ref(), &csv)?;
+    if let Some(path) = &a.output {
+        eprintln!("wrote {}", path.display());
+    }
     Ok(())
 }

@@ -37,10 +37,10 @@ pub fn run(a: Args) -> Result<()> {
     let normals = from_height(&height, a.scale, Wrap2::both(a.wrap))?;
     normals.save(&a.output, ColorSpace::Linear)?;
     eprintln!(
-        "{} x {} normal map -> {}",
+        "wrote {} ({} x {} normal map)",
+        a.output.display(),
         normals.width(),
-        normals.height(),
-        a.output.display()
+        normals.height()
     );
     Ok(())
 }

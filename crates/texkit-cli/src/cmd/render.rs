@@ -98,7 +98,8 @@ pub fn run(a: Args) -> Result<()> {
     image.save(&a.output, ColorSpace::Srgb)?;
     let o = &scene.output;
     eprintln!(
-        "rendered {} x {} ({} x {} samples a pixel, {}) in {:.1} ms{}: {:.1} Mpixel/s -> {}",
+        "wrote {} (rendered {} x {} ({} x {} samples a pixel, {}) in {:.1} ms{}: {:.1} Mpixel/s)",
+        a.output.display(),
         o.width,
         o.height,
         o.spp,
@@ -110,8 +111,7 @@ pub fn run(a: Args) -> Result<()> {
         } else {
             String::new()
         },
-        f64::from(o.width) * f64::from(o.height) / elapsed / 1e6,
-        a.output.display()
+        f64::from(o.width) * f64::from(o.height) / elapsed / 1e6
     );
     if a.stats {
         eprintln!("{}", scene.texture_cache.stats());

@@ -45,6 +45,8 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    // The texture first: a missing texture is the error, not the table.
+    texkit::limits::check_input(&a.texture)?;
     let text = read_input(&a.input)?;
     let name = a.input.display().to_string();
     // The text, and for each row a footprint, a colour and its output line.
@@ -72,5 +74,8 @@ pub fn run(a: Args) -> Result<()> {
         writeln!(csv, "{},{},{},{}", c.r, c.g, c.b, c.a).expect("writing to a String");
     }
     write_output(a.output.as_ref(), &csv)?;
+    if let Some(path) = &a.output {
+        eprintln!("wrote {} ({} rows)", path.display(), out.len());
+    }
     Ok(())
 }

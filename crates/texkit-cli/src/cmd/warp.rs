@@ -82,9 +82,9 @@ pub fn run(a: Args) -> Result<()> {
     let ms = start.elapsed().as_secs_f64() * 1e3;
     out.save(&a.output, space)?;
     eprintln!(
-        "warped to {w} x {h} ({}) in {ms:.1} ms -> {}",
-        a.method,
-        a.output.display()
+        "wrote {} (warped to {w} x {h} ({}) in {ms:.1} ms)",
+        a.output.display(),
+        a.method
     );
     Ok(())
 }

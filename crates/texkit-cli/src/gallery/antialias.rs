@@ -9,7 +9,7 @@ use texkit::{
     Wrap2, WrapMode,
 };
 
-use super::{draw_dot, draw_ellipse, draw_line, draw_polygon, magnify, paste, row, Figure};
+use super::{column, draw_dot, draw_ellipse, draw_line, draw_polygon, magnify, paste, row, Figure};
 
 const GAP: u32 = 4;
 const PAPER: Rgba = Rgba::new(1.0, 1.0, 1.0, 1.0);
@@ -35,9 +35,9 @@ pub const FIG21_CONVOLUTION: Figure = Figure {
     title: "Direct convolution: simple shapes approximate the covered area",
     caption: "Left, the footprints of Figure 20 approximated by the two shapes of the \
               convolve filter: the parallelogram (black) and its inscribed ellipse (colour). \
-              Middle and right, the plane rendered at 128 x 96 with convolve over the \
-              parallelogram and over the ellipse: the exact average of the bilinear texture \
-              over each shape on level 0.",
+              Right, the plane rendered at 128 x 124 with convolve over the \
+              parallelogram (top) and over the ellipse (bottom): the exact average of the \
+              bilinear texture over each shape on level 0.",
     render: convolution,
 };
 
@@ -266,9 +266,11 @@ fn convolution() -> texkit::Result<Image<Rgba>> {
             draw_ellipse(&mut tex, o + d, dx, dy, colour);
         }
     }
+    // Two renders, one above the other, as tall together as the texture
+    // panel beside them.
     let mut big = s.clone();
     big.output.width = 128;
-    big.output.height = 96;
+    big.output.height = 124;
     let shape = |f: Footprint| {
         let o = FilterOptions::new(Filter::Convolve).with_footprint(f);
         render(
@@ -279,8 +281,10 @@ fn convolution() -> texkit::Result<Image<Rgba>> {
     };
     row(&[
         tex,
-        magnify(&shape(Footprint::Parallelogram)?, 2)?,
-        magnify(&shape(Footprint::Ellipse)?, 2)?,
+        column(&[
+            magnify(&shape(Footprint::Parallelogram)?, 2)?,
+            magnify(&shape(Footprint::Ellipse)?, 2)?,
+        ])?,
     ])
 }
 

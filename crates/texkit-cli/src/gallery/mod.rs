@@ -85,12 +85,19 @@ pub fn index_html(figures: &[&Figure]) -> String {
          (Sikachev &amp; K&ouml;nig, 2011), reproduced by texkit from built-in inputs.</p>\n",
     );
     for f in figures {
+        let file = f.file_name();
+        // Several images can belong to one seed figure: the file's stem is
+        // the unique id, and a companion's title already names its figure.
+        let label = if f.title.starts_with("Companion to") {
+            f.title.to_string()
+        } else {
+            format!("Figure {}: {}", f.number, f.title)
+        };
         s.push_str(&format!(
-            "<figure id=\"fig{n:02}\"><img src=\"{file}\" alt=\"{title}\">\
-             <figcaption><strong>Figure {n}: {title}.</strong> {caption} \
+            "<figure id=\"{id}\"><img src=\"{file}\" alt=\"{title}\">\
+             <figcaption><strong>{label}.</strong> {caption} \
              <span class=\"sec\">(seed section {section})</span></figcaption></figure>\n",
-            n = f.number,
-            file = f.file_name(),
+            id = file.trim_end_matches(".png"),
             title = f.title,
             caption = f.caption,
             section = f.section,
@@ -121,6 +128,20 @@ pub fn row(panels: &[Image<Rgba>]) -> texkit::Result<Image<Rgba>> {
     for p in panels {
         paste(&mut out, p, x, GAP);
         x += p.width() + GAP;
+    }
+    Ok(out)
+}
+
+/// Images one above the other on white, with gaps, aligned at the left.
+pub fn column(panels: &[Image<Rgba>]) -> texkit::Result<Image<Rgba>> {
+    const GAP: u32 = 4;
+    let w = panels.iter().map(Image::width).max().unwrap_or(0) + 2 * GAP;
+    let h: u32 = panels.iter().map(|p| p.height() + GAP).sum::<u32>() + GAP;
+    let mut out = Image::new(w, h, Rgba::WHITE)?;
+    let mut y = GAP;
+    for p in panels {
+        paste(&mut out, p, GAP, y);
+        y += p.height() + GAP;
     }
     Ok(out)
 }

@@ -69,7 +69,7 @@ fn bake_writes_images_and_volumes() {
             "--size",
             "8",
             "--min",
-            "1,1,1",
+            "4,4,4",
             "-o",
             s(&png),
         ],
@@ -81,4 +81,75 @@ fn bake_writes_images_and_volumes() {
     );
     // The failed runs left the first image as it was.
     assert_eq!(Image::<Rgba>::load(&png, ColorSpace::Srgb).unwrap(), img);
+}
+
+#[test]
+fn bake_takes_negative_corners_names_its_keys_and_says_what_it_wrote() {
+    let dir = scratch("bake-edges");
+    let png = dir.join("w.png");
+    // Negative numbers after --min, without `=`.
+    let o = texkit_ok(&[
+        "bake",
+        "wood",
+        "--size",
+        "16",
+        "--min",
+        "-4,-4,-4",
+        "-o",
+        s(&png),
+    ]);
+    assert!(
+        stderr(&o).contains(&format!("wrote {}", png.display())),
+        "{}",
+        stderr(&o)
+    );
+    // A pattern says so too.
+    let card = dir.join("card.png");
+    let o = texkit_ok(&["bake", "test_card", "--size", "16", "-o", s(&card)]);
+    assert!(stderr(&o).contains("wrote "), "{}", stderr(&o));
+    // An unknown parameter names wood's own keys, not every solid's, and no
+    // TOML parser snippet; a bad value names its line.
+    let o = texkit(&[
+        "bake",
+        "wood",
+        "--size",
+        "16",
+        "--param",
+        "ringz=3",
+        "-o",
+        s(&png),
+    ]);
+    let e = stderr(&o);
+    assert!(e.contains("wood has no parameter 'ringz'; expected one of: ring_width, axis, colors, noise, frequency"), "{e}");
+    assert!(
+        !e.contains("cell") && !e.contains("TOML") && e.trim().lines().count() == 1,
+        "{e}"
+    );
+    let o = texkit(&[
+        "bake",
+        "wood",
+        "--size",
+        "16",
+        "--param",
+        "ring_width=abc",
+        "-o",
+        s(&png),
+    ]);
+    assert!(stderr(&o).contains("`ring_width = abc`"), "{}", stderr(&o));
+    // Wood's default box shows rings: many bands across the image.
+    let big = dir.join("rings.png");
+    texkit_ok(&["bake", "wood", "--size", "128", "-o", s(&big)]);
+    let img = Image::<Rgba>::load(&big, ColorSpace::Srgb).unwrap();
+    let row: Vec<_> = (0..128).map(|x| img.get(x, 64)).collect();
+    let changes = row.windows(2).filter(|w| w[0] != w[1]).count();
+    assert!(changes >= 12, "{changes} band edges across the middle row");
+}
+
+#[test]
+fn sample_names_a_missing_texture_before_reading_its_table() {
+    let dir = scratch("sample-missing");
+    let csv = dir.join("uv.csv");
+    std::fs::write(&csv, "u,v\n0.5,0.5\n").unwrap();
+    let o = texkit(&["sample", s(&dir.join("nope.png")), "--input", s(&csv)]);
+    assert!(stderr(&o).contains("nope.png"), "{}", stderr(&o));
 }

@@ -17,6 +17,16 @@ fn gallery_writes_figures_and_index() {
         assert!(dir.join(name).exists(), "{name}");
         assert!(index.contains(name));
     }
+    // Unique ids, one a figure, and no caption that names its figure twice.
+    let ids: Vec<&str> = index
+        .split("<figure id=\"")
+        .skip(1)
+        .map(|t| &t[..t.find('"').unwrap()])
+        .collect();
+    let unique: std::collections::HashSet<_> = ids.iter().collect();
+    assert_eq!(unique.len(), ids.len(), "duplicate ids among {ids:?}");
+    assert!(ids.len() >= 30, "{} figures", ids.len());
+    assert!(!index.contains(": Companion to"), "a caption repeats its figure");
     let o = texkit(&["gallery", "--out", s(&dir), "--only", "fig99"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("fig22_mip_pyramid.png"));

@@ -25,7 +25,7 @@ fn maketx_writes_a_tiled_pyramid_that_reads_back() {
         "--wrap",
         "clamp",
     ]);
-    let said = String::from_utf8_lossy(&o.stdout);
+    let said = String::from_utf8_lossy(&o.stderr);
     assert!(
         said.contains("40 x 24, 6 levels, 3 x 2 tiles of 16"),
         "{said}"

@@ -160,7 +160,10 @@ class Texture:
         Args:
             uv: Texture coordinates, shape (..., 2).
             duv_dx: (du/dx, dv/dx) per lookup, shape (..., 2): the pixel
-                footprint's first axis, in uv units. None is a point lookup.
+                footprint's first axis, in uv units. None is a point
+                lookup: a footprint of zero, so every filter reads level 0
+                (trilinear, aniso and ewa then equal bilinear; the CLI's
+                ``texkit sample`` asks for the derivative columns instead).
             duv_dy: (du/dy, dv/dy), the second axis.
             filter: nearest, bilinear, trilinear, aniso, ewa, sat or convolve.
             wrap: repeat, clamp, mirror or border; None keeps the texture's

@@ -9,6 +9,7 @@ import numpy.typing as npt
 F32 = npt.NDArray[np.float32]
 
 def _set_errors(classes: dict) -> None: ...
+def _panic(message: str) -> None: ...
 
 class Texture:
     @staticmethod

@@ -305,6 +305,7 @@ def maketx_many(
         A :class:`Report`; a missing or unreadable input is a failure with
         its path and reason, and the other inputs still complete.
     """
+    _distributed()
     unknown = sorted(set(maketx_options) - set(MAKETX_OPTIONS))
     if unknown:
         raise InvalidArgumentError(
@@ -435,6 +436,7 @@ def render_frames(
     """
     from ._toml import dumps
 
+    _distributed()
     if out_pattern.format(0, frame=0) == out_pattern.format(1, frame=1):
         raise InvalidArgumentError(
             f"out_pattern {out_pattern!r} names one file for every frame; put {{}} or {{frame}} in it, "
@@ -485,6 +487,7 @@ def render_tiles(
     import texkit
     from ._toml import dumps
 
+    _distributed()
     nx, ny = (int(t) for t in tiles)
     data, base = _scene_dict(scene)
     output = data.get("output", {})
@@ -564,10 +567,6 @@ def _write_partition(df, path: str, key: str, compression) -> tuple:
     return len(df), os.getpid()
 
 
-#: Filters that need derivatives.
-_DERIVATIVE_FILTERS = ("trilinear", "aniso", "ewa", "sat", "convolve")
-
-
 def sample_table(
     texture_path: Union[str, "os.PathLike[str]"],
     table: Union[str, "os.PathLike[str]"],
@@ -601,8 +600,9 @@ def sample_table(
         table: A Parquet file or folder of them.
         out: The output folder (created if missing).
         uv: The columns of u and v.
-        derivatives: Four columns (du/dx, dv/dx, du/dy, dv/dy), or None for
-            filters without footprints (nearest, bilinear).
+        derivatives: Four columns (du/dx, dv/dx, du/dy, dv/dy), or None:
+            point footprints, which every filter reads on level 0 (as
+            ``Texture.sample`` without derivatives).
         filter, wrap, **sample_options: As :meth:`texkit.Texture.sample`
             (wrap None: the texture's own).
         compression: The output's Parquet compression (None: none).
@@ -625,11 +625,6 @@ def sample_table(
             raise InvalidArgumentError(
                 f"derivatives = {derivatives}; expected four columns: du/dx, dv/dx, du/dy, dv/dy"
             )
-    elif filter.split(",")[0] in _DERIVATIVE_FILTERS:
-        raise InvalidArgumentError(
-            f"filter {filter!r} needs derivatives: pass derivatives=(du/dx, dv/dx, du/dy, dv/dy) "
-            "columns, or use filter='bilinear' or 'nearest'"
-        )
     texture_path = os.path.abspath(os.fspath(texture_path))
     if not os.path.isfile(texture_path):
         from .errors import TexkitFileNotFoundError

@@ -17,6 +17,7 @@ __all__ = [
     "EnvMapError",
     "ShapeError",
     "MissingDependencyError",
+    "InternalError",
     "DistributedError",
 ]
 
@@ -65,6 +66,11 @@ class ShapeError(TexkitError, ValueError):
     """An array of the wrong shape or dtype."""
 
 
+class InternalError(TexkitError):
+    """A bug in texkit (a Rust panic, caught at the boundary): the message
+    says what failed; please report it with ``texkit.build_info()``."""
+
+
 class MissingDependencyError(TexkitError, ImportError):
     """An optional dependency is not installed (the message names the
     ``pip install`` that brings it)."""
@@ -86,4 +92,5 @@ NATIVE_KINDS = {
     "filter": FilterError,
     "envmap": EnvMapError,
     "invalid": InvalidArgumentError,
+    "internal": InternalError,
 }

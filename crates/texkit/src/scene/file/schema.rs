@@ -188,6 +188,25 @@ pub(super) struct FileSolid {
 
 pub(super) const SOLIDS: [&str; 3] = ["wood", "marble", "bombing"];
 
+/// The keys each solid texture takes (besides `solid`).
+pub(super) fn solid_keys(kind: &str) -> Option<&'static [&'static str]> {
+    Some(match kind {
+        "wood" => &["ring_width", "axis", "colors", "noise", "frequency"],
+        "marble" => &["frequency", "turbulence", "colors"],
+        "bombing" => &[
+            "cell",
+            "density",
+            "min_radius",
+            "max_radius",
+            "seed",
+            "holes",
+            "base",
+            "colors",
+        ],
+        _ => return None,
+    })
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct FileMaterial {

@@ -246,9 +246,41 @@ impl crate::procedural::solid::Solid {
     /// A solid texture from the TOML keys a scene file's
     /// `base_color = { solid = ... }` table takes (without the braces),
     /// e.g. `solid = "wood"` and `ring_width = 0.2` on separate lines.
+    /// An unknown key is an error naming the solid's own keys; a value
+    /// TOML cannot read names its line.
     pub fn from_toml(text: &str) -> Result<Self> {
-        let s: FileSolid =
-            toml::from_str(text).map_err(|e| Error::invalid("solid texture", e.to_string()))?;
+        let bad = |message: String| Error::invalid("solid texture", message);
+        let table: toml::Table = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| {
+                let n = text[..s.start.min(text.len())].matches('\n').count();
+                text.lines().nth(n).unwrap_or("").trim().to_string()
+            });
+            bad(match line {
+                Some(l) if !l.is_empty() => format!("`{l}`: {}", e.message()),
+                _ => e.message().to_string(),
+            })
+        })?;
+        let Some(kind) = table.get("solid").and_then(toml::Value::as_str) else {
+            return Err(bad(format!(
+                "no `solid = \"...\"`; expected one of: {}",
+                SOLIDS.join(", ")
+            )));
+        };
+        let Some(keys) = solid_keys(kind) else {
+            return Err(Error::unknown("solid texture", kind, &SOLIDS));
+        };
+        if let Some(k) = table
+            .keys()
+            .find(|k| *k != "solid" && !keys.contains(&k.as_str()))
+        {
+            return Err(bad(format!(
+                "{kind} has no parameter '{k}'; expected one of: {}",
+                keys.join(", ")
+            )));
+        }
+        let s: FileSolid = table
+            .try_into()
+            .map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
         solid(&s)
     }
 }
