@@ -21,7 +21,7 @@ use envmap::{env_convert, env_irradiance, env_sample, env_sh9};
 use errors::{_panic, _set_errors, err, guard};
 use procedural::{noise, solid};
 use scene::{compare_toml, maketx, render_toml};
-use texture::{SummedAreaTable, Texture};
+use texture::{nv_levels, sample_texels, SummedAreaTable, Texture};
 
 /// The library's version, the lookup path in use and the worker threads.
 #[pyfunction]
@@ -50,6 +50,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compare_toml, m)?)?;
     m.add_function(wrap_pyfunction!(maketx, m)?)?;
     m.add_function(wrap_pyfunction!(is_tiled, m)?)?;
+    m.add_function(wrap_pyfunction!(sample_texels, m)?)?;
+    m.add_function(wrap_pyfunction!(nv_levels, m)?)?;
     m.add_function(wrap_pyfunction!(noise, m)?)?;
     m.add_function(wrap_pyfunction!(solid, m)?)?;
     m.add_function(wrap_pyfunction!(env_convert, m)?)?;

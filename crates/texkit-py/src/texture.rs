@@ -251,3 +251,148 @@ impl SummedAreaTable {
         })
     }
 }
+
+/// Nearest or bilinear lookups of a caller's (H, W, C) float32 texels,
+/// read in place (no copy, no pyramid): (n, C).
+#[pyfunction]
+#[pyo3(signature = (tex, uv, filter, wrap, border))]
+pub(crate) fn sample_texels<'py>(
+    py: Python<'py>,
+    tex: PyReadonlyArray3<'py, f32>,
+    uv: PyReadonlyArray2<'py, f32>,
+    filter: &str,
+    wrap: &str,
+    border: [f32; 4],
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    guard(|| {
+        use numpy::IntoPyArray;
+        use texkit::texture::borrowed::{sample_slice, TexelSlice};
+        let [h, w, c] = [tex.shape()[0], tex.shape()[1], tex.shape()[2]];
+        let data = tex
+            .as_slice()
+            .map_err(|_| value_error("tex must be C-contiguous float32"))?;
+        let side =
+            |n: usize| u32::try_from(n).map_err(|_| value_error(format!("a side of {n} texels")));
+        let texels = TexelSlice::new(data, side(w)?, side(h)?, c).map_err(err)?;
+        let coords = rows::<f32, 2>(&uv)?;
+        let uvs: Vec<Vec2> = coords
+            .chunks_exact(2)
+            .map(|p| Vec2::new(p[0], p[1]))
+            .collect();
+        let filter: texkit::Filter = parse(filter)?;
+        let wrap = Wrap2::both(parse::<WrapMode>(wrap)?);
+        let mut out = vec![0f32; uvs.len() * c];
+        py.detach(|| {
+            sample_slice(
+                &texels,
+                &uvs,
+                filter,
+                wrap,
+                texkit::glam::Vec4::from_array(border),
+                &mut out,
+            )
+        })
+        .map_err(err)?;
+        Ok(numpy::ndarray::Array2::from_shape_vec((uvs.len(), c), out)
+            .map_err(|e| value_error(e.to_string()))?
+            .into_pyarray(py))
+    })
+}
+
+/// nvdiffrast's mip level of each lookup, from its uv_da (n, 4) as (du/dX,
+/// du/dY, dv/dX, dv/dY) on a `width` x `height` texture: 0.5 log2 of the
+/// larger eigenvalue of J^T J in texels (the major singular value), plus
+/// `bias` (the bias alone without uv_da), clamped to [0, cap]. Returns
+/// isotropic footprints (n, 2) x 2 whose `component` level of detail is
+/// that level, for the lane form of trilinear, and the levels (n,) when
+/// `levels` is set. The footprint's side is 2^level = sqrt(major) 2^bias,
+/// clamped to [1, 2^cap]: no logarithm unless the levels are wanted.
+#[pyfunction]
+#[pyo3(signature = (da, bias, width, height, cap, levels))]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
+pub(crate) fn nv_levels<'py>(
+    py: Python<'py>,
+    da: Option<PyReadonlyArray2<'py, f32>>,
+    bias: Option<numpy::PyReadonlyArray1<'py, f32>>,
+    width: u32,
+    height: u32,
+    cap: f32,
+    levels: bool,
+) -> PyResult<(
+    Option<Bound<'py, numpy::PyArray1<f32>>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<f32>>,
+)> {
+    guard(|| {
+        use numpy::IntoPyArray;
+        let da = da.as_ref().map(rows::<f32, 4>).transpose()?;
+        let bias = bias
+            .as_ref()
+            .map(|b| {
+                b.as_slice()
+                    .map_err(|_| value_error("mip_level_bias must be contiguous"))
+            })
+            .transpose()?;
+        let n = match (da, bias) {
+            (Some(d), Some(b)) if d.len() / 4 != b.len() => {
+                return Err(value_error(format!(
+                    "{} derivatives for {} biases",
+                    d.len() / 4,
+                    b.len()
+                )))
+            }
+            (Some(d), _) => d.len() / 4,
+            (None, Some(b)) => b.len(),
+            (None, None) => return Err(value_error("nv_levels needs uv_da or a bias")),
+        };
+        let (w, h) = (width as f32, height as f32);
+        let top = cap.exp2();
+        // 2^level of lookup i.
+        let side = |i: usize| -> f32 {
+            let mut s = 1.0f32;
+            if let Some(d) = da {
+                let (dsdx, dsdy) = (d[4 * i] * w, d[4 * i + 1] * w);
+                let (dtdx, dtdy) = (d[4 * i + 2] * h, d[4 * i + 3] * h);
+                let a = dsdx * dsdx + dtdx * dtdx;
+                let b = dsdy * dsdy + dtdy * dtdy;
+                let c = dsdx * dsdy + dtdx * dtdy;
+                s = (0.5 * (a + b) + (0.25 * (a - b) * (a - b) + c * c).sqrt()).sqrt();
+            }
+            if let Some(b) = bias {
+                s *= b[i].exp2();
+            }
+            // NaN reads level 0, as a zero footprint does.
+            if s.is_nan() {
+                1.0
+            } else {
+                s.clamp(1.0, top)
+            }
+        };
+        let mut lv = vec![0f32; if levels { n } else { 0 }];
+        let mut dx = vec![0f32; 2 * n];
+        let mut dy = vec![0f32; 2 * n];
+        py.detach(|| {
+            use rayon::prelude::*;
+            const CHUNK: usize = 1024;
+            dx.par_chunks_mut(2 * CHUNK)
+                .zip(dy.par_chunks_mut(2 * CHUNK))
+                .enumerate()
+                .for_each(|(k, (x, y))| {
+                    for j in 0..x.len() / 2 {
+                        let s = side(k * CHUNK + j);
+                        x[2 * j] = s / w;
+                        y[2 * j + 1] = s / h;
+                    }
+                });
+            for (i, l) in lv.iter_mut().enumerate() {
+                *l = side(i).log2();
+            }
+        });
+        let pair = |v: Vec<f32>| {
+            numpy::ndarray::Array2::from_shape_vec((n, 2), v)
+                .map_err(|e| value_error(e.to_string()))
+                .map(|a| a.into_pyarray(py))
+        };
+        Ok((levels.then(|| lv.into_pyarray(py)), pair(dx)?, pair(dy)?))
+    })
+}

@@ -102,3 +102,47 @@ def test_errors():
         texkit.texture(tex, uv_of([[0, 0]]), np.zeros((1, 1, 1, 2)))
     with pytest.raises(ValueError, match="uv must have shape"):
         texkit.texture(tex, np.zeros((1, 2, 3)))
+
+
+def test_nvdiffrast_positional_order_bias_and_a_prebuilt_mip():
+    rng = np.random.default_rng(1)
+    tex = rng.random((1, 32, 32, 5)).astype(np.float32)
+    uv = rng.random((1, 8, 8, 2)).astype(np.float32)
+    da = np.full((1, 8, 8, 4), 2 / 32, np.float32) * [1, 0, 0, 1]
+    # nvdiffrast's order: tex, uv, uv_da, mip_level_bias, mip, filter_mode,
+    # boundary_mode, max_mip_level (8 positional arguments).
+    pos = texkit.texture(tex, uv, da, None, None, "linear-mipmap-linear", "clamp", 3)
+    kw = texkit.texture(tex, uv, uv_da=da, filter_mode="linear-mipmap-linear", boundary_mode="clamp", max_mip_level=3)
+    np.testing.assert_array_equal(pos, kw)
+    # mip= gives the same results as building the pyramid on the call.
+    mip = texkit.texture_construct_mip(tex)
+    np.testing.assert_array_equal(texkit.texture(tex, uv, da, mip=mip, boundary_mode="clamp"), texkit.texture(tex, uv, da, boundary_mode="clamp"))
+    with pytest.raises(errors.ShapeError, match="built for a texture of shape"):
+        texkit.texture(tex[:, :16], uv, da, mip=mip)
+    # The footprint of 2 texels is level 1; a bias of +1 reads level 2,
+    # the bias alone (no uv_da) is the level.
+    levels = texkit.Texture.from_array(tex[0, ..., :4]).levels()
+    at2 = texkit.Texture.from_array(levels[2]).sample(uv.reshape(-1, 2), filter="bilinear")
+    biased = texkit.texture(tex, uv, da, np.ones((1, 8, 8), np.float32), mip=mip)
+    np.testing.assert_allclose(biased.reshape(-1, 5)[:, :4], at2, atol=1e-5)
+    alone = texkit.texture(tex, uv, mip_level_bias=np.full((1, 8, 8), 2.0, np.float32), mip=mip)
+    np.testing.assert_allclose(alone.reshape(-1, 5)[:, :4], at2, atol=1e-5)
+
+
+def test_linear_reads_the_callers_array_in_place():
+    rng = np.random.default_rng(2)
+    tex = rng.random((1, 64, 48, 6)).astype(np.float32)
+    uv = (rng.random((1, 16, 16, 2)) * 3 - 1).astype(np.float32)
+    for mode, filt in (("linear", "bilinear"), ("nearest", "nearest")):
+        out = texkit.texture(tex, uv, filter_mode=mode)
+        padded = np.concatenate([tex[0], np.zeros((64, 48, 2), np.float32)], axis=-1)
+        want = np.concatenate(
+            [texkit.Texture.from_array(padded[..., g : g + 4], srgb=False).sample(uv.reshape(-1, 2), filter=filt) for g in (0, 4)],
+            axis=1,
+        )[:, :6]
+        np.testing.assert_allclose(out.reshape(-1, 6), want, atol=4e-6)
+    # An in-place update (a training step) is seen on the next call: no cache.
+    before = texkit.texture(tex, uv, filter_mode="linear")
+    tex *= 0.5
+    after = texkit.texture(tex, uv, filter_mode="linear")
+    np.testing.assert_allclose(after, before * 0.5, atol=1e-6)

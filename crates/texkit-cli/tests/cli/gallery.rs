@@ -26,7 +26,10 @@ fn gallery_writes_figures_and_index() {
     let unique: std::collections::HashSet<_> = ids.iter().collect();
     assert_eq!(unique.len(), ids.len(), "duplicate ids among {ids:?}");
     assert!(ids.len() >= 30, "{} figures", ids.len());
-    assert!(!index.contains(": Companion to"), "a caption repeats its figure");
+    assert!(
+        !index.contains(": Companion to"),
+        "a caption repeats its figure"
+    );
     let o = texkit(&["gallery", "--out", s(&dir), "--only", "fig99"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("fig22_mip_pyramid.png"));

@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _native
 from ._arrays import expand, optional_rows, rgba_image, rows
-from ._nv import texture
+from ._nv import TextureMip, texture, texture_construct_mip
 from .errors import *  # noqa: F401,F403
 from .errors import NATIVE_KINDS, InvalidArgumentError, SceneError, ShapeError, TexkitError
 from . import envmap, noise  # noqa: E402
@@ -42,6 +42,8 @@ __all__ = [
     "SummedAreaTable",
     "TextureSystem",
     "texture",
+    "texture_construct_mip",
+    "TextureMip",
     "render",
     "compare",
     "maketx",
