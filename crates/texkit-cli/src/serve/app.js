@@ -8,19 +8,45 @@ const cam = { yaw: 0, pitch: 0, zoom: 1, pan_x: 0, pan_y: 0 };
 let split = 50;
 let idle = null;
 
+// The server's limits; a value outside them is clamped, and the note
+// under the image says so.
+const LIMITS = { width: [16, 1024], spp: [1, 4], max_aniso: [1, 64] };
+
+function clamped(id, v, notes) {
+  const [lo, hi] = LIMITS[id];
+  const c = Math.max(lo, Math.min(hi, v));
+  if (c !== v) notes.push(id.replace("_", " ") + " " + v + " is outside " + lo + " to " + hi + ": rendered with " + c);
+  return c;
+}
+
+// Pixels to render: the Width field, or (empty) the view's size on this
+// screen in device pixels, so the image is shown at the size it has.
+function targetWidth(notes) {
+  const typed = parseInt($("width").value, 10);
+  if (!Number.isNaN(typed)) return clamped("width", typed, notes);
+  // As wide as the view area, and short enough to stay in the window
+  // (on narrow screens the image sits above the controls: a smaller share).
+  const share = window.innerWidth <= 900 ? 0.55 : 0.85;
+  const css = Math.min($("view-area").clientWidth || 480, Math.round(window.innerHeight * share));
+  return Math.max(16, Math.min(1024, Math.round(css * (window.devicePixelRatio || 1))));
+}
+
 function params(side, preview) {
   const p = new URLSearchParams();
+  const notes = [];
   p.set("scene", $("scene").value);
-  const w = Math.max(16, Math.min(1024, parseInt($("width").value, 10) || 480));
+  const w = targetWidth(notes);
   p.set("width", String(preview ? Math.max(16, Math.round(w / 4)) : w));
-  p.set("spp", preview ? "1" : String(Math.max(1, Math.min(4, parseInt($("spp").value, 10) || 1))));
+  const spp = parseInt($("spp").value, 10);
+  p.set("spp", preview ? "1" : String(Number.isNaN(spp) ? 1 : clamped("spp", spp, notes)));
   for (const id of ["interp", "filter", "lod", "detail", "mip_filter", "envmap"]) {
     let v = $(id).value;
     if (side === "b" && (id === "filter" || id === "detail") && $(id + "_b").value) v = $(id + "_b").value;
     if (v) p.set(id, v);
   }
   for (const id of ["max_aniso", "height_scale", "linear", "binary", "ring_width", "frequency", "turbulence", "density", "opacity", "gloss", "reflectivity", "alpha_cutoff"]) {
-    if ($(id).value !== "") p.set(id, $(id).value);
+    if ($(id).value === "") continue;
+    p.set(id, id in LIMITS ? String(clamped(id, Number($(id).value), notes)) : $(id).value);
   }
   if ($("light_on").checked) {
     p.set("light_azimuth", $("light_azimuth").value);
@@ -28,7 +54,25 @@ function params(side, preview) {
   }
   for (const k of Object.keys(cam)) p.set(k, cam[k].toFixed(4));
   p.set("client", client + side);
+  if (side === "a" && !preview) {
+    $("note").hidden = notes.length === 0;
+    $("note").textContent = notes.join("; ");
+  }
   return p;
+}
+
+// What each half of the split view shows.
+function labels() {
+  const on = $("split").checked;
+  const name = (id, side) => {
+    const v = side === "b" && $(id + "_b").value ? $(id + "_b").value : $(id).value;
+    return v || "scene's " + (id === "filter" ? "filter" : "technique");
+  };
+  for (const side of ["a", "b"]) {
+    const l = $("label-" + side);
+    l.hidden = !on;
+    l.textContent = (side === "a" ? "left: " : "right: ") + name("filter", side) + ", " + name("detail", side);
+  }
 }
 
 async function fetchInto(img, side, preview) {
@@ -45,6 +89,8 @@ async function fetchInto(img, side, preview) {
   const blob = await r.blob();
   const url = URL.createObjectURL(blob);
   await new Promise((done) => { img.onload = done; img.src = url; });
+  // CSS pixels = device pixels / ratio: shown at the size it was rendered for.
+  if (!preview && img.id === "image-a") img.style.width = img.naturalWidth / (window.devicePixelRatio || 1) + "px";
   img.dataset.state = preview ? "preview" : "ready";
   img.dataset.seq = p.get("seq");
   return r.headers.get("X-Render-Ms");
@@ -55,6 +101,7 @@ async function update(preview) {
   const splitOn = $("split").checked;
   b.hidden = !splitOn;
   $("divider").hidden = !splitOn;
+  labels();
   const jobs = [fetchInto(a, "a", preview)];
   if (splitOn) jobs.push(fetchInto(b, "b", preview));
   const [ms, msb] = await Promise.all(jobs);

@@ -116,9 +116,43 @@ def test_playground(server, browser):
     seq = wait_ready(d, seq)
     wait_ready(d, 0, which="image-b")
     assert d.find_element(By.ID, "divider").is_displayed()
+    # Each half is labelled with what it shows; convolve is on both sides.
+    assert d.find_element(By.ID, "label-a").text.startswith("left: ewa")
+    assert d.find_element(By.ID, "label-b").text.startswith("right: nearest")
+    assert "convolve" in [o.text for o in Select(d.find_element(By.ID, "filter_b")).options]
+
+    # A width beyond the server's limit is clamped, and the page says so.
+    # (clear() is a change of its own, to the auto width: wait for the
+    # render of the typed width.)
+    width.clear()
+    width.send_keys("5000", Keys.TAB)
+    WebDriverWait(d, 120, poll_frequency=0.1).until(
+        lambda drv: drv.execute_script(
+            "const i = document.getElementById('image-a'); return i.dataset.state === 'ready' && i.naturalWidth === 1024"
+        )
+    )
+    note = d.find_element(By.ID, "note")
+    assert note.is_displayed() and "1024" in note.text, note.text
+    # Number fields show a hint; the page has a favicon (no 404 in the console).
+    assert d.find_element(By.ID, "ring_width").get_attribute("placeholder")
+    assert d.find_element(By.CSS_SELECTOR, "link[rel=icon]")
 
     out = Path(os.environ.get("TEXKIT_TEST_OUT", ROOT / "target" / "test-output"))
     out.mkdir(parents=True, exist_ok=True)
     time.sleep(0.2)
     assert d.save_screenshot(str(out / "playground.png"))
     assert (out / "playground.png").stat().st_size > 10_000
+
+    # At 700 x 900 the image is first and inside the first viewport, shown
+    # at the size it was rendered for (the auto width), not stretched.
+    d.set_window_size(700, 900)
+    d.get(server + "/")
+    wait_ready(d)
+    box = d.execute_script(
+        """const r = document.getElementById('image-a').getBoundingClientRect();
+           const img = document.getElementById('image-a');
+           return [r.top, r.bottom, r.width, window.innerHeight, img.naturalWidth, window.devicePixelRatio];"""
+    )
+    top, bottom, shown, inner, natural, dpr = box
+    assert 0 <= top and bottom <= inner, box
+    assert abs(shown * dpr - natural) <= 1, box
