@@ -74,6 +74,15 @@ pub(crate) fn rows<'a, T: numpy::Element, const N: usize>(
     a.as_slice().map_err(|e| value_error(e.to_string()))
 }
 
+/// How 8- and 16-bit colour is read: sRGB-encoded, or linear data.
+pub(crate) fn color_space(srgb: bool) -> ColorSpace {
+    if srgb {
+        ColorSpace::Srgb
+    } else {
+        ColorSpace::Linear
+    }
+}
+
 /// Row `i` of a flat (n, N) slice.
 #[inline]
 pub(crate) fn row<T: Copy, const N: usize>(s: &[T], i: usize) -> [T; N] {
@@ -104,11 +113,7 @@ pub(crate) fn load_image<'py>(
     srgb: bool,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     guard(|| {
-        let space = if srgb {
-            ColorSpace::Srgb
-        } else {
-            ColorSpace::Linear
-        };
+        let space = color_space(srgb);
         let path = path.to_owned();
         let img = py.detach(move || Image::load(&path, space)).map_err(err)?;
         image_array(py, &img)

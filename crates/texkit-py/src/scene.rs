@@ -81,11 +81,7 @@ pub(crate) fn maketx(
             parse::<texkit::MipFilter>(filter)?,
             texkit::Wrap2::both(parse::<texkit::WrapMode>(wrap)?),
         );
-        let space = if linear {
-            texkit::ColorSpace::Linear
-        } else {
-            texkit::ColorSpace::Srgb
-        };
+        let space = crate::arrays::color_space(!linear);
         let (input, out) = (Path::new(input), Path::new(out));
         let r = py
             .detach(|| tiled::maketx(input, out, space, pair, &options, &mut |_| {}))

@@ -7,9 +7,9 @@ use numpy::{
 use pyo3::prelude::*;
 use texkit::glam::Vec2;
 use texkit::texture::{LevelBlend, SummedAreaTable as Sat};
-use texkit::{ColorSpace, FilterOptions, MipFilter, MipMap, Rgba, Texture2D, Wrap2, WrapMode};
+use texkit::{FilterOptions, MipFilter, MipMap, Rgba, Texture2D, Wrap2, WrapMode};
 
-use crate::arrays::{array_image, as_rgba, image_array, rgba_array, row, rows};
+use crate::arrays::{array_image, as_rgba, color_space, image_array, rgba_array, row, rows};
 use crate::errors::{err, guard, parse, value_error};
 
 /// A mip-mapped texture.
@@ -33,11 +33,7 @@ impl Texture {
         guard(|| {
             let shape = data.shape().to_vec();
             let bytes = data.as_slice().map_err(|e| value_error(e.to_string()))?;
-            let space = if srgb {
-                ColorSpace::Srgb
-            } else {
-                ColorSpace::Linear
-            };
+            let space = color_space(srgb);
             let (w, h) = (
                 u32::try_from(shape[1]).map_err(|_| value_error("width beyond 2^32"))?,
                 u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
@@ -68,11 +64,7 @@ impl Texture {
     #[staticmethod]
     fn load(py: Python<'_>, path: &str, srgb: bool) -> PyResult<Self> {
         guard(|| {
-            let space = if srgb {
-                ColorSpace::Srgb
-            } else {
-                ColorSpace::Linear
-            };
+            let space = color_space(srgb);
             let path = path.to_owned();
             let inner = py
                 .detach(|| Texture2D::load(&path, space, MipFilter::Box, WrapMode::Repeat))
