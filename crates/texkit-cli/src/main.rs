@@ -81,7 +81,7 @@ fn main() -> std::process::ExitCode {
     }
     let result = match cli.command {
         Command::Bake(a) => cmd::bake::run(a),
-        Command::Batch(a) => cmd::batch::run(a),
+        Command::Batch(a) => cmd::batch::run(a, cli.threads),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Envmap(a) => cmd::envmap::run(a),
         Command::Gallery(a) => cmd::gallery::run(a),

@@ -69,6 +69,52 @@ fn pages_scenes_and_renders() {
 }
 
 #[test]
+fn a_scenes_own_settings() {
+    let s = Server::start();
+    // fig07_pyramid.toml: wood with ring_width 0.12 and frequency 4; no
+    // raster texture, no surface detail.
+    let (status, head, body) = s.get("/api/scene?scene=wood_pyramid");
+    assert_eq!(status, 200, "{}", text(&body));
+    assert!(head.contains("application/json"));
+    let body = text(&body);
+    for part in [
+        "\"ring_width\": 0.12",
+        "\"frequency\": 4",
+        "\"filter\": null",
+        "\"detail\": null",
+        "\"turbulence\": null",
+    ] {
+        assert!(body.contains(part), "{part} in {body}");
+    }
+    // fig15_relief_wall.toml: relief with a height scale of 0.04 and the
+    // light along (-0.8, -0.45, -0.35): towards it is azimuth
+    // atan2(0.8, 0.35) = 66.37 degrees, elevation asin(0.45 / |d|) = 25.5.
+    let body = text(&s.get("/api/scene?scene=relief_wall").2);
+    let d = (0.8f32 * 0.8 + 0.45 * 0.45 + 0.35 * 0.35).sqrt();
+    let az = 0.8f32.atan2(0.35).to_degrees();
+    let el = (0.45 / d).asin().to_degrees();
+    let field = |k: &str| -> f32 {
+        let at = body.find(&format!("\"{k}\": ")).unwrap() + k.len() + 4;
+        body[at..]
+            .split([',', '}'])
+            .next()
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap()
+    };
+    assert!((field("light_azimuth") - az).abs() < 1e-3, "{body}");
+    assert!((field("light_elevation") - el).abs() < 1e-3, "{body}");
+    assert!((field("height_scale") - 0.04).abs() < 1e-6, "{body}");
+    assert!(body.contains("\"detail\": \"relief\""), "{body}");
+    // Unknown scenes and keys: the usual one-line errors.
+    let (status, _, body) = s.get("/api/scene?scene=nope");
+    assert_eq!(status, 404);
+    assert!(text(&body).contains("the scenes are: "));
+    assert_eq!(s.get("/api/scene?scene=marble&colour=red").0, 400);
+}
+
+#[test]
 fn bad_requests_are_400s_that_say_why() {
     let s = Server::start();
     for (query, status, says) in [

@@ -24,9 +24,19 @@ pub(crate) fn rgba_array<'py>(
     n: usize,
     fill: impl FnOnce(&mut [Rgba]) -> texkit::Result<()> + Send,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    rgba_array_on(py, None, n, fill)
+}
+
+/// [`rgba_array`] on a pool of `threads` (None: the process's).
+pub(crate) fn rgba_array_on<'py>(
+    py: Python<'py>,
+    threads: Option<usize>,
+    n: usize,
+    fill: impl FnOnce(&mut [Rgba]) -> texkit::Result<()> + Send,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let mut out = vec![0f32; n * 4];
     texkit::image::advise_huge_pages(&out);
-    py.detach(|| fill(as_rgba(&mut out))).map_err(err)?;
+    crate::pool::detach_on(py, threads, || fill(as_rgba(&mut out)))?.map_err(err)?;
     Ok(Array2::from_shape_vec((n, 4), out)
         .map_err(|e| value_error(e.to_string()))?
         .into_pyarray(py))
@@ -100,8 +110,7 @@ pub(crate) fn save_image(
     guard(|| {
         let img = array_image(&image)?;
         let path = path.to_owned();
-        py.detach(move || img.save(&path, ColorSpace::Srgb))
-            .map_err(err)
+        crate::pool::detach(py, move || img.save(&path, ColorSpace::Srgb)).map_err(err)
     })
 }
 
@@ -115,7 +124,20 @@ pub(crate) fn load_image<'py>(
     guard(|| {
         let space = color_space(srgb);
         let path = path.to_owned();
-        let img = py.detach(move || Image::load(&path, space)).map_err(err)?;
+        let img = crate::pool::detach(py, move || Image::load(&path, space)).map_err(err)?;
         image_array(py, &img)
     })
+}
+
+/// An optional (n,) float32 array as a slice (`name` for the error).
+pub(crate) fn optional_slice<'a>(
+    a: &'a Option<numpy::PyReadonlyArray1<'_, f32>>,
+    name: &str,
+) -> PyResult<Option<&'a [f32]>> {
+    a.as_ref()
+        .map(|b| {
+            b.as_slice()
+                .map_err(|_| value_error(format!("{name} must be contiguous")))
+        })
+        .transpose()
 }

@@ -37,7 +37,7 @@ impl TextureSystem {
     fn open(&self, py: Python<'_>, path: &str) -> PyResult<Texture> {
         guard(|| {
             let path = std::path::PathBuf::from(path);
-            let tex = py.detach(|| self.inner.open(&path)).map_err(err)?;
+            let tex = crate::pool::detach(py, || self.inner.open(&path)).map_err(err)?;
             Ok(Texture::wrap(tex))
         })
     }

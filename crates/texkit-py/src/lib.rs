@@ -9,6 +9,7 @@ mod arrays;
 mod cache;
 mod envmap;
 mod errors;
+mod pool;
 mod procedural;
 mod scene;
 mod texture;
@@ -17,7 +18,7 @@ use pyo3::prelude::*;
 
 use arrays::{load_image, save_image};
 use cache::{is_tiled, TextureSystem};
-use envmap::{env_convert, env_irradiance, env_sample, env_sh9};
+use envmap::{env_convert, env_irradiance, env_sample, env_sh9, CubeTexture};
 use errors::{_panic, _set_errors, err, guard};
 use procedural::{noise, solid};
 use scene::{compare_toml, maketx, render_toml};
@@ -31,7 +32,7 @@ fn build_info() -> PyResult<std::collections::HashMap<&'static str, String>> {
         Ok([
             ("version", env!("CARGO_PKG_VERSION").to_string()),
             ("simd", texkit::simd_path().to_string()),
-            ("threads", rayon::current_num_threads().to_string()),
+            ("threads", pool::current_threads()?.to_string()),
         ]
         .into())
     })
@@ -42,6 +43,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Texture>()?;
     m.add_class::<SummedAreaTable>()?;
     m.add_class::<TextureSystem>()?;
+    m.add_class::<CubeTexture>()?;
     m.add_function(wrap_pyfunction!(_set_errors, m)?)?;
     m.add_function(wrap_pyfunction!(_panic, m)?)?;
     m.add_function(wrap_pyfunction!(render_toml, m)?)?;
@@ -59,5 +61,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(env_sh9, m)?)?;
     m.add_function(wrap_pyfunction!(env_sample, m)?)?;
     m.add_function(wrap_pyfunction!(build_info, m)?)?;
+    m.add_function(wrap_pyfunction!(pool::set_threads, m)?)?;
     Ok(())
 }

@@ -36,7 +36,7 @@ pub(crate) fn noise<'py>(
             }
         };
         let kind = kind.to_owned();
-        let out: Vec<f64> = py.detach(move || {
+        let out: Vec<f64> = crate::pool::detach(py, move || {
             use rayon::prelude::*;
             p.par_iter()
                 .map(|&[x, y, z]| {

@@ -15,7 +15,7 @@ use crate::errors::{err, guard, parse};
 /// x1, y1) renders only those pixels, each as the whole frame has it.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (text, base, aov, width, height, spp, window=None))]
+#[pyo3(signature = (text, base, aov, width, height, spp, window=None, threads=None))]
 pub(crate) fn render_toml<'py>(
     py: Python<'py>,
     text: &str,
@@ -25,30 +25,30 @@ pub(crate) fn render_toml<'py>(
     height: Option<u32>,
     spp: Option<u32>,
     window: Option<(u32, u32, u32, u32)>,
+    threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     guard(|| {
         let aov: Aov = parse(aov)?;
         let (text, base) = (text.to_owned(), base.to_owned());
-        let img = py
-            .detach(|| {
-                let mut s = Scene::from_toml(&text, Path::new(&base))?;
-                texkit::render::bake_environments(&mut s)?;
-                if let Some(w) = width {
-                    s.output.width = w;
-                }
-                if let Some(h) = height {
-                    s.output.height = h;
-                }
-                if let Some(n) = spp {
-                    s.output.spp = n;
-                }
-                let mut options = texkit::RenderOptions::new(aov);
-                if let Some((x0, y0, x1, y1)) = window {
-                    options = options.with_window(texkit::Window { x0, y0, x1, y1 });
-                }
-                texkit::render_with(&s, &options, &|_, _| {})
-            })
-            .map_err(err)?;
+        let img = crate::pool::detach_on(py, threads, || {
+            let mut s = Scene::from_toml(&text, Path::new(&base))?;
+            texkit::render::bake_environments(&mut s)?;
+            if let Some(w) = width {
+                s.output.width = w;
+            }
+            if let Some(h) = height {
+                s.output.height = h;
+            }
+            if let Some(n) = spp {
+                s.output.spp = n;
+            }
+            let mut options = texkit::RenderOptions::new(aov);
+            if let Some((x0, y0, x1, y1)) = window {
+                options = options.with_window(texkit::Window { x0, y0, x1, y1 });
+            }
+            texkit::render_with(&s, &options, &|_, _| {})
+        })?
+        .map_err(err)?;
         image_array(py, &img)
     })
 }
@@ -58,7 +58,7 @@ pub(crate) fn render_toml<'py>(
 /// levels, streamed).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (input, out, tile, format, filter, wrap, linear, compression))]
+#[pyo3(signature = (input, out, tile, format, filter, wrap, linear, compression, threads=None))]
 pub(crate) fn maketx(
     py: Python<'_>,
     input: &str,
@@ -69,6 +69,7 @@ pub(crate) fn maketx(
     wrap: &str,
     linear: bool,
     compression: &str,
+    threads: Option<usize>,
 ) -> PyResult<(u32, u32, usize, bool)> {
     guard(|| {
         use texkit::texture::tiled::{self, TiledOptions};
@@ -83,16 +84,18 @@ pub(crate) fn maketx(
         );
         let space = crate::arrays::color_space(!linear);
         let (input, out) = (Path::new(input), Path::new(out));
-        let r = py
-            .detach(|| tiled::maketx(input, out, space, pair, &options, &mut |_| {}))
-            .map_err(err)?;
+        let r = crate::pool::detach_on(py, threads, || {
+            tiled::maketx(input, out, space, pair, &options, &mut |_| {})
+        })?
+        .map_err(err)?;
         Ok((r.size.0, r.size.1, r.levels, r.streamed))
     })
 }
 
 /// `texkit compare` on TOML scene text: a list of dicts.
 #[pyfunction]
-#[pyo3(signature = (text, base, filters, details, reference_spp, runs))]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (text, base, filters, details, reference_spp, runs, threads=None))]
 pub(crate) fn compare_toml<'py>(
     py: Python<'py>,
     text: &str,
@@ -101,37 +104,37 @@ pub(crate) fn compare_toml<'py>(
     details: Option<&str>,
     reference_spp: u32,
     runs: u32,
+    threads: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     guard(|| {
         let (text, base) = (text.to_owned(), base.to_owned());
         let (filters, details) = (filters.map(str::to_owned), details.map(str::to_owned));
-        let rows = py
-            .detach(move || {
-                let mut scene = Scene::from_toml(&text, Path::new(&base))?;
-                texkit::render::bake_environments(&mut scene)?;
-                let (variants, reference) = match &details {
-                    Some(d) => (
-                        parse_details(d)?
-                            .into_iter()
-                            .map(Variant::Detail)
-                            .collect::<Vec<_>>(),
-                        detail_reference(&scene, reference_spp.clamp(1, 8), &|_, _| {})?,
-                    ),
-                    None => {
-                        let f = filters
-                            .as_deref()
-                            .unwrap_or("nearest,bilinear,trilinear,aniso,ewa,sat");
-                        let mut s = scene.clone();
-                        s.output.spp = reference_spp;
-                        (
-                            parse_filters(f)?.into_iter().map(Variant::Filter).collect(),
-                            render_reference(&s, 4 * reference_spp, &|_, _| {})?,
-                        )
-                    }
-                };
-                compare(&scene, &variants, &reference, runs, &|_| {})
-            })
-            .map_err(err)?;
+        let rows = crate::pool::detach_on(py, threads, move || {
+            let mut scene = Scene::from_toml(&text, Path::new(&base))?;
+            texkit::render::bake_environments(&mut scene)?;
+            let (variants, reference) = match &details {
+                Some(d) => (
+                    parse_details(d)?
+                        .into_iter()
+                        .map(Variant::Detail)
+                        .collect::<Vec<_>>(),
+                    detail_reference(&scene, reference_spp.clamp(1, 8), &|_, _| {})?,
+                ),
+                None => {
+                    let f = filters
+                        .as_deref()
+                        .unwrap_or("nearest,bilinear,trilinear,aniso,ewa,sat");
+                    let mut s = scene.clone();
+                    s.output.spp = reference_spp;
+                    (
+                        parse_filters(f)?.into_iter().map(Variant::Filter).collect(),
+                        render_reference(&s, 4 * reference_spp, &|_, _| {})?,
+                    )
+                }
+            };
+            compare(&scene, &variants, &reference, runs, &|_| {})
+        })?
+        .map_err(err)?;
         rows.into_iter()
             .map(|r| {
                 let d = PyDict::new(py);

@@ -9,7 +9,9 @@ use texkit::glam::Vec2;
 use texkit::texture::{LevelBlend, SummedAreaTable as Sat};
 use texkit::{FilterOptions, MipFilter, MipMap, Rgba, Texture2D, Wrap2, WrapMode};
 
-use crate::arrays::{array_image, as_rgba, color_space, image_array, rgba_array, row, rows};
+use crate::arrays::{
+    array_image, as_rgba, color_space, image_array, rgba_array, rgba_array_on, row, rows,
+};
 use crate::errors::{err, guard, parse, value_error};
 
 /// A mip-mapped texture.
@@ -39,11 +41,10 @@ impl Texture {
                 u32::try_from(shape[0]).map_err(|_| value_error("height beyond 2^32"))?,
             );
             // Decoded straight from numpy's buffer, with the GIL released.
-            let mip = py
-                .detach(|| {
-                    MipMap::from_rgba8_bytes(w, h, bytes, space, MipFilter::Box, Wrap2::default())
-                })
-                .map_err(err)?;
+            let mip = crate::pool::detach(py, || {
+                MipMap::from_rgba8_bytes(w, h, bytes, space, MipFilter::Box, Wrap2::default())
+            })
+            .map_err(err)?;
             Ok(Texture {
                 inner: Texture2D::new(mip),
             })
@@ -55,7 +56,7 @@ impl Texture {
     fn from_float(py: Python<'_>, data: PyReadonlyArray3<'_, f32>) -> PyResult<Self> {
         guard(|| {
             let img = array_image(&data)?;
-            let inner = py.detach(|| Texture2D::from_image(img)).map_err(err)?;
+            let inner = crate::pool::detach(py, || Texture2D::from_image(img)).map_err(err)?;
             Ok(Texture { inner })
         })
     }
@@ -66,9 +67,10 @@ impl Texture {
         guard(|| {
             let space = color_space(srgb);
             let path = path.to_owned();
-            let inner = py
-                .detach(|| Texture2D::load(&path, space, MipFilter::Box, WrapMode::Repeat))
-                .map_err(err)?;
+            let inner = crate::pool::detach(py, || {
+                Texture2D::load(&path, space, MipFilter::Box, WrapMode::Repeat)
+            })
+            .map_err(err)?;
             Ok(Texture { inner })
         })
     }
@@ -100,10 +102,11 @@ impl Texture {
         })
     }
 
-    /// Filtered lookups: uv (n, 2), derivatives (n, 2) each or None; into
-    /// `out` (n, 4) float32 when given, else into a new array.
+    /// Filtered lookups: uv (n, 2), derivatives (n, 2) each or None, or
+    /// `da` (n, 4) Jacobians in nvdiffrast's order instead; into `out` (n,
+    /// 4) float32 when given, else into a new array.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (uv, dx, dy, filter, wrap, border, out=None))]
+    #[pyo3(signature = (uv, dx, dy, filter, wrap, border, out=None, da=None, threads=None))]
     fn sample<'py>(
         &self,
         py: Python<'py>,
@@ -114,6 +117,8 @@ impl Texture {
         wrap: Option<&str>,
         border: [f32; 4],
         out: Option<Bound<'py, PyArray2<f32>>>,
+        da: Option<PyReadonlyArray2<'py, f32>>,
+        threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         guard(|| {
             let options: FilterOptions = parse(filter)?;
@@ -125,6 +130,7 @@ impl Texture {
             let uvs = rows::<f32, 2>(&uv)?;
             let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
             let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;
+            let das = da.as_ref().map(rows::<f32, 4>).transpose()?;
             let n = uvs.len() / 2;
             let tex = self
                 .inner
@@ -132,8 +138,12 @@ impl Texture {
                 .with_filter(options)
                 .with_wrap(wrap)
                 .with_border(Rgba::new(border[0], border[1], border[2], border[3]));
+            let run = move |o: &mut [Rgba]| match das {
+                Some(j) => tex.sample_jacobians(uvs, j, o),
+                None => tex.sample_arrays(uvs, dxs, dys, o),
+            };
             let Some(out) = out else {
-                return rgba_array(py, n, move |o| tex.sample_arrays(uvs, dxs, dys, o));
+                return rgba_array_on(py, threads, n, run);
             };
             {
                 let mut view = out.readwrite();
@@ -146,8 +156,7 @@ impl Texture {
                 let o = view
                     .as_slice_mut()
                     .map_err(|_| value_error("out must be C-contiguous float32"))?;
-                py.detach(|| tex.sample_arrays(uvs, dxs, dys, as_rgba(o)))
-                    .map_err(err)?;
+                crate::pool::detach_on(py, threads, || run(as_rgba(o)))?.map_err(err)?;
             }
             Ok(out)
         })
@@ -215,9 +224,8 @@ impl SummedAreaTable {
             );
             let texels = data.as_slice().map_err(|e| value_error(e.to_string()))?;
             // Read in place from numpy's buffer, with the GIL released.
-            let inner = py
-                .detach(|| Sat::from_rgba_floats(w, h, texels))
-                .map_err(err)?;
+            let inner =
+                crate::pool::detach(py, || Sat::from_rgba_floats(w, h, texels)).map_err(err)?;
             Ok(SummedAreaTable { inner })
         })
     }
@@ -245,9 +253,9 @@ impl SummedAreaTable {
 }
 
 /// Nearest or bilinear lookups of a caller's (H, W, C) float32 texels,
-/// read in place (no copy, no pyramid): (n, C).
+/// read in place (no copy, no pyramid): (n, C), into `out` when given.
 #[pyfunction]
-#[pyo3(signature = (tex, uv, filter, wrap, border))]
+#[pyo3(signature = (tex, uv, filter, wrap, border, out=None))]
 pub(crate) fn sample_texels<'py>(
     py: Python<'py>,
     tex: PyReadonlyArray3<'py, f32>,
@@ -255,6 +263,7 @@ pub(crate) fn sample_texels<'py>(
     filter: &str,
     wrap: &str,
     border: [f32; 4],
+    out: Option<Bound<'py, PyArray2<f32>>>,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     guard(|| {
         use numpy::IntoPyArray;
@@ -266,26 +275,33 @@ pub(crate) fn sample_texels<'py>(
         let side =
             |n: usize| u32::try_from(n).map_err(|_| value_error(format!("a side of {n} texels")));
         let texels = TexelSlice::new(data, side(w)?, side(h)?, c).map_err(err)?;
-        let coords = rows::<f32, 2>(&uv)?;
-        let uvs: Vec<Vec2> = coords
-            .chunks_exact(2)
-            .map(|p| Vec2::new(p[0], p[1]))
-            .collect();
+        let uvs = rows::<f32, 2>(&uv)?;
+        let n = uvs.len() / 2;
         let filter: texkit::Filter = parse(filter)?;
         let wrap = Wrap2::both(parse::<WrapMode>(wrap)?);
-        let mut out = vec![0f32; uvs.len() * c];
-        py.detach(|| {
-            sample_slice(
-                &texels,
-                &uvs,
-                filter,
-                wrap,
-                texkit::glam::Vec4::from_array(border),
-                &mut out,
-            )
-        })
-        .map_err(err)?;
-        Ok(numpy::ndarray::Array2::from_shape_vec((uvs.len(), c), out)
+        let border = texkit::glam::Vec4::from_array(border);
+        let run = |o: &mut [f32]| {
+            crate::pool::detach(py, || sample_slice(&texels, uvs, filter, wrap, border, o))
+                .map_err(err)
+        };
+        if let Some(out) = out {
+            {
+                let mut view = out.readwrite();
+                if view.shape() != [n, c] {
+                    return Err(value_error(format!(
+                        "out must have shape ({n}, {c}); got {:?}",
+                        view.shape()
+                    )));
+                }
+                run(view
+                    .as_slice_mut()
+                    .map_err(|_| value_error("out must be C-contiguous float32"))?)?;
+            }
+            return Ok(out);
+        }
+        let mut o = vec![0f32; n * c];
+        run(&mut o)?;
+        Ok(numpy::ndarray::Array2::from_shape_vec((n, c), o)
             .map_err(|e| value_error(e.to_string()))?
             .into_pyarray(py))
     })
@@ -318,13 +334,7 @@ pub(crate) fn nv_levels<'py>(
     guard(|| {
         use numpy::IntoPyArray;
         let da = da.as_ref().map(rows::<f32, 4>).transpose()?;
-        let bias = bias
-            .as_ref()
-            .map(|b| {
-                b.as_slice()
-                    .map_err(|_| value_error("mip_level_bias must be contiguous"))
-            })
-            .transpose()?;
+        let bias = crate::arrays::optional_slice(&bias, "mip_level_bias")?;
         let n = match (da, bias) {
             (Some(d), Some(b)) if d.len() / 4 != b.len() => {
                 return Err(value_error(format!(
@@ -363,7 +373,7 @@ pub(crate) fn nv_levels<'py>(
         let mut lv = vec![0f32; if levels { n } else { 0 }];
         let mut dx = vec![0f32; 2 * n];
         let mut dy = vec![0f32; 2 * n];
-        py.detach(|| {
+        crate::pool::detach(py, || {
             use rayon::prelude::*;
             const CHUNK: usize = 1024;
             dx.par_chunks_mut(2 * CHUNK)

@@ -138,3 +138,42 @@ def test_documented_errors_are_texkit_errors():
         texkit.noise.perlin([[1, 2, 3]], kind="foo")
     with pytest.raises(texkit.errors.InvalidArgumentError):
         texkit.TextureSystem(max_memory_mb=-1)
+
+
+def _texkit_threads():
+    """The names of this process's threads that texkit's pools started."""
+    names = []
+    for t in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{t}/comm") as f:
+                names.append(f.read().strip())
+        except OSError:
+            pass
+    return [n for n in names if n.startswith("texkit-")]
+
+
+def test_set_threads_and_threads_cover_one_pool():
+    default = texkit.build_info()["threads"]
+    rng = np.random.default_rng(3)
+    tex = texkit.Texture.from_array(rng.random((64, 64, 4), dtype=np.float32))
+    uv = rng.random((5000, 2), dtype=np.float32)
+    want = tex.sample(uv, filter="bilinear")
+    try:
+        texkit.set_threads(3)
+        assert texkit.build_info()["threads"] == 3
+        np.testing.assert_array_equal(tex.sample(uv, filter="bilinear"), want)
+        # The pool's threads exist, by name, in this process.
+        assert len(_texkit_threads()) >= 3
+        # threads= on one call: the same results on a pool of that size.
+        np.testing.assert_array_equal(tex.sample(uv, filter="bilinear", threads=1), want)
+        assert texkit.render(SCENE, width=8, height=8, threads=2).shape == (8, 8, 4)
+        for bad in (0, -2, 10**6):
+            with pytest.raises(errors.InvalidArgumentError, match="thread"):
+                texkit.set_threads(bad)
+        with pytest.raises(errors.InvalidArgumentError, match="threads must be a whole number"):
+            tex.sample(uv, threads="2")
+        # A refused size leaves the pool as it was.
+        assert texkit.build_info()["threads"] == 3
+    finally:
+        texkit.set_threads(None)
+    assert texkit.build_info()["threads"] == default

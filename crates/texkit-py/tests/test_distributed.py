@@ -220,13 +220,16 @@ def test_a_local_cluster_is_started_and_an_unreachable_scheduler_fails_fast(tmp_
     with pytest.raises(texkit.errors.DistributedError, match="tcp://127.0.0.1:9"):
         tkd.maketx_many(inputs, tmp_path / "out2", client="tcp://127.0.0.1:9")
     assert time.time() - started < 15
+    # threads= is each local worker's texkit pool.
+    with tkd._client(None, workers=1, threads=3) as c:
+        assert list(c.run(lambda: __import__("texkit").build_info()["threads"]).values()) == [3]
 
 
 def test_the_cli_runs_the_module(tmp_path, texkit_bin):
     inputs = textures(tmp_path / "in", n=2, size=64)
     env = {**os.environ, "TEXKIT_PYTHON": os.sys.executable}
     p = subprocess.run(
-        [texkit_bin, "batch", "maketx", str(tmp_path / "in"), "--out", str(tmp_path / "out"), "--workers", "2"],
+        [texkit_bin, "--threads", "1", "batch", "maketx", str(tmp_path / "in"), "--out", str(tmp_path / "out"), "--workers", "2"],
         capture_output=True,
         text=True,
         env=env,

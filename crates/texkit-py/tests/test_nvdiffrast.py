@@ -92,10 +92,8 @@ def test_errors():
     tex = grid(4, 4)
     with pytest.raises(errors.UnknownValueError, match="linear-mipmap-linear"):
         texkit.texture(tex, uv_of([[0, 0]]), filter_mode="trilinear")
-    with pytest.raises(errors.UnknownValueError, match="wrap, clamp, zero"):
+    with pytest.raises(errors.UnknownValueError, match="wrap, clamp, zero, cube"):
         texkit.texture(tex, uv_of([[0, 0]]), boundary_mode="mirror")
-    with pytest.raises(errors.UnknownValueError, match="envmap"):
-        texkit.texture(tex, uv_of([[0, 0]]), boundary_mode="cube")
     with pytest.raises(errors.ShapeError, match="needs uv_da"):
         texkit.texture(tex, uv_of([[0, 0]]), filter_mode="linear-mipmap-nearest")
     with pytest.raises(errors.ShapeError, match="uv_da must have shape"):

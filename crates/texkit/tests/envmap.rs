@@ -83,26 +83,34 @@ fn uv_derivatives_are_the_mappings_jacobian() {
     }
 }
 
+/// A colour for each cube face, in storage order.
+const FACE_COLOURS: [Vec3; 6] = [
+    Vec3::new(1.0, 0.0, 0.0),
+    Vec3::new(0.0, 1.0, 0.0),
+    Vec3::new(0.0, 0.0, 1.0),
+    Vec3::new(1.0, 1.0, 0.0),
+    Vec3::new(0.0, 1.0, 1.0),
+    Vec3::new(1.0, 0.0, 1.0),
+];
+
+/// The cube face a direction points at, in storage order (+x, -x, +y,
+/// -y, +z, -z; ties to x, then y), written here from OpenGL's rule.
+fn face_index(d: Vec3) -> usize {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        usize::from(d.x < 0.0)
+    } else if a.y >= a.z {
+        2 + usize::from(d.y < 0.0)
+    } else {
+        4 + usize::from(d.z < 0.0)
+    }
+}
+
 #[test]
 fn cube_lookup_on_an_edge_is_the_average_of_both_faces() {
-    let colours = [
-        Vec3::new(1.0, 0.0, 0.0),
-        Vec3::new(0.0, 1.0, 0.0),
-        Vec3::new(0.0, 0.0, 1.0),
-        Vec3::new(1.0, 1.0, 0.0),
-        Vec3::new(0.0, 1.0, 1.0),
-        Vec3::new(1.0, 0.0, 1.0),
-    ];
+    let colours = FACE_COLOURS;
     let face_colour = |d: Vec3| {
-        let a = d.abs();
-        let f = if a.x >= a.y && a.x >= a.z {
-            usize::from(d.x < 0.0)
-        } else if a.y >= a.z {
-            2 + usize::from(d.y < 0.0)
-        } else {
-            4 + usize::from(d.z < 0.0)
-        };
-        let c = colours[f];
+        let c = colours[face_index(d)];
         Rgba::new(c.x, c.y, c.z, 1.0)
     };
     for filter in [Filter::Bilinear, Filter::Trilinear] {
@@ -131,6 +139,41 @@ fn cube_lookup_on_an_edge_is_the_average_of_both_faces() {
             assert!(
                 (got - want).abs().max_element() < 1e-5,
                 "{filter} {d}: {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn cube_lookup_at_a_corner_is_the_mean_of_its_three_faces() {
+    // Faces of one colour each: at each of the eight corners a bilinear
+    // lookup reads one texel of each of the three faces that meet there,
+    // and the missing fourth texel of its 2 x 2 is their mean.
+    let colours = FACE_COLOURS;
+    let env = EnvironmentMap::from_fn(EnvKind::Cube, 8, |d| {
+        let c = colours[face_index(d)];
+        Rgba::new(c.x, c.y, c.z, 1.0)
+    })
+    .unwrap()
+    .with_filter(Filter::Bilinear)
+    .unwrap();
+    for corner in 0..8u32 {
+        let s = |bit: u32| if corner >> bit & 1 == 1 { -1.0 } else { 1.0 };
+        let d = Vec3::new(s(0), s(1), s(2));
+        let want = (colours[usize::from(d.x < 0.0)]
+            + colours[2 + usize::from(d.y < 0.0)]
+            + colours[4 + usize::from(d.z < 0.0)])
+            / 3.0;
+        // The corner itself and points just inside it on each face.
+        for p in [
+            d,
+            d * Vec3::new(1.0, 0.9999, 0.9999),
+            d * Vec3::new(0.9999, 1.0, 0.9999),
+        ] {
+            let got = env.sample(EnvCoord::point(p)).to_vec4().truncate();
+            assert!(
+                (got - want).abs().max_element() < 1e-3,
+                "{p}: {got} vs {want}"
             );
         }
     }

@@ -2,7 +2,9 @@
 //! `texkit.distributed` (Dask is a Python engine). This command runs that
 //! module with the interpreter in `TEXKIT_PYTHON` (default `python3`),
 //! which must have the package with its Dask extra: `pip install
-//! 'texkit[dask]'`. Its arguments go to the module as they are.
+//! 'texkit[dask]'`. Its arguments go to the module as they are;
+//! `texkit --threads N batch ...` becomes the module's `--threads N`, the
+//! texkit threads of each local worker.
 
 use anyhow::{bail, Context, Result};
 
@@ -29,12 +31,17 @@ except ImportError as e:
     sys.exit(\"texkit batch: needs the Python package with Dask: pip install 'texkit[dask]' (\" + str(e).splitlines()[0] + \")\")
 sys.exit(d.main(sys.argv[1:]))";
 
-pub fn run(a: Args) -> Result<()> {
+pub fn run(a: Args, threads: Option<usize>) -> Result<()> {
     let python = std::env::var("TEXKIT_PYTHON").unwrap_or_else(|_| "python3".into());
+    let mut args = a.args.clone();
+    if let Some(n) = threads {
+        // After the command's name, where the module's parser takes it.
+        args.splice(1..1, ["--threads".to_string(), n.to_string()]);
+    }
     let status = std::process::Command::new(&python)
         .arg("-c")
         .arg(BOOTSTRAP)
-        .args(&a.args)
+        .args(&args)
         .status()
         .with_context(|| {
             format!("texkit batch runs Python's texkit.distributed, and {python} could not be started; install Python 3 with `pip install 'texkit[dask]'` or set TEXKIT_PYTHON")

@@ -66,7 +66,7 @@ function labels() {
   const on = $("split").checked;
   const name = (id, side) => {
     const v = side === "b" && $(id + "_b").value ? $(id + "_b").value : $(id).value;
-    return v || "scene's " + (id === "filter" ? "filter" : "technique");
+    return v || sceneValues[id] || "scene's " + (id === "filter" ? "filter" : "technique");
   };
   for (const side of ["a", "b"]) {
     const l = $("label-" + side);
@@ -176,6 +176,8 @@ function setup() {
     clip();
   });
   for (const el of document.querySelectorAll("#controls select, #controls input")) {
+    // A new scene first brings its own settings (see sceneSettings).
+    if (el.id === "scene") continue;
     el.addEventListener("change", () => update(false));
   }
   $("reset").addEventListener("click", () => { Object.assign(cam, { yaw: 0, pitch: 0, zoom: 1, pan_x: 0, pan_y: 0 }); update(false); });
@@ -189,6 +191,32 @@ function setup() {
   });
 }
 
+// The scene's own values, shown where a control is left to the scene: as
+// the placeholder of an empty number field, in the "scene's" option of a
+// list, and as the light sliders' position while the light is not
+// overridden. The scale fields (opacity, gloss, reflectivity) are 1.
+const SCALES = ["opacity", "gloss", "reflectivity"];
+let sceneValues = {};
+
+async function sceneSettings() {
+  const r = await fetch("/api/scene?scene=" + encodeURIComponent($("scene").value));
+  if (!r.ok) return;
+  const v = await r.json();
+  sceneValues = v;
+  for (const el of document.querySelectorAll("#controls input[type=number][placeholder]")) {
+    if (SCALES.includes(el.id)) el.placeholder = "1 (scene's)";
+    else if (el.id in v) el.placeholder = v[el.id] === null ? "not in this scene" : v[el.id] + " (scene's)";
+  }
+  for (const sel of document.querySelectorAll("#controls select")) {
+    const o = sel.querySelector('option[value=""]');
+    if (o && sel.id in v) o.textContent = v[sel.id] === null ? "scene's (none)" : "scene's (" + v[sel.id] + ")";
+  }
+  if (v.max_aniso !== null) $("max_aniso").value = v.max_aniso;
+  if (!$("light_on").checked) {
+    for (const id of ["light_azimuth", "light_elevation"]) if (v[id] !== null) $(id).value = v[id];
+  }
+}
+
 async function main() {
   setup();
   const r = await fetch("/api/scenes");
@@ -199,6 +227,8 @@ async function main() {
     o.textContent = n;
     sel.appendChild(o);
   }
+  sel.addEventListener("change", async () => { await sceneSettings(); update(false); });
+  await sceneSettings();
   await update(false);
 }
 

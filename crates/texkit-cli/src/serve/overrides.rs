@@ -313,3 +313,108 @@ fn camera(s: &mut Scene, q: &RenderQuery) -> Result<(), Response> {
     c.position = c.look_at + tilted * zoom;
     Ok(())
 }
+
+/// The scene's own value of each setting the playground can override, as
+/// a JSON object for the controls' placeholders: the filter, LOD rule,
+/// anisotropy and mip build of the first material's texture, the first
+/// wood, marble and bombing parameters, the first surface-detail
+/// material's settings, the first directional light's azimuth and
+/// elevation (degrees, as the sliders take them); `null` where the scene
+/// has no such thing.
+pub(super) fn scene_values(state: &AppState, q: &RenderQuery) -> Result<String, Response> {
+    let s = parsed(state, q)?;
+    let mut v: Vec<(&str, Option<String>)> = Vec::new();
+    let num = |x: f32| {
+        x.is_finite()
+            .then(|| format!("{}", (x * 1e4).round() / 1e4))
+    };
+    let word = |x: &str| Some(format!("\"{x}\""));
+    v.push(("interp", word(s.output.interp.name())));
+    v.push(("spp", Some(s.output.spp.to_string())));
+    let texture = s
+        .materials
+        .iter()
+        .find_map(|m| match m.base_color.source {
+            texkit::material::Source::Texture(i) => s.textures.get(i),
+            _ => None,
+        })
+        .or(s.textures.first());
+    let f = texture.map(Texture2D::filter);
+    v.push(("filter", f.and_then(|f| word(f.filter.name()))));
+    v.push(("lod", f.and_then(|f| word(f.lod.name()))));
+    v.push(("max_aniso", f.map(|f| f.max_aniso.to_string())));
+    v.push((
+        "mip_filter",
+        texture.and_then(|t| word(t.mipmap().filter().name())),
+    ));
+    v.push((
+        "envmap",
+        s.environments.first().and_then(|e| word(e.kind().name())),
+    ));
+    let solids = || {
+        s.materials
+            .iter()
+            .filter_map(|m| match &m.base_color.source {
+                texkit::material::Source::Solid(x) => Some(x),
+                _ => None,
+            })
+    };
+    let (mut ring, mut freq, mut turb, mut dens) = (None, None, None, None);
+    for solid in solids() {
+        match solid {
+            Solid::Wood {
+                ring_width,
+                frequency,
+                ..
+            } => {
+                ring = ring.or(num(*ring_width));
+                freq = freq.or(num(*frequency));
+            }
+            Solid::Marble {
+                frequency,
+                turbulence,
+                ..
+            } => {
+                freq = freq.or(num(*frequency));
+                turb = turb.or(num(*turbulence));
+            }
+            Solid::Bombing(b) => dens = dens.or(num(b.density)),
+            _ => {}
+        }
+    }
+    v.extend([
+        ("ring_width", ring),
+        ("frequency", freq),
+        ("turbulence", turb),
+        ("density", dens),
+    ]);
+    let layered = s.materials.iter().find(|m| m.is_layered());
+    v.push(("alpha_cutoff", layered.and_then(|m| num(m.alpha_cutoff))));
+    let detail = s
+        .materials
+        .iter()
+        .map(|m| &m.detail)
+        .find(|d| d.kind != DetailKind::None);
+    v.push(("detail", detail.and_then(|d| word(d.kind.name()))));
+    v.push(("height_scale", detail.and_then(|d| num(d.height_scale))));
+    v.push(("linear", detail.map(|d| d.linear_steps.to_string())));
+    v.push(("binary", detail.map(|d| d.binary_steps.to_string())));
+    // The sliders' angles of the light's direction (see `light`).
+    let to_light = s.lights.iter().find_map(|l| match l {
+        texkit::Light::Directional { direction, .. } => Some(-direction.normalize_or_zero()),
+        _ => None,
+    });
+    v.push((
+        "light_azimuth",
+        to_light.and_then(|d| num(d.x.atan2(d.z).to_degrees())),
+    ));
+    v.push((
+        "light_elevation",
+        to_light.and_then(|d| num(d.y.clamp(-1.0, 1.0).asin().to_degrees())),
+    ));
+    let body: Vec<String> = v
+        .into_iter()
+        .map(|(k, x)| format!("\"{k}\": {}", x.unwrap_or_else(|| "null".into())))
+        .collect();
+    Ok(format!("{{{}}}", body.join(", ")))
+}

@@ -1,10 +1,11 @@
-//! The HTTP routes: assets, `/api/scenes`, `/api/render` and `/api/error`,
+//! The HTTP routes: assets, `/api/scenes`, `/api/scene` (a scene's own
+//! settings), `/api/render` and `/api/error`,
 //! with the render budget, the render slots and the time limit.
 
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::overrides::build;
+use super::overrides::{build, scene_values};
 use super::query::{bad, RenderQuery};
 use super::{give_back_memory, AppState, APP, INDEX, RENDER_BUDGET, RENDER_TIME_LIMIT, STYLE};
 use axum::extract::rejection::QueryRejection;
@@ -24,6 +25,7 @@ pub(super) fn router(state: Arc<AppState>) -> Router {
         .route("/app.js", get(asset(APP, "text/javascript; charset=utf-8")))
         .route("/style.css", get(asset(STYLE, "text/css; charset=utf-8")))
         .route("/api/scenes", get(list_scenes))
+        .route("/api/scene", get(scene_settings))
         .route("/api/render", get(render_png))
         .route("/api/error", get(render_error))
         .with_state(state)
@@ -36,6 +38,27 @@ pub(super) async fn list_scenes(State(s): State<Arc<AppState>>) -> Response {
         format!("[{}]", names.join(", ")),
     )
         .into_response()
+}
+
+/// The scene's own settings, for the controls' placeholders.
+pub(super) async fn scene_settings(
+    State(state): State<Arc<AppState>>,
+    q: Result<Query<RenderQuery>, QueryRejection>,
+) -> Response {
+    let q = match q {
+        Ok(Query(q)) => q,
+        Err(e) => return bad(e.body_text()),
+    };
+    let done = tokio::task::spawn_blocking(move || scene_values(&state, &q)).await;
+    match done {
+        Ok(Ok(json)) => ([(header::CONTENT_TYPE, "application/json")], json).into_response(),
+        Ok(Err(r)) => r,
+        Err(_) => (
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "reading the scene failed",
+        )
+            .into_response(),
+    }
 }
 
 /// [`build`] on a blocking thread: parsing a scene may make textures and

@@ -133,8 +133,29 @@ def test_playground(server, browser):
     )
     note = d.find_element(By.ID, "note")
     assert note.is_displayed() and "1024" in note.text, note.text
-    # Number fields show a hint; the page has a favicon (no 404 in the console).
-    assert d.find_element(By.ID, "ring_width").get_attribute("placeholder")
+    # Empty fields show the scene's own values: sphere_pole has no wood,
+    # relief_wall's relief steps and wood_pyramid's ring width are numbers.
+    assert d.find_element(By.ID, "ring_width").get_attribute("placeholder") == "not in this scene"
+    # (Back to a small single image first: renders at 1024 take long.)
+    seq = int(d.find_element(By.ID, "image-a").get_attribute("data-seq"))
+    d.find_element(By.ID, "split").click()
+    width.clear()
+    width.send_keys("120", Keys.TAB)
+    WebDriverWait(d, 120, poll_frequency=0.1).until(
+        lambda drv: drv.execute_script(
+            "const i = document.getElementById('image-a'); return i.dataset.state === 'ready' && i.naturalWidth === 120"
+        )
+    )
+    seq = int(d.find_element(By.ID, "image-a").get_attribute("data-seq"))
+    for scene, field, textured in (("relief_wall", "linear", True), ("wood_pyramid", "ring_width", False)):
+        Select(d.find_element(By.ID, "scene")).select_by_visible_text(scene)
+        seq = wait_ready(d, seq)
+        hint = d.find_element(By.ID, field).get_attribute("placeholder")
+        assert hint.endswith("(scene's)") and float(hint.split()[0]) > 0, (scene, hint)
+        # The filter list names the scene's filter (none for a solid texture).
+        own = d.find_element(By.CSS_SELECTOR, "#filter option[value='']").text
+        assert (own != "scene's (none)") == textured and own.startswith("scene's ("), (scene, own)
+    # The page has a favicon (no 404 in the console).
     assert d.find_element(By.CSS_SELECTOR, "link[rel=icon]")
 
     out = Path(os.environ.get("TEXKIT_TEST_OUT", ROOT / "target" / "test-output"))

@@ -36,6 +36,7 @@ _native._set_errors(NATIVE_KINDS)
 __version__ = "0.1.0"
 __all__ = [
     "build_info",
+    "set_threads",
     "load_image",
     "save_image",
     "Texture",
@@ -64,6 +65,28 @@ def build_info() -> dict:
     info = dict(_native.build_info())
     info["threads"] = int(info["threads"])
     return info
+
+
+def set_threads(n: Optional[int]) -> None:
+    """Sets the worker threads of every later texkit call in this process
+    (None: back to one per core, or ``RAYON_NUM_THREADS``). It is the pool
+    that ``texkit --threads`` sets for the command line; ``threads=`` on
+    :func:`render`, :func:`compare`, :func:`maketx` and
+    :meth:`Texture.sample` overrides it for one call.
+
+    Raises:
+        InvalidArgumentError: ``n`` is not 1 to the machine's limit
+            (4 threads a core, 256 in all).
+    """
+    _native.set_threads(_threads(n))
+
+
+def _threads(n) -> Optional[int]:
+    if n is None:
+        return None
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or int(n) < 1:
+        raise InvalidArgumentError(f"threads must be a whole number of at least 1 (or None); got {n!r}")
+    return int(n)
 
 
 FILTERS = ("nearest", "bilinear", "trilinear", "aniso", "ewa", "sat", "convolve")
@@ -156,6 +179,7 @@ class Texture:
         max_aniso: int = 16,
         border: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
         out: Optional[np.ndarray] = None,
+        threads: Optional[int] = None,
     ) -> np.ndarray:
         """Filtered lookups, in one parallel batch with the GIL released.
 
@@ -171,13 +195,16 @@ class Texture:
             wrap: repeat, clamp, mirror or border; None keeps the texture's
                 own (a tiled file's, from its metadata).
             lod: component (the largest derivative component, as llvmpipe; the
-                default), axis (OpenGL's exact rule) or diagonal (the seed's Figure 24).
+                default), axis (OpenGL's exact rule), diagonal (the seed's
+                Figure 24) or major (the footprint's major singular value,
+                as nvdiffrast).
             max_aniso: Largest axis ratio aniso and ewa follow (1 to 64).
             border: The border colour (linear RGBA) for wrap="border" and
                 non-finite uv.
             out: A C-contiguous float32 array of shape (..., 4) to write the
                 results into (numpy's convention: it spares a new array, and
                 its page faults, on every call). It is returned.
+            threads: Worker threads for this call (default: :func:`set_threads`'s).
 
         Returns:
             Linear RGBA, shape (..., 4), float32.
@@ -188,14 +215,14 @@ class Texture:
         options = f"{filter},lod={lod},max_aniso={int(max_aniso)}"
         colours = [float(c) for c in border]
         if out is None:
-            res = self._native.sample(uv2, dx, dy, options, wrap, colours)
+            res = self._native.sample(uv2, dx, dy, options, wrap, colours, None, None, _threads(threads))
             return res.reshape(tuple(lead) + (4,))
         want = tuple(lead) + (4,)
         if not isinstance(out, np.ndarray) or out.dtype != np.float32 or out.shape != want \
                 or not out.flags.c_contiguous or not out.flags.writeable:
             got = f"{out.dtype} {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
             raise ShapeError(f"out must be a writeable C-contiguous float32 array of shape {want}; got {got}")
-        self._native.sample(uv2, dx, dy, options, wrap, colours, out.reshape(-1, 4))
+        self._native.sample(uv2, dx, dy, options, wrap, colours, out.reshape(-1, 4), None, _threads(threads))
         return out
 
     def __repr__(self) -> str:
@@ -343,6 +370,7 @@ def render(
     height: Optional[int] = None,
     spp: Optional[int] = None,
     window: Optional[Sequence[int]] = None,
+    threads: Optional[int] = None,
 ) -> np.ndarray:
     """Renders a scene with the scanline renderer.
 
@@ -357,6 +385,7 @@ def render(
         window: ``(x0, y0, x1, y1)``: only pixels x0 .. x1 - 1 of rows
             y0 .. y1 - 1, each exactly as the whole frame has it (a frame
             split into windows and put together again is the frame).
+        threads: Worker threads for this call (default: :func:`set_threads`'s).
 
     Returns:
         (H, W, 4) float32, linear light (the window's size with ``window``).
@@ -367,7 +396,7 @@ def render(
         if min(x0, y0, x1, y1) < 0:
             raise InvalidArgumentError(f"window {tuple(window)}: coordinates must be at least 0")
         window = (x0, y0, x1, y1)
-    return _native.render_toml(text, base, aov, width, height, spp, window)
+    return _native.render_toml(text, base, aov, width, height, spp, window, _threads(threads))
 
 
 def maketx(
@@ -380,6 +409,7 @@ def maketx(
     wrap: str = "repeat",
     linear: bool = False,
     compression: str = "zip",
+    threads: Optional[int] = None,
 ) -> dict:
     """``texkit maketx``: writes ``out``, a tiled, mip-mapped OpenEXR file of
     the image ``input`` (OpenImageIO's ``maketx`` layout), the input of
@@ -395,12 +425,13 @@ def maketx(
         wrap: The wrap mode it is made for: repeat, clamp, mirror or border.
         linear: The input holds data, not sRGB colour.
         compression: zip, piz or none.
+        threads: Worker threads for this call (default: :func:`set_threads`'s).
 
     Returns:
         ``{"width", "height", "levels", "streamed"}``.
     """
     w, h, levels, streamed = _native.maketx(
-        os.fspath(input), os.fspath(out), int(tile), format, filter, wrap, bool(linear), compression
+        os.fspath(input), os.fspath(out), int(tile), format, filter, wrap, bool(linear), compression, _threads(threads)
     )
     return {"width": w, "height": h, "levels": levels, "streamed": streamed}
 
@@ -411,6 +442,7 @@ def compare(
     details: Optional[Union[str, Sequence[str]]] = None,
     reference_spp: int = 16,
     runs: int = 1,
+    threads: Optional[int] = None,
 ) -> list:
     """The ``texkit compare`` table: each filter (or, with ``details``, each
     surface-detail technique) rendered and measured against a ground truth.
@@ -423,6 +455,7 @@ def compare(
             parallax, pom, relief), against displaced geometry.
         reference_spp: The reference's N x N sub-pixels.
         runs: Timed renders each; the fastest counts.
+        threads: Worker threads for this call (default: :func:`set_threads`'s).
 
     Returns:
         A list of dicts with ``filter`` (or ``detail``), ``rmse``, ``psnr``,
@@ -430,4 +463,4 @@ def compare(
     """
     join = lambda x: x if x is None or isinstance(x, str) else ",".join(x)  # noqa: E731
     text, base = _scene_text(scene)
-    return _native.compare_toml(text, base, join(filters), join(details), int(reference_spp), int(runs))
+    return _native.compare_toml(text, base, join(filters), join(details), int(reference_spp), int(runs), _threads(threads))

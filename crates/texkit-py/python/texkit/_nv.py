@@ -7,12 +7,20 @@ filter_mode='auto', boundary_mode='wrap', max_mip_level=None)`` with
 [minibatch, h, w, 4] as (du/dX, du/dY, dv/dX, dv/dY), ``mip_level_bias``
 [minibatch, h, w]; filter modes nearest, linear, linear-mipmap-nearest,
 linear-mipmap-linear (and texkit's aniso, ewa, sat); boundary modes wrap,
-clamp, zero. As nvdiffrast: the mip level is 0.5 log2 of the footprint's
-larger squared axis in texels (its major singular value), plus the bias
-(the bias alone without ``uv_da``), clamped to [0, max_mip_level];
-linear-mipmap-nearest reads level floor(D); the pyramid is 2 x 2 box
-averages down to 1 x 1; 'clamp' clamps to the edge texels' centres,
-'zero' reads zeros outside.
+clamp, zero and cube. As nvdiffrast: the mip level is log2 of the
+footprint's major singular value in texels (texkit's ``lod=major``), plus
+the bias (the bias alone without ``uv_da``), clamped to [0,
+max_mip_level]; linear-mipmap-nearest reads level floor(D); the pyramid is
+2 x 2 box averages down to 1 x 1; 'clamp' clamps to the edge texels'
+centres, 'zero' reads zeros outside.
+
+Cube maps (``boundary_mode='cube'``): ``tex`` [minibatch, 6, N, N, C] with
+the faces in OpenGL's order (+x, -x, +y, -y, +z, -z), ``uv`` [minibatch, h,
+w, 3] directions, ``uv_da`` [minibatch, h, w, 6] as (dx/dX, dx/dY, dy/dX,
+dy/dY, dz/dX, dz/dY); the four nvdiffrast filter modes. Filtering is
+seamless across edges (texkit's cube sampling, :mod:`texkit.envmap`); the
+missing texel at a corner is the mean of the other three, as nvdiffrast;
+the level comes from the footprint on the face.
 
 Costs: ``nearest`` and ``linear`` read the caller's float32 array in place
 (no copy, no pyramid), so a texture that changes every training step costs
@@ -22,11 +30,11 @@ it when the texture changes: it holds every level, level 0 included).
 There is no implicit cache keyed on the array: it would go stale after an
 in-place update.
 
-Differences: no gradients (texkit is not differentiable); no cube maps
-(``boundary_mode='cube'`` is refused; :mod:`texkit.envmap` samples cube
-maps); any number of channels; texture sizes need not be powers of two
-(nvdiffrast raises "Mip-map size error" for odd sizes with mip-maps; texkit
-accepts them, halving with floor to 1 x 1).
+Differences: no gradients (texkit is not differentiable); any number of
+channels; texture sizes need not be powers of two (nvdiffrast raises
+"Mip-map size error" for odd sizes with mip-maps; texkit accepts them,
+halving with floor to 1 x 1); infinite derivatives read level 0 on 2D
+textures (nvdiffrast: the last level).
 """
 
 from __future__ import annotations
@@ -40,58 +48,66 @@ from .errors import ShapeError, UnknownValueError
 
 _FILTERS = ("auto", "nearest", "linear", "linear-mipmap-nearest", "linear-mipmap-linear", "aniso", "ewa", "sat")
 _BOUNDARIES = {"wrap": "repeat", "clamp": "clamp", "zero": "border"}
+_CUBE_FILTERS = ("nearest", "linear", "linear-mipmap-nearest", "linear-mipmap-linear")
 
 
 class TextureMip:
     """A texture's pyramid built once by :func:`texture_construct_mip`, for
     ``texture(..., mip=...)``."""
 
-    __slots__ = ("shape", "max_mip_level", "_natives")
+    __slots__ = ("shape", "max_mip_level", "cube", "_natives")
 
-    def __init__(self, shape, max_mip_level, natives):
+    def __init__(self, shape, max_mip_level, cube, natives):
         self.shape = shape
         self.max_mip_level = max_mip_level
+        self.cube = cube
         self._natives = natives
 
     def __repr__(self) -> str:
-        return f"TextureMip(shape={self.shape}, max_mip_level={self.max_mip_level})"
+        return f"TextureMip(shape={self.shape}, max_mip_level={self.max_mip_level}, cube_mode={self.cube})"
 
 
-def _texture_array(tex) -> np.ndarray:
+def _texture_array(tex, cube: bool) -> np.ndarray:
     t = np.asarray(tex, dtype=np.float32)
-    if t.ndim == 3:
+    if t.ndim == (4 if cube else 3):
         t = t[None]
-    if t.ndim != 4 or 0 in t.shape:
+    if cube:
+        if t.ndim != 5 or t.shape[1] != 6 or t.shape[2] != t.shape[3] or 0 in t.shape:
+            raise ShapeError(f"a cube map tex must have shape [minibatch, 6, N, N, C]; got {np.shape(tex)}")
+    elif t.ndim != 4 or 0 in t.shape:
         raise ShapeError(f"tex must have shape [minibatch, H, W, C]; got {np.shape(tex)}")
     return t
 
 
-def _natives(t: np.ndarray) -> list:
-    """Per minibatch entry, per group of four channels: a texture with its pyramid."""
+def _natives(t: np.ndarray, cube: bool) -> list:
+    """Per minibatch entry, per group of four channels: a texture (or a
+    cube map) with its pyramid."""
     out = []
     for b in range(t.shape[0]):
         groups = []
-        for g in range(0, t.shape[3], 4):
-            chunk = np.zeros(t.shape[1:3] + (4,), dtype=np.float32)
-            k = min(4, t.shape[3] - g)
+        for g in range(0, t.shape[-1], 4):
+            chunk = np.zeros(t.shape[1:-1] + (4,), dtype=np.float32)
+            k = min(4, t.shape[-1] - g)
             chunk[..., :k] = t[b, ..., g : g + k]
-            groups.append(_native.Texture.from_float(chunk))
+            groups.append(_native.CubeTexture.from_faces(chunk) if cube else _native.Texture.from_float(chunk))
         out.append(groups)
     return out
 
 
-def texture_construct_mip(tex, max_mip_level: Optional[int] = None) -> TextureMip:
+def texture_construct_mip(tex, max_mip_level: Optional[int] = None, cube_mode: bool = False) -> TextureMip:
     """Builds ``tex``'s pyramid once, for ``texture(..., mip=...)`` (as
     nvdiffrast's ``texture_construct_mip``).
 
     Args:
-        tex: [minibatch, H, W, C] (or [H, W, C]) float32 texels.
+        tex: [minibatch, H, W, C] (or [H, W, C]) float32 texels; with
+            ``cube_mode``, [minibatch, 6, N, N, C].
         max_mip_level: Largest level the lookups may use (None: all).
+        cube_mode: Whether ``tex`` is a cube map.
     """
     if max_mip_level is not None and int(max_mip_level) < 0:
         raise ShapeError(f"max_mip_level must be >= 0; got {max_mip_level}")
-    t = _texture_array(tex)
-    return TextureMip(t.shape, max_mip_level, _natives(t))
+    t = _texture_array(tex, bool(cube_mode))
+    return TextureMip(t.shape, max_mip_level, bool(cube_mode), _natives(t, bool(cube_mode)))
 
 
 def _batch(a: Optional[np.ndarray], n: int, name: str):
@@ -124,7 +140,8 @@ def texture(
         filter_mode: auto (linear-mipmap-linear with uv_da or a bias, else
             linear), nearest, linear, linear-mipmap-nearest,
             linear-mipmap-linear, or texkit's aniso, ewa, sat.
-        boundary_mode: wrap, clamp or zero.
+        boundary_mode: wrap, clamp, zero or cube (see the module docs for
+            the cube map shapes).
         max_mip_level: Largest mip level used (None: all).
 
     Returns:
@@ -132,19 +149,21 @@ def texture(
     """
     if filter_mode not in _FILTERS:
         raise UnknownValueError(f"unknown filter_mode '{filter_mode}'; expected one of: {', '.join(_FILTERS)}")
-    if boundary_mode == "cube":
-        raise UnknownValueError("boundary_mode 'cube' is not supported by texkit.texture; use texkit.envmap for cube maps")
-    if boundary_mode not in _BOUNDARIES:
-        raise UnknownValueError(f"unknown boundary_mode '{boundary_mode}'; expected one of: wrap, clamp, zero")
-    t = _texture_array(tex)
+    cube = boundary_mode == "cube"
+    if boundary_mode not in _BOUNDARIES and not cube:
+        raise UnknownValueError(f"unknown boundary_mode '{boundary_mode}'; expected one of: wrap, clamp, zero, cube")
+    if cube and filter_mode not in _CUBE_FILTERS + ("auto",):
+        raise UnknownValueError(f"filter_mode '{filter_mode}' has no cube map form; expected one of: auto, {', '.join(_CUBE_FILTERS)}")
+    t = _texture_array(tex, cube)
     u = np.asarray(uv, dtype=np.float32)
-    if u.ndim != 4 or u.shape[-1] != 2:
-        raise ShapeError(f"uv must have shape [minibatch, h, w, 2]; got {np.shape(uv)}")
+    dims = 3 if cube else 2
+    if u.ndim != 4 or u.shape[-1] != dims:
+        raise ShapeError(f"uv must have shape [minibatch, h, w, {dims}]; got {np.shape(uv)}")
     da = None
     if uv_da is not None:
         da = np.asarray(uv_da, dtype=np.float32)
-        if da.shape[1:] != u.shape[1:-1] + (4,) or da.ndim != 4:
-            raise ShapeError(f"uv_da must have shape {u.shape[:-1] + (4,)}; got {da.shape}")
+        if da.shape[1:] != u.shape[1:-1] + (2 * dims,) or da.ndim != 4:
+            raise ShapeError(f"uv_da must have shape {u.shape[:-1] + (2 * dims,)}; got {da.shape}")
     bias = None
     if mip_level_bias is not None:
         bias = np.asarray(mip_level_bias, dtype=np.float32)
@@ -161,6 +180,8 @@ def texture(
     if mip is not None:
         if not isinstance(mip, TextureMip):
             raise ShapeError(f"mip must come from texkit.texture_construct_mip; got {type(mip).__name__}")
+        if mip.cube != cube:
+            raise ShapeError(f"mip was built with cube_mode={mip.cube}; this call has boundary_mode '{boundary_mode}'")
         if mip.shape != t.shape:
             raise ShapeError(
                 f"mip was built for a texture of shape {mip.shape}; tex has shape {t.shape}: "
@@ -175,42 +196,60 @@ def texture(
     _batch(u, n, "uv")
     _batch(da, n, "uv_da")
     _batch(bias, n, "mip_level_bias")
-    h, w, c = t.shape[1], t.shape[2], t.shape[3]
-    wrap = _BOUNDARIES[boundary_mode]
-    zero = [0.0, 0.0, 0.0, 0.0]
+    h, w, c = t.shape[-3], t.shape[-2], t.shape[-1]
     out = np.empty((n,) + u.shape[1:3] + (c,), dtype=np.float32)
     pick = lambda a, b: a[b if a.shape[0] > 1 else 0]  # noqa: E731
+    top = float(np.floor(np.log2(max(w, h))))
+    cap = top if max_mip_level is None else min(top, float(max_mip_level))
+    if cube:
+        natives = mip._natives if mip is not None else _natives(t, True)
+        for b in range(n):
+            ub = np.ascontiguousarray(pick(u, b).reshape(-1, 3))
+            db = None if da is None else np.ascontiguousarray(pick(da, b).reshape(-1, 6))
+            bb = None if bias is None else np.ascontiguousarray(pick(bias, b).reshape(-1))
+            ob = out[b].reshape(-1, c)
+            for gi, native in enumerate(natives[b] if len(natives) > 1 else natives[0]):
+                k = min(4, c - 4 * gi)
+                ob[:, 4 * gi : 4 * gi + k] = native.sample_nv(ub, db, bb, filter_mode, cap)[:, :k]
+        return out
+    wrap = _BOUNDARIES[boundary_mode]
+    zero = [0.0, 0.0, 0.0, 0.0]
     if filter_mode in ("nearest", "linear"):
         # The caller's texels, read in place.
         kind = "nearest" if filter_mode == "nearest" else "bilinear"
         for b in range(n):
             tb = np.ascontiguousarray(pick(t, b))
             ub = np.ascontiguousarray(pick(u, b).reshape(-1, 2))
-            out[b] = _native.sample_texels(tb, ub, kind, wrap, zero).reshape(out.shape[1:])
+            _native.sample_texels(tb, ub, kind, wrap, zero, out[b].reshape(-1, c))
         return out
-    natives = mip._natives if mip is not None else _natives(t)
-    top = float(np.floor(np.log2(max(w, h))))
-    cap = top if max_mip_level is None else min(top, float(max_mip_level))
+    natives = mip._natives if mip is not None else _natives(t, False)
+    # nvdiffrast's level rule is texkit's lod=major: with uv_da alone and
+    # no cap below the pyramid's top, the Jacobians go to the lane form of
+    # trilinear as they are.
+    direct = filter_mode != "linear-mipmap-linear" or (bias is None and cap >= top)
     for b in range(n):
         ub = np.ascontiguousarray(pick(u, b).reshape(-1, 2))
         db = None if da is None else np.ascontiguousarray(pick(da, b).reshape(-1, 4))
-        if "mipmap" in filter_mode:
+        if "mipmap" in filter_mode and not direct or filter_mode == "linear-mipmap-nearest":
             # nvdiffrast's level (bias and clamps included), and isotropic
             # footprints whose level of detail is exactly it: the lane form
             # of trilinear then blends the same two levels.
             bb = None if bias is None else np.ascontiguousarray(pick(bias, b).reshape(-1))
             level, dx, dy = _native.nv_levels(db, bb, w, h, cap, filter_mode == "linear-mipmap-nearest")
-        elif filter_mode in ("aniso", "ewa", "sat"):
-            dx = np.ascontiguousarray(db[:, [0, 2]])
-            dy = np.ascontiguousarray(db[:, [1, 3]])
+        ob = out[b].reshape(-1, c)
         for gi, native in enumerate(natives[b] if len(natives) > 1 else natives[0]):
             g = 4 * gi
             k = min(4, c - g)
+            # Results straight into the output when it has four channels.
+            into = ob if c == 4 else None
             if filter_mode == "linear-mipmap-nearest":
                 r = native.sample_at_levels(ub, level, "floor", wrap, zero)
+            elif filter_mode == "linear-mipmap-linear" and not direct:
+                r = native.sample(ub, dx, dy, "trilinear,lod=component", wrap, zero, into)
             elif filter_mode == "linear-mipmap-linear":
-                r = native.sample(ub, dx, dy, "trilinear,lod=component", wrap, zero)
+                r = native.sample(ub, None, None, "trilinear,lod=major", wrap, zero, into, db)
             else:
-                r = native.sample(ub, dx, dy, filter_mode, wrap, zero)
-            out[b].reshape(-1, c)[:, g : g + k] = r[:, :k]
+                r = native.sample(ub, None, None, filter_mode, wrap, zero, into, db)
+            if r is not ob:
+                ob[:, g : g + k] = r[:, :k]
     return out

@@ -9,13 +9,15 @@ then raise :class:`~texkit.errors.MissingDependencyError` naming the install.
 Every function takes ``client``:
 
 - ``None`` (the default): a ``LocalCluster`` on loopback (``127.0.0.1``, no
-  dashboard, worker processes, one per core, each task single-threaded
-  inside its worker, ``RAYON_NUM_THREADS = cores / workers``), started for
-  the call and closed after it;
+  dashboard, worker processes, one per core or ``workers``, each task
+  single-threaded inside its worker with ``threads`` texkit threads
+  (default cores / workers, set as ``RAYON_NUM_THREADS``), started for the
+  call and closed after it;
 - a scheduler address (``"tcp://host:8786"``): that cluster, whose workers
   must have texkit installed and reach the same paths (a shared file
-  system); an address not answering within 10 s is a
-  :class:`~texkit.errors.DistributedError` naming it;
+  system), and set their own threads (``RAYON_NUM_THREADS``); an address
+  not answering within 10 s is a :class:`~texkit.errors.DistributedError`
+  naming it;
 - a ``distributed.Client``: used as it is.
 
 Outputs are written under a temporary name and renamed, so a worker killed
@@ -113,7 +115,7 @@ class Report:
 
 
 @contextlib.contextmanager
-def _client(client, workers: Optional[int] = None, memory_limit: Optional[str] = None):
+def _client(client, workers: Optional[int] = None, memory_limit: Optional[str] = None, threads: Optional[int] = None):
     """The client to use, and the cluster started for it when there is none."""
     distributed = _distributed()
     if client is not None and not isinstance(client, str):
@@ -135,6 +137,8 @@ def _client(client, workers: Optional[int] = None, memory_limit: Optional[str] =
     n = int(workers or cores)
     if n < 1:
         raise InvalidArgumentError(f"workers = {workers}; expected at least 1")
+    if threads is not None and int(threads) < 1:
+        raise InvalidArgumentError(f"threads = {threads}; expected at least 1")
     cluster = distributed.LocalCluster(
         n_workers=n,
         threads_per_worker=1,
@@ -142,7 +146,7 @@ def _client(client, workers: Optional[int] = None, memory_limit: Optional[str] =
         host="127.0.0.1",
         dashboard_address=None,
         memory_limit=memory_limit or "auto",
-        env={"RAYON_NUM_THREADS": str(max(1, cores // n))},
+        env={"RAYON_NUM_THREADS": str(threads or max(1, cores // n))},
     )
     try:
         with distributed.Client(cluster) as c:
@@ -278,6 +282,7 @@ def maketx_many(
     *,
     client=None,
     workers: Optional[int] = None,
+    threads: Optional[int] = None,
     progress: Optional[bool] = None,
     **maketx_options: Any,
 ) -> Report:
@@ -297,6 +302,7 @@ def maketx_many(
         out_dir: Where the tiled files go (created if missing).
         client: See the module notes.
         workers: Workers of the LocalCluster started when ``client`` is None.
+        threads: texkit threads in each of its workers (default: cores / workers).
         progress: Show a progress bar (default: when stderr is a terminal).
         **maketx_options: :func:`texkit.maketx`'s keywords (tile, format,
             filter, wrap, linear, compression).
@@ -331,7 +337,7 @@ def maketx_many(
         else:
             todo.append((f, out))
     if todo:
-        with _client(client, workers) as c:
+        with _client(client, workers, threads=threads) as c:
             futures = [
                 c.submit(_maketx_task, f, out, options, retries=2, pure=False)
                 for f, out in todo
@@ -418,6 +424,7 @@ def render_frames(
     aov: str = "color",
     client=None,
     workers: Optional[int] = None,
+    threads: Optional[int] = None,
     progress: Optional[bool] = None,
 ) -> Report:
     """Renders one frame a task: the scene with each frame's overrides.
@@ -446,7 +453,7 @@ def render_frames(
     texts = [dumps(_merged(data, f)) for f in frames]
     outs = [os.path.abspath(out_pattern.format(i, frame=i)) for i in range(len(frames))]
     report = Report()
-    with _client(client, workers) as c:
+    with _client(client, workers, threads=threads) as c:
         futures = [
             c.submit(_render_task, t, base, aov, None, o, o, retries=2, pure=False)
             for t, o in zip(texts, outs)
@@ -469,6 +476,7 @@ def render_tiles(
     aov: str = "color",
     client=None,
     workers: Optional[int] = None,
+    threads: Optional[int] = None,
     progress: Optional[bool] = None,
 ) -> np.ndarray:
     """Renders one frame as ``nx`` x ``ny`` tiles, one task a tile, and puts
@@ -500,7 +508,7 @@ def render_tiles(
     windows = [(xs[i], ys[j], xs[i + 1], ys[j + 1]) for j in range(ny) for i in range(nx)]
     text = dumps(data)
     frame = np.zeros((h, w, 4), np.float32)
-    with _client(client, workers) as c:
+    with _client(client, workers, threads=threads) as c:
         futures = [
             c.submit(_render_task, text, base, aov, win, None, f"tile-{win}", retries=2, pure=False)
             for win in windows
@@ -580,6 +588,7 @@ def sample_table(
     cache_mb: float = 512,
     client=None,
     workers: Optional[int] = None,
+    threads: Optional[int] = None,
     progress: Optional[bool] = None,
     **sample_options: Any,
 ) -> Report:
@@ -660,7 +669,7 @@ def sample_table(
         dask.delayed(_write_partition, pure=False)(p, name, name, compression) for p, name in zip(parts, names)
     ]
     report = Report()
-    with _client(client, workers) as c:
+    with _client(client, workers, threads=threads) as c:
         futures = c.compute(writes, retries=2)
         report.tasks = len(futures)
         _show(futures, progress)
@@ -686,6 +695,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     g = where.add_mutually_exclusive_group()
     g.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler")
     g.add_argument("--workers", type=int, help="workers of a local cluster (default: one a core)")
+    where.add_argument("--threads", type=int, help="texkit threads in each local worker (default: cores / workers); texkit --threads N sets it")
     sub = ap.add_subparsers(dest="command", required=True)
     m = sub.add_parser("maketx", parents=[where], help="texkit maketx for every file of a library")
     m.add_argument("inputs", nargs="+", help="a folder, a glob pattern or files")
@@ -709,7 +719,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     s.add_argument("--derivatives", help="four columns: du/dx,dv/dx,du/dy,dv/dy")
     s.add_argument("--filter", default="trilinear")
     a = ap.parse_args(argv)
-    place = {"client": a.scheduler, "workers": a.workers}
+    place = {"client": a.scheduler, "workers": a.workers, "threads": a.threads}
     from .errors import TexkitError
 
     try:

@@ -23,7 +23,9 @@ use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::texture::aniso::probe_weights;
 use crate::texture::footprint::texel_ellipse;
-use crate::texture::{level_of_detail, Filter, FilterOptions, MipFilter, MipMap, WrapMode};
+use crate::texture::{
+    level_of_detail, Filter, FilterOptions, LevelBlend, MipFilter, MipMap, WrapMode,
+};
 
 /// Face names in storage order.
 pub const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
@@ -260,13 +262,25 @@ impl CubeMap {
     }
 
     /// Texel (i, j) of `face` at level `k`, where i and j may be one past
-    /// an edge: those come from the neighbouring face.
+    /// an edge: those come from the neighbouring face. One past a corner
+    /// (both off the face) is no texel of the cube: it is the mean of the
+    /// other three of the 2 x 2 (the corner texel and its two neighbours
+    /// across the edges), as nvdiffrast and the GPUs' seamless filtering
+    /// take it.
     #[inline]
     fn fetch(&self, face: usize, k: usize, i: i64, j: i64) -> Vec4 {
         let n = self.sizes[k];
         let inside = |v: i64| (0..i64::from(n)).contains(&v);
-        if inside(i) && inside(j) {
-            return self.texel(face, k, i as u32, j as u32).to_vec4();
+        match (inside(i), inside(j)) {
+            (true, true) => return self.texel(face, k, i as u32, j as u32).to_vec4(),
+            (false, false) => {
+                let (ci, cj) = (i.clamp(0, i64::from(n) - 1), j.clamp(0, i64::from(n) - 1));
+                return (self.fetch(face, k, ci, cj)
+                    + self.fetch(face, k, ci, j)
+                    + self.fetch(face, k, i, cj))
+                    * (1.0 / 3.0);
+            }
+            _ => {}
         }
         let uv = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
         let (f, uv) = locate(direction(face, uv));
@@ -301,6 +315,31 @@ impl CubeMap {
         self.bilinear(face, uv, k) * (1.0 - t) + self.bilinear(face, uv, k + 1) * t
     }
 
+    /// A lookup of uv on `face` at mip level `level`, as GLSL's
+    /// `textureLod` on a seamless cube map: [`LevelBlend::Linear`] blends
+    /// the two levels around it (level 0 at or below 0 and for NaN, the last
+    /// beyond it), [`LevelBlend::Floor`] reads level floor(level)
+    /// bilinearly. uv is clamped to the face.
+    #[must_use]
+    pub fn lookup_level(&self, face: usize, uv: Vec2, level: f32, blend: LevelBlend) -> Vec4 {
+        let (face, uv) = (face % 6, uv.clamp(Vec2::ZERO, Vec2::ONE));
+        match blend {
+            LevelBlend::Linear => self.trilinear(face, uv, level),
+            LevelBlend::Floor => {
+                let k = if level > 0.0 { level as usize } else { 0 };
+                self.bilinear(face, uv, k.min(self.levels.len() - 1))
+            }
+        }
+    }
+
+    /// Level 0's texel under uv on `face` (uv clamped to the face).
+    #[must_use]
+    pub fn nearest(&self, face: usize, uv: Vec2) -> Vec4 {
+        let (n, uv) = (self.size, uv.clamp(Vec2::ZERO, Vec2::ONE));
+        self.texel(face % 6, 0, texel_index(uv.x, n), texel_index(uv.y, n))
+            .to_vec4()
+    }
+
     /// The filtered lookup of a face coordinate with its uv derivatives.
     pub(crate) fn lookup(&self, face: usize, uv: Vec2, dx: Vec2, dy: Vec2) -> Vec4 {
         let n = self.size;
@@ -308,9 +347,7 @@ impl CubeMap {
         let uv = uv.clamp(Vec2::ZERO, Vec2::ONE);
         let o = self.options;
         match o.filter {
-            Filter::Nearest => self
-                .texel(face, 0, texel_index(uv.x, n), texel_index(uv.y, n))
-                .to_vec4(),
+            Filter::Nearest => self.nearest(face, uv),
             Filter::Bilinear => self.bilinear(face, uv, 0),
             Filter::Aniso => {
                 let Some(e) = texel_ellipse(dx, dy, size, 1.0, f32::from(o.max_aniso)) else {

@@ -77,25 +77,27 @@ impl Grid for Four<'_, '_> {
     }
 }
 
-/// Looks `tex` up at each of `uv` with `filter` (nearest or bilinear),
-/// writing `channels` values a lookup into `out` (`uv.len() * channels`).
+/// Looks `tex` up at each (u, v) pair of `uv` with `filter` (nearest or
+/// bilinear), writing `channels` values a lookup into `out`
+/// (`uv.len() / 2 * channels`).
 pub fn sample_slice(
     tex: &TexelSlice<'_>,
-    uv: &[Vec2],
+    uv: &[f32],
     filter: Filter,
     wrap: Wrap2,
     border: Vec4,
     out: &mut [f32],
 ) -> Result<()> {
     let c = tex.channels;
-    if out.len() != uv.len() * c {
+    let n = uv.len() / 2;
+    if out.len() != n * c || uv.len() % 2 != 0 {
         return Err(Error::invalid(
             "output",
             format!(
-                "{} values for {} lookups of {c} channels; expected {}",
+                "{} values for {} uv values ({n} lookups) of {c} channels; expected {} and an even count",
                 out.len(),
                 uv.len(),
-                uv.len() * c
+                n * c
             ),
         ));
     }
@@ -121,9 +123,10 @@ pub fn sample_slice(
         .map(|first| Four { s: tex, first })
         .collect();
     out.par_chunks_mut(c * 256)
-        .zip(uv.par_chunks(256))
+        .zip(uv.par_chunks(2 * 256))
         .for_each(|(o, uv)| {
-            for (o, &p) in o.chunks_exact_mut(c).zip(uv) {
+            for (o, p) in o.chunks_exact_mut(c).zip(uv.chunks_exact(2)) {
+                let p = Vec2::new(p[0], p[1]);
                 for g in &groups {
                     let v = if near {
                         nearest(g, p, &s)
@@ -166,7 +169,8 @@ mod tests {
             ] {
                 let border = Vec4::new(0.1, 0.2, 0.3, 0.4);
                 let mut out = vec![0.0; uv.len() * c];
-                sample_slice(&tex, &uv, filter, Wrap2::both(mode), border, &mut out).unwrap();
+                let flat: Vec<f32> = uv.iter().flat_map(|p| p.to_array()).collect();
+                sample_slice(&tex, &flat, filter, Wrap2::both(mode), border, &mut out).unwrap();
                 for first in [0usize, 4] {
                     let img = Image::from_fn(w, h, |x, y| {
                         let at = (y * w + x) as usize * c + first;
@@ -202,7 +206,7 @@ mod tests {
         let mut out = vec![0.0; 6];
         assert!(sample_slice(
             &tex,
-            &uv[..1],
+            &[0.5, 0.5],
             Filter::Trilinear,
             Wrap2::default(),
             Vec4::ZERO,

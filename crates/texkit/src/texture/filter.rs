@@ -104,9 +104,13 @@ pub enum LodRule {
     Axis,
     /// D = log2(max(|dx + dy|, |dx - dy|)), the seed's projected diagonals.
     Diagonal,
+    /// D = log2 of the footprint's major singular value (the longer axis
+    /// of the ellipse that the pixel's circle maps to): nvdiffrast's rule,
+    /// so `texkit.texture` reads the levels `dr.texture` reads.
+    Major,
 }
 
-names!(LodRule, "LOD rule", { Component => "component", Axis => "axis", Diagonal => "diagonal" });
+names!(LodRule, "LOD rule", { Component => "component", Axis => "axis", Diagonal => "diagonal", Major => "major" });
 
 /// The mip level D of a footprint: `dx`, `dy` are uv derivatives per pixel
 /// and `size` the level-0 size in texels. Zero footprints give -infinity
@@ -122,8 +126,21 @@ pub fn level_of_detail(dx: Vec2, dy: Vec2, size: Vec2, rule: LodRule) -> f32 {
         }
         LodRule::Axis => a.length_squared().max(b.length_squared()),
         LodRule::Diagonal => (a + b).length_squared().max((a - b).length_squared()),
+        LodRule::Major => major_squared(a, b),
     };
     0.5 * log2(len2)
+}
+
+/// The squared major singular value of the footprint [a b] (derivatives in
+/// texels): the larger eigenvalue of its Gram matrix, in nvdiffrast's order
+/// of operations (`calculateMipLevel`), which the lane form repeats.
+#[inline]
+#[must_use]
+pub(crate) fn major_squared(a: Vec2, b: Vec2) -> f32 {
+    let p = a.x * a.x + a.y * a.y;
+    let q = b.x * b.x + b.y * b.y;
+    let c = a.x * b.x + a.y * b.y;
+    0.5 * (p + q) + (0.25 * (p - q) * (p - q) + c * c).sqrt()
 }
 
 /// log2 for the level of detail, without libm's call (which the batch
@@ -285,6 +302,34 @@ impl FromStr for FilterOptions {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn major_rule_is_the_largest_singular_value() {
+        // Against the closed form of a 2 x 2 matrix's largest singular
+        // value, ((|M + adj| + |M - adj|) / 2 in f64), on a fixed sweep.
+        let size = Vec2::new(512.0, 256.0);
+        for k in 0..200u32 {
+            let t = k as f32;
+            let dx = Vec2::new((t * 0.37).sin(), (t * 1.3).cos()) * 0.01;
+            let dy = Vec2::new((t * 2.1).cos(), (t * 0.71).sin()) * 0.004;
+            let (a, c) = (f64::from(dx.x * size.x), f64::from(dx.y * size.y));
+            let (b, d) = (f64::from(dy.x * size.x), f64::from(dy.y * size.y));
+            let s = (((a + d).powi(2) + (c - b).powi(2)).sqrt()
+                + ((a - d).powi(2) + (c + b).powi(2)).sqrt())
+                / 2.0;
+            let got = level_of_detail(dx, dy, size, LodRule::Major);
+            assert!(
+                (f64::from(got) - s.log2()).abs() < 2e-5,
+                "{k}: {got} vs {}",
+                s.log2()
+            );
+        }
+        // Isotropic: the radius; a line: its length.
+        let (ux, uy) = (Vec2::new(2.0 / 512.0, 0.0), Vec2::new(0.0, 2.0 / 256.0));
+        assert!((level_of_detail(ux, uy, size, LodRule::Major) - 1.0).abs() < 1e-6);
+        let line = Vec2::new(8.0 / 512.0, 0.0);
+        assert!((level_of_detail(line, Vec2::ZERO, size, LodRule::Major) - 3.0).abs() < 1e-6);
+    }
 
     #[test]
     fn lod_for_both_rules() {

@@ -235,24 +235,42 @@ impl Texture2D {
         out: &mut [Rgba],
     ) -> Result<()> {
         let n = out.len();
-        for (name, len) in [
-            ("uv", Some(uv.len())),
-            ("dx", dx.map(<[f32]>::len)),
-            ("dy", dy.map(<[f32]>::len)),
-        ] {
-            if let Some(len) = len.filter(|&l| l != 2 * n) {
-                return Err(Error::invalid(
-                    "output",
-                    format!("{n} lookups need {} values of {name}, not {len}", 2 * n),
-                ));
-            }
-        }
+        check_lengths(
+            n,
+            &[
+                ("uv", 2, Some(uv.len())),
+                ("dx", 2, dx.map(<[f32]>::len)),
+                ("dy", 2, dy.map(<[f32]>::len)),
+            ],
+        )?;
         let pair = |a: &[f32], i: usize| Vec2::new(a[2 * i], a[2 * i + 1]);
         let get = |i: usize| {
             TexCoord::new(
                 pair(uv, i),
                 dx.map_or(Vec2::ZERO, |d| pair(d, i)),
                 dy.map_or(Vec2::ZERO, |d| pair(d, i)),
+            )
+        };
+        self.check_cached()?;
+        self.run(get, out);
+        self.mip.take_error().map_or(Ok(()), Err)
+    }
+
+    /// [`sample_arrays`](Self::sample_arrays) with each lookup's Jacobian
+    /// in one array, as nvdiffrast's `uv_da` holds it: (du/dx, du/dy,
+    /// dv/dx, dv/dy) for each lookup.
+    pub fn sample_jacobians(&self, uv: &[f32], da: &[f32], out: &mut [Rgba]) -> Result<()> {
+        let n = out.len();
+        check_lengths(
+            n,
+            &[("uv", 2, Some(uv.len())), ("uv_da", 4, Some(da.len()))],
+        )?;
+        let get = |i: usize| {
+            let j = &da[4 * i..4 * i + 4];
+            TexCoord::new(
+                Vec2::new(uv[2 * i], uv[2 * i + 1]),
+                Vec2::new(j[0], j[2]),
+                Vec2::new(j[1], j[3]),
             )
         };
         self.check_cached()?;
@@ -358,4 +376,17 @@ impl Texture2D {
 #[must_use]
 pub fn texel_centre(i: u32, j: u32, w: u32, h: u32) -> Vec2 {
     Vec2::new((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32)
+}
+
+/// That each flat array (name, values a lookup, length) fits `n` lookups.
+fn check_lengths(n: usize, arrays: &[(&str, usize, Option<usize>)]) -> Result<()> {
+    for &(name, per, len) in arrays {
+        if let Some(len) = len.filter(|&l| l != per * n) {
+            return Err(Error::invalid(
+                "output",
+                format!("{n} lookups need {} values of {name}, not {len}", per * n),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -34,7 +34,7 @@
 //! # colors = [[1, 1, 1], [0, 0, 0]]   # checker colours, linear RGB
 //! filter = "trilinear"          # nearest, bilinear, trilinear, aniso, ewa, sat, convolve
 //! wrap = "repeat"               # repeat, clamp, mirror, border
-//! lod = "component"             # component, axis, diagonal
+//! lod = "component"             # component, axis, diagonal, major
 //! srgb = true                   # false for data textures
 //! # procedural = { kind = "checker", size = 1, dimensions = 3, colors = [[..], [..]], antialias = true }
 //! #   kinds: checker (size, dimensions 2 or 3), zone_plate (k), noise and turbulence

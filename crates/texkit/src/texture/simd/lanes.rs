@@ -602,6 +602,20 @@ impl Avx2<'_> {
                     len2(_mm256_add_ps(ax, bx), _mm256_add_ps(ay, by)),
                     len2(_mm256_sub_ps(ax, bx), _mm256_sub_ps(ay, by)),
                 ),
+                // `filter::major_squared`, operation for operation.
+                LodRule::Major => {
+                    let (p, q) = (len2(ax, ay), len2(bx, by));
+                    let c = _mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by));
+                    let d = _mm256_sub_ps(p, q);
+                    let r = _mm256_add_ps(
+                        _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(0.25), d), d),
+                        _mm256_mul_ps(c, c),
+                    );
+                    _mm256_add_ps(
+                        _mm256_mul_ps(_mm256_set1_ps(0.5), _mm256_add_ps(p, q)),
+                        _mm256_sqrt_ps(r),
+                    )
+                }
             };
             _mm256_mul_ps(_mm256_set1_ps(0.5), log2(l2))
         }

@@ -129,7 +129,7 @@ fn both_paths_agree_on_every_filter_wrap_and_lod_rule() {
     }
     if simd_path() == SimdPath::Avx2Fma {
         // Five lane filters on three pyramids, every rule and wrap pair.
-        assert_eq!(lane_runs, 5 * 3 * 3 * 16);
+        assert_eq!(lane_runs, 5 * 3 * LodRule::ALL.len() * 16);
     }
 }
 
