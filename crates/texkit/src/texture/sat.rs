@@ -34,12 +34,77 @@ use crate::image::Image;
 /// The most table entries ((W + 1) (H + 1), 32 bytes each: 4 GiB).
 pub const MAX_ENTRIES: u64 = 1 << 27;
 
+/// The columns each thread of the table's build sums down the rows.
+const BAND: usize = 256;
+/// The rows of a block of the table's build.
+const BLOCK: usize = 32;
+/// The table's constant is the mean of every this many rows.
+const MEAN_STEP: usize = 16;
+
+/// One band's columns of [`SummedAreaTable::from_rows`]: the entries of
+/// the row above them, carried from block to block.
+struct Band {
+    cols: std::ops::Range<usize>,
+    above: Vec<DVec4>,
+}
+
+impl Band {
+    /// Rows `rows` of the band: entry (x + 1, y + 1) = the entry above +
+    /// the running row sum of (texel - mean) from the band's left offset
+    /// `offset(y)`; band 0 also writes column 0. The entries above are kept
+    /// in the band's buffer rather than read back from the table.
+    /// (Streaming stores that bypass the cache were tried: no difference
+    /// measurable; the time is the kernel clearing the table's fresh pages
+    /// and the write itself.)
+    ///
+    /// # Safety
+    ///
+    /// `base` points at (W + 1) (H + 1) entries of stride `stride` and
+    /// `rows` are inside them; no other writer touches this band's columns
+    /// (`cols + 1`, and column 0 for the band at column 0).
+    unsafe fn down(
+        &mut self,
+        rows: std::ops::Range<usize>,
+        offset: impl Fn(usize) -> DVec4,
+        texel: &(impl Fn(usize, usize) -> DVec4 + Sync),
+        mean: DVec4,
+        base: &Shared,
+        stride: usize,
+    ) {
+        for y in rows {
+            // SAFETY: the caller upholds the contract in `# Safety`; every
+            // offset below is inside the table.
+            unsafe {
+                let row = base.0.add((y + 1) * stride);
+                if self.cols.start == 0 {
+                    // Column 0 here, not in a serial loop before: the first
+                    // touch of each page is its clearing by the kernel.
+                    row.write(DVec4::ZERO);
+                }
+                let mut acc = offset(y);
+                for (a, x) in self.above.iter_mut().zip(self.cols.clone()) {
+                    acc += texel(y, x) - mean;
+                    *a += acc;
+                    row.add(x + 1).write(*a);
+                }
+            }
+        }
+    }
+}
+
+/// The table's base pointer, shared by the bands that write disjoint
+/// columns of it.
+struct Shared(*mut DVec4);
+// SAFETY: the bands write disjoint entries (see `from_rows`).
+unsafe impl Sync for Shared {}
+
 /// A summed-area table of a texture's level 0, in linear light.
 #[derive(Clone)]
 pub struct SummedAreaTable {
     width: u32,
     height: u32,
-    /// The per-channel mean subtracted before summing.
+    /// The per-channel constant subtracted before summing: the mean of a
+    /// sample of the rows (see `from_rows`).
     mean: DVec4,
     /// (W + 1) x (H + 1) corner sums, row-major.
     table: Vec<DVec4>,
@@ -80,21 +145,39 @@ impl SummedAreaTable {
         })
     }
 
-    /// The table of the texels `texel(y, x)`, in two parallel passes with
-    /// the serial definition's additions in its order (so the same bits
-    /// whatever the thread count): each row's running sums of (texel -
-    /// mean), then each row plus the row above, a row at a time.
+    /// The table of the texels `texel(y, x)`, reading them once from
+    /// memory and writing the table once. `mean` is the mean of every
+    /// [`MEAN_STEP`]th row (any constant near the mean keeps the sums
+    /// small; a sample spares a pass over the texels). Then, a block of
+    /// [`BLOCK`] rows at a time (small enough to stay in the cache between
+    /// its two steps), with the columns cut into bands of [`BAND`]:
+    ///
+    /// 1. rows in parallel: each band's sum of (texel - mean), and from them
+    ///    each band's left offset (the sum over the bands before it);
+    /// 2. bands in parallel, each going down the block's rows: the running
+    ///    row sum from the band's offset, plus the entry above
+    ///    ([`Band::down`]).
+    ///
+    /// The decomposition is fixed by the size, not the thread count, so the
+    /// additions, and the table's bits, are the same whatever the threads.
+    /// (It used to be a row pass, then a pass a row at a time adding the
+    /// row above: twice the table's traffic and a parallel dispatch a row.)
     fn from_rows(w: u32, h: u32, texel: impl Fn(usize, usize) -> DVec4 + Sync) -> Result<Self> {
         let entries = check_size(w, h)?;
         let (w, h) = (w as usize, h as usize);
-        // Row sums in parallel, added in row order: deterministic.
-        let row_sums: Vec<DVec4> = (0..h)
-            .into_par_iter()
-            .map(|y| (0..w).map(|x| texel(y, x)).sum::<DVec4>())
-            .collect();
-        let mean = row_sums.iter().sum::<DVec4>() / (w * h) as f64;
+        let bands = w.div_ceil(BAND);
+        let band = |b: usize| b * BAND..((b + 1) * BAND).min(w);
+        let texel = &texel;
+        let sampled: Vec<usize> = (0..h).step_by(MEAN_STEP).collect();
+        let mean = sampled
+            .par_iter()
+            .map(|&y| (0..w).map(|x| texel(y, x)).sum::<DVec4>())
+            .collect::<Vec<_>>()
+            .iter()
+            .sum::<DVec4>()
+            / (w * sampled.len()) as f64;
         let stride = w + 1;
-        let mut table = Vec::new();
+        let mut table: Vec<DVec4> = Vec::new();
         table
             .try_reserve_exact(entries)
             .map_err(|_| Error::invalid("summed-area table", "out of memory"))?;
@@ -103,32 +186,39 @@ impl SummedAreaTable {
         let space = &mut table.spare_capacity_mut()[..entries];
         crate::image::advise_huge_pages(space);
         space[..stride].fill(MaybeUninit::new(DVec4::ZERO));
-        space[stride..]
-            .par_chunks_mut(stride)
-            .enumerate()
-            .for_each(|(y, row)| {
-                row[0].write(DVec4::ZERO);
-                let mut acc = DVec4::ZERO;
-                for (x, o) in row[1..].iter_mut().enumerate() {
-                    acc += texel(y, x) - mean;
-                    o.write(acc);
-                }
-            });
-        // SAFETY: the first `entries` elements were all written just above
-        // (row 0, then each later row's `stride` entries).
-        unsafe { table.set_len(entries) };
-        for y in 2..=h {
-            let (done, rest) = table.split_at_mut(y * stride);
-            let above = &done[(y - 1) * stride..];
-            rest[..stride]
-                .par_chunks_mut(1024)
-                .zip(above.par_chunks(1024))
-                .for_each(|(row, above)| {
-                    for (o, a) in row.iter_mut().zip(above) {
-                        *o = *a + *o;
+        let base = Shared(space.as_mut_ptr().cast::<DVec4>());
+        let mut state: Vec<Band> = (0..bands)
+            .map(|b| Band {
+                cols: band(b),
+                above: vec![DVec4::ZERO; band(b).len()],
+            })
+            .collect();
+        let mut offsets = vec![DVec4::ZERO; BLOCK * bands];
+        for y0 in (0..h).step_by(BLOCK) {
+            let rows = y0..(y0 + BLOCK).min(h);
+            // Step 1: the block's left offsets.
+            offsets
+                .par_chunks_mut(bands)
+                .zip(rows.clone())
+                .for_each(|(off, y)| {
+                    let mut acc = DVec4::ZERO;
+                    for (b, o) in off.iter_mut().enumerate() {
+                        *o = acc;
+                        acc += band(b).map(|x| texel(y, x) - mean).sum::<DVec4>();
                     }
                 });
+            // Step 2: each band down the block.
+            let offsets = &offsets;
+            state.par_iter_mut().enumerate().for_each(|(b, band)| {
+                let offset = |y: usize| offsets[(y - y0) * bands + b];
+                // SAFETY: the rows are inside the table and band b's
+                // columns are written by band b alone.
+                unsafe { band.down(rows.clone(), offset, texel, mean, &base, stride) };
+            });
         }
+        // SAFETY: every entry was written: row 0 with zeros, the rest by
+        // exactly one band (column 0 by the band at column 0).
+        unsafe { table.set_len(entries) };
         Ok(SummedAreaTable {
             width: w as u32,
             height: h as u32,
@@ -425,6 +515,51 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn bands_sum_like_one_row_pass_whatever_the_threads() {
+        // Three bands and a partial one; boxes across their edges.
+        let img = test_image(3 * BAND as u32 + 37, 6);
+        let sat = SummedAreaTable::new(&img).unwrap();
+        let wrap = Wrap2::default();
+        for &(x0, y0, x1, y1) in &[
+            (0.0, 0.0, 805.0, 6.0),
+            (250.5, 1.0, 262.25, 5.5),
+            (511.0, 0.0, 513.0, 6.0),
+            (700.75, 2.0, 800.0, 3.0),
+        ] {
+            let got = sat
+                .box_mean(x0, y0, x1, y1, wrap, Rgba::TRANSPARENT)
+                .to_vec4()
+                .as_dvec4();
+            let want = brute(&img, x0, y0, x1, y1, wrap, Rgba::TRANSPARENT);
+            assert!(
+                (got - want).abs().max_element() < 1e-6,
+                "{x0}..{x1}: {got} vs {want}"
+            );
+        }
+        // The corners in f64, against their direct sums.
+        for &(x, y) in &[(805usize, 6usize), (256, 3), (257, 6), (512, 1), (700, 4)] {
+            let mut want = DVec4::ZERO;
+            for j in 0..y as u32 {
+                for i in 0..x as u32 {
+                    want += img.get(i, j).to_vec4().as_dvec4() - sat.mean;
+                }
+            }
+            let got = sat.corner(x, y);
+            assert!(
+                (got - want).abs().max_element() < 1e-9,
+                "({x}, {y}): {got} vs {want}"
+            );
+        }
+        // The same bits on one thread as on several.
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| SummedAreaTable::new(&img).unwrap());
+        assert!(one.table == sat.table && one.mean == sat.mean);
     }
 
     #[test]
