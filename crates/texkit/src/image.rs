@@ -404,9 +404,19 @@ impl Image<Rgba> {
             ColorSpace::Srgb => linear_to_srgb8,
             ColorSpace::Linear => unorm8,
         };
-        let mut bytes = Vec::with_capacity(self.data.len() * 4);
-        for c in &self.data {
-            bytes.extend_from_slice(&[encode(c.r), encode(c.g), encode(c.b), unorm8(c.a)]);
+        // In parallel: on one thread this was a tenth of a W1 render's
+        // process time, after the frame itself.
+        let mut bytes = vec![0u8; self.data.len() * 4];
+        {
+            use rayon::prelude::*;
+            bytes
+                .par_chunks_mut(4 << 12)
+                .zip(self.data.par_chunks(1 << 12))
+                .for_each(|(o, cs)| {
+                    for (o, c) in o.chunks_exact_mut(4).zip(cs) {
+                        o.copy_from_slice(&[encode(c.r), encode(c.g), encode(c.b), unorm8(c.a)]);
+                    }
+                });
         }
         let mut out = Vec::new();
         let enc = image::codecs::png::PngEncoder::new(&mut out);
