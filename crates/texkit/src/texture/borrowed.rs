@@ -70,6 +70,12 @@ impl Grid for Four<'_, '_> {
     fn texel(&self, x: u32, y: u32) -> Rgba {
         let c = self.s.channels;
         let at = (y as usize * self.s.width as usize + x as usize) * c + self.first;
+        // A whole group of four: one fixed-size read (the variable-length
+        // copy below, for a last group of fewer, made `linear` calls of
+        // texkit.texture 1.2-1.3x slower; PERFORMANCE.md).
+        if let Some(t) = self.s.data.get(at..at + 4).filter(|_| c - self.first >= 4) {
+            return Rgba::new(t[0], t[1], t[2], t[3]);
+        }
         let mut v = [0.0f32; 4];
         let k = (c - self.first).min(4);
         v[..k].copy_from_slice(&self.s.data[at..at + k]);
