@@ -64,11 +64,16 @@ pub(crate) fn array_image(a: &PyReadonlyArray3<'_, f32>) -> PyResult<Image<Rgba>
         return Err(value_error(format!("expected (H, W, 4), got {shape:?}")));
     }
     let s = a.as_slice().map_err(|e| value_error(e.to_string()))?;
+    floats_image(shape[1] as u32, shape[0] as u32, s).map_err(err)
+}
+
+/// `width` x `height` RGBA texels from rows of f32 (numpy's (H, W, 4)).
+pub(crate) fn floats_image(width: u32, height: u32, s: &[f32]) -> texkit::Result<Image<Rgba>> {
     let texels = s
         .chunks_exact(4)
         .map(|c| Rgba::new(c[0], c[1], c[2], c[3]))
         .collect();
-    Image::from_vec(shape[1] as u32, shape[0] as u32, texels).map_err(err)
+    Image::from_vec(width, height, texels)
 }
 
 /// The rows of an (n, N) array, flat: row i is `[i * N..(i + 1) * N]`.

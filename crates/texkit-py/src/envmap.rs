@@ -12,7 +12,7 @@ use texkit::glam::{Vec2, Vec3, Vec4};
 use texkit::texture::{level_of_detail, LevelBlend};
 use texkit::{FilterOptions, LodRule, Rgba};
 
-use crate::arrays::{array_image, image_array, rgba_array, row, rows};
+use crate::arrays::{array_image, floats_image, image_array, rgba_array, row, rows};
 use crate::errors::{err, guard, parse, value_error};
 
 pub(crate) fn env_of(
@@ -144,13 +144,7 @@ impl CubeTexture {
             let per = w * h * 4;
             let env = crate::pool::detach(py, || {
                 let faces = (0..6)
-                    .map(|f| {
-                        let texels = data[f * per..(f + 1) * per]
-                            .chunks_exact(4)
-                            .map(|c| Rgba::new(c[0], c[1], c[2], c[3]))
-                            .collect();
-                        texkit::Image::from_vec(wu, hu, texels)
-                    })
+                    .map(|f| floats_image(wu, hu, &data[f * per..(f + 1) * per]))
                     .collect::<texkit::Result<Vec<_>>>()?;
                 let faces: [texkit::Image<Rgba>; 6] =
                     faces.try_into().expect("six faces were made");

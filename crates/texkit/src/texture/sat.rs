@@ -201,10 +201,11 @@ impl SummedAreaTable {
                 .par_chunks_mut(bands)
                 .zip(rows.clone())
                 .for_each(|(off, y)| {
-                    let mut acc = DVec4::ZERO;
-                    for (b, o) in off.iter_mut().enumerate() {
-                        *o = acc;
-                        acc += band(b).map(|x| texel(y, x) - mean).sum::<DVec4>();
+                    // The last band's own sum is no band's offset.
+                    off[0] = DVec4::ZERO;
+                    for b in 1..bands {
+                        off[b] =
+                            off[b - 1] + band(b - 1).map(|x| texel(y, x) - mean).sum::<DVec4>();
                     }
                 });
             // Step 2: each band down the block.

@@ -188,6 +188,14 @@ impl Texture2D {
         Ok(())
     }
 
+    /// The public batch lookups' run: the cached-texture check, the
+    /// lookups, then a tile error if one was met.
+    fn run_checked(&self, get: impl Fn(usize) -> TexCoord + Sync, out: &mut [Rgba]) -> Result<()> {
+        self.check_cached()?;
+        self.run(get, out);
+        self.mip.take_error().map_or(Ok(()), Err)
+    }
+
     /// Many lookups at once, in parallel: `out[i]` is the lookup of
     /// `coords[i]`. The result does not depend on the number of threads.
     pub fn sample_many(&self, coords: &[TexCoord], out: &mut [Rgba]) -> Result<()> {
@@ -201,9 +209,7 @@ impl Texture2D {
                 ),
             ));
         }
-        self.check_cached()?;
-        self.run(|i| coords[i], out);
-        self.mip.take_error().map_or(Ok(()), Err)
+        self.run_checked(|i| coords[i], out)
     }
 
     /// [`sample_many`](Self::sample_many) without its checks, for the
@@ -251,9 +257,7 @@ impl Texture2D {
                 dy.map_or(Vec2::ZERO, |d| pair(d, i)),
             )
         };
-        self.check_cached()?;
-        self.run(get, out);
-        self.mip.take_error().map_or(Ok(()), Err)
+        self.run_checked(get, out)
     }
 
     /// [`sample_arrays`](Self::sample_arrays) with each lookup's Jacobian
@@ -273,9 +277,7 @@ impl Texture2D {
                 Vec2::new(j[1], j[3]),
             )
         };
-        self.check_cached()?;
-        self.run(get, out);
-        self.mip.take_error().map_or(Ok(()), Err)
+        self.run_checked(get, out)
     }
 
     /// Lookups at given levels of detail, as GLSL's `textureLod`: `lods[i]`

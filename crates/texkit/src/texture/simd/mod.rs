@@ -168,7 +168,9 @@ pub(crate) struct RowPlanes {
 }
 
 impl RowPlanes {
-    /// The planes of uv times `k`: a UDIM set's lookups in its mosaic.
+    /// The planes of uv times `k`: a UDIM set's lookups in its mosaic
+    /// (for the lane form's rows; the portable path scales each lookup).
+    #[cfg(target_arch = "x86_64")]
     fn scaled(&self, k: Vec2) -> RowPlanes {
         RowPlanes {
             q: self.q,
