@@ -161,33 +161,199 @@ impl Step {
 
     /// The step over a whole level in memory.
     pub(crate) fn whole<T: Texel>(&self, src: &Image<T>) -> Image<T> {
+        if !self.is_box() {
+            return self.windowed(src);
+        }
         let (nw, nh) = self.out_size();
         let mut out = vec![T::store(Vec4::ZERO); nw as usize * nh as usize];
         crate::image::advise_huge_pages(&out);
-        if self.is_box() {
-            out.par_chunks_mut(nw as usize)
-                .with_min_len(8)
-                .enumerate()
-                .for_each(|(y, row)| {
-                    let r = self.inputs(y as u32);
-                    self.boxed(src.row(r[0]), src.row(r[1]), row);
-                });
-        } else {
-            let mut mid = vec![Rgba::TRANSPARENT; nw as usize * self.h as usize];
-            mid.par_chunks_mut(nw as usize)
-                .enumerate()
-                .for_each(|(y, row)| self.horizontal(src.row(y as u32), row));
-            let mid_row = |j: u32| &mid[j as usize * nw as usize..][..nw as usize];
-            out.par_chunks_mut(nw as usize)
-                .enumerate()
-                .for_each(|(y, row)| {
-                    let rows: Vec<&[Rgba]> =
-                        self.inputs(y as u32).into_iter().map(mid_row).collect();
-                    self.vertical(y as u32, &rows, row);
-                });
-        }
+        out.par_chunks_mut(nw as usize)
+            .with_min_len(8)
+            .enumerate()
+            .for_each(|(y, row)| {
+                let r = self.inputs(y as u32);
+                self.boxed(src.row(r[0]), src.row(r[1]), row);
+            });
         Image::from_vec(nw, nh, out).expect("a level is smaller than the one above")
     }
+
+    /// The windowed filters' step over a whole level, from texels of type
+    /// `S` into texels of type `T` (a linear 8-bit level 0 into 16 bits).
+    pub(crate) fn windowed<S: Texel, T: Texel>(&self, src: &Image<S>) -> Image<T> {
+        let (nw, nh) = self.out_size();
+        let mut out = vec![T::store(Vec4::ZERO); nw as usize * nh as usize];
+        crate::image::advise_huge_pages(&out);
+        let mut mid = vec![Rgba::TRANSPARENT; nw as usize * self.h as usize];
+        mid.par_chunks_mut(nw as usize)
+            .enumerate()
+            .for_each(|(y, row)| self.horizontal(src.row(y as u32), row));
+        let mid_row = |j: u32| &mid[j as usize * nw as usize..][..nw as usize];
+        out.par_chunks_mut(nw as usize)
+            .enumerate()
+            .for_each(|(y, row)| {
+                let rows: Vec<&[Rgba]> = self.inputs(y as u32).into_iter().map(mid_row).collect();
+                self.vertical(y as u32, &rows, row);
+            });
+        Image::from_vec(nw, nh, out).expect("a level is smaller than the one above")
+    }
+}
+
+/// Level 0 of an 8-bit source decoded from its bytes (`decode`: one row
+/// of RGBA bytes into texels of type `S`) and its whole pyramid above, in
+/// 16 bits. With the box filter, level 1 is boxed from each pair of rows
+/// as they are decoded, while they are in cache (the same bits as boxing
+/// the decoded level: [`Box16`]); the windowed filters step the decoded
+/// level. `bytes` holds `width` x `height` RGBA texels in rows.
+pub(crate) fn decode_and_build<S: Box16>(
+    (width, height): (u32, u32),
+    bytes: &[u8],
+    decode: impl Fn(&[u8], &mut [S]) + Sync,
+    filter: MipFilter,
+    wrap: Wrap2,
+) -> (Image<S>, Vec<Image<[u16; 4]>>) {
+    let (w, h) = (width as usize, height as usize);
+    let mut base = vec![S::store(Vec4::ZERO); w * h];
+    crate::image::advise_huge_pages(&base);
+    let step = Step::new(width, height, filter, wrap);
+    let (nw, nh) = step.out_size();
+    let more = level_count(width, height) > 1;
+    let level1 = if step.is_box() && more {
+        // One level-1 row a pair of rows; an odd last row makes one more,
+        // which is dropped.
+        let mut out = vec![[0u16; 4]; nw as usize * h.div_ceil(2)];
+        crate::image::advise_huge_pages(&out);
+        base.par_chunks_mut(2 * w)
+            .zip(bytes.par_chunks(8 * w))
+            .zip(out.par_chunks_mut(nw as usize))
+            .with_min_len(4)
+            .for_each(|((rows, inp), o)| {
+                for (r, i) in rows.chunks_exact_mut(w).zip(inp.chunks_exact(4 * w)) {
+                    decode(i, r);
+                }
+                let (r0, r1) = (&rows[..w], &rows[rows.len() - w..]);
+                if w == 1 {
+                    S::box_row16(o, &[r0[0], r0[0]], &[r1[0], r1[0]]);
+                } else {
+                    box_row16(o, r0, r1);
+                }
+            });
+        out.truncate(nw as usize * nh as usize);
+        Some(Image::from_vec(nw, nh, out).expect("a level is smaller than the one above"))
+    } else {
+        base.par_chunks_mut(w)
+            .zip(bytes.par_chunks(4 * w))
+            .with_min_len(8)
+            .for_each(|(r, i)| decode(i, r));
+        None
+    };
+    let base = Image::from_vec(width, height, base).expect("the caller checked the size");
+    let above = match level1 {
+        Some(l1) => build(l1, filter, wrap),
+        None if more => build(step.windowed(&base), filter, wrap),
+        None => Vec::new(),
+    };
+    (base, above)
+}
+
+/// A source texel the box steps into 16 bits: 16-bit texels as
+/// [`Texel::box_row`], bytes b as the 16-bit b * 257 they stand for.
+pub(crate) trait Box16: Texel {
+    /// `out[x]` = the 16-bit mean of texels 2x and 2x + 1 of `r0` and `r1`
+    /// (which hold at least 2 `out.len()`): the scalar reference.
+    fn box_row16(out: &mut [[u16; 4]], r0: &[Self], r1: &[Self]);
+
+    /// [`Box16::box_row16`] with AVX2, the same bits.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2; callers check it (`avx2_allowed`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn box_row16_avx2(out: &mut [[u16; 4]], r0: &[Self], r1: &[Self]) {
+        // The scalar loop, vectorised by the compiler for AVX2.
+        Self::box_row16(out, r0, r1);
+    }
+}
+
+impl Box16 for [u16; 4] {
+    #[inline(always)]
+    fn box_row16(out: &mut [[u16; 4]], r0: &[Self], r1: &[Self]) {
+        <[u16; 4] as Texel>::box_row(out, r0, r1);
+    }
+}
+
+/// The 16-bit mean of four bytes' sum s (at most 1020), as 16-bit texels
+/// round it: (257 s + 2) >> 2, which is 64 s + ((s + 2) >> 2) (256 s is a
+/// multiple of 4), and never leaves 16 bits.
+#[inline(always)]
+fn mean16(s: u16) -> u16 {
+    (s << 6) + ((s + 2) >> 2)
+}
+
+impl Box16 for [u8; 4] {
+    #[inline(always)]
+    fn box_row16(out: &mut [[u16; 4]], r0: &[Self], r1: &[Self]) {
+        for ((o, a), b) in out
+            .iter_mut()
+            .zip(r0.chunks_exact(2))
+            .zip(r1.chunks_exact(2))
+        {
+            *o = std::array::from_fn(|c| {
+                mean16(
+                    u16::from(a[0][c])
+                        + u16::from(a[1][c])
+                        + u16::from(b[0][c])
+                        + u16::from(b[1][c]),
+                )
+            });
+        }
+    }
+
+    /// Four output texels a step: the bytes of each texel pair shuffled so
+    /// that a channel's two bytes sit side by side, summed in pairs by one
+    /// multiply-add (`maddubs` by 1), the two rows added, then
+    /// [`mean16`] in sixteen 16-bit lanes.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn box_row16_avx2(out: &mut [[u16; 4]], r0: &[Self], r1: &[Self]) {
+        use std::arch::x86_64::*;
+        let n = out.len();
+        let whole = n / 4 * 4;
+        // Within each 8 bytes (two texels): c0 c0' c1 c1' c2 c2' c3 c3'.
+        let pair = _mm256_setr_epi8(
+            0, 4, 1, 5, 2, 6, 3, 7, 8, 12, 9, 13, 10, 14, 11, 15, //
+            0, 4, 1, 5, 2, 6, 3, 7, 8, 12, 9, 13, 10, 14, 11, 15,
+        );
+        let ones = _mm256_set1_epi8(1);
+        let two = _mm256_set1_epi16(2);
+        for x in (0..whole).step_by(4) {
+            // SAFETY: texels 2x .. 2x + 7 of both rows exist (the rows hold
+            // 2 n texels and x + 4 <= n), and out[x .. x + 4] is 32 bytes.
+            unsafe {
+                let a = _mm256_loadu_si256(r0.as_ptr().add(2 * x).cast());
+                let b = _mm256_loadu_si256(r1.as_ptr().add(2 * x).cast());
+                let sa = _mm256_maddubs_epi16(_mm256_shuffle_epi8(a, pair), ones);
+                let sb = _mm256_maddubs_epi16(_mm256_shuffle_epi8(b, pair), ones);
+                let s = _mm256_add_epi16(sa, sb);
+                let m = _mm256_add_epi16(
+                    _mm256_slli_epi16::<6>(s),
+                    _mm256_srli_epi16::<2>(_mm256_add_epi16(s, two)),
+                );
+                _mm256_storeu_si256(out.as_mut_ptr().add(x).cast(), m);
+            }
+        }
+        Self::box_row16(&mut out[whole..], &r0[2 * whole..], &r1[2 * whole..]);
+    }
+}
+
+/// [`Box16::box_row16`] on the widest SIMD the CPU has.
+fn box_row16<S: Box16>(out: &mut [[u16; 4]], r0: &[S], r1: &[S]) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::texture::simd::avx2_allowed() {
+        // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
+        return unsafe { S::box_row16_avx2(out, r0, r1) };
+    }
+    S::box_row16(out, r0, r1);
 }
 
 /// [`Texel::box_row`] on the widest SIMD the CPU has.
@@ -351,6 +517,49 @@ impl Stream {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_byte_box_forms_agree() {
+        // Random bytes and the largest sum, on rows of every length mod 4.
+        let mut state = 9u32;
+        let mut byte = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 24) as u8
+        };
+        for n in [1usize, 3, 4, 5, 8, 13, 64] {
+            let mut rows: Vec<Vec<[u8; 4]>> = (0..2)
+                .map(|_| {
+                    (0..2 * n)
+                        .map(|_| [byte(), byte(), byte(), byte()])
+                        .collect()
+                })
+                .collect();
+            rows[0][0] = [255; 4];
+            rows[0][1] = [255; 4];
+            rows[1][0] = [255; 4];
+            rows[1][1] = [255, 0, 1, 2];
+            let mut want = vec![[0u16; 4]; n];
+            <[u8; 4] as Box16>::box_row16(&mut want, &rows[0], &rows[1]);
+            // The definition: the 16-bit box of b * 257.
+            for (x, w) in want.iter().enumerate() {
+                for c in 0..4 {
+                    let s: u32 = [
+                        rows[0][2 * x],
+                        rows[0][2 * x + 1],
+                        rows[1][2 * x],
+                        rows[1][2 * x + 1],
+                    ]
+                    .iter()
+                    .map(|t| u32::from(t[c]) * 257)
+                    .sum();
+                    assert_eq!(u32::from(w[c]), (s + 2) >> 2);
+                }
+            }
+            let mut got = vec![[0u16; 4]; n];
+            box_row16(&mut got, &rows[0], &rows[1]);
+            assert_eq!(got, want, "{n}");
+        }
+    }
+
     use super::*;
 
     fn noise(w: u32, h: u32) -> Image<Rgba> {

@@ -23,7 +23,7 @@ use std::sync::{Arc, OnceLock};
 use rayon::prelude::*;
 
 use super::cache::CachedPyramid;
-use super::downsample::build;
+use super::downsample::{build, decode_and_build};
 use super::sat::SummedAreaTable;
 use super::texel::{srgb8_to_unorm16_table, Texel};
 use super::wrap::Wrap2;
@@ -52,12 +52,67 @@ names!(MipFilter, "mip filter", { Box => "box", Kaiser => "kaiser", Lanczos => "
 /// The levels, in the texel format the source had.
 #[derive(Clone, Debug)]
 pub(crate) enum Levels {
-    /// 8-bit sources, decoded to 16-bit linear.
+    /// 8-bit sRGB sources, decoded to 16-bit linear.
     Unorm16(Vec<Image<[u16; 4]>>),
+    /// Linear 8-bit sources: level 0 as its bytes, the levels above in 16 bits.
+    Bytes(Bytes8),
     /// Float sources, f32 linear.
     Float(Vec<Image<Rgba>>),
     /// A tiled file read through a tile cache, f32 linear.
     Cached(Arc<CachedPyramid>),
+}
+
+/// A linear 8-bit source's pyramid. Nearest, bilinear and convolve read
+/// level 0's bytes (half the memory of 16 bits, so scattered lookups miss
+/// the cache less); the filters that read several levels read all of them
+/// in 16 bits, level 0 widened once, on the first such lookup, and kept
+/// (12 bytes a level-0 texel from then on). Both readings give the same
+/// bits (`Texel for [u8; 4]`).
+#[derive(Clone, Debug)]
+pub(crate) struct Bytes8 {
+    pub(crate) base: Image<[u8; 4]>,
+    /// Levels 1 and up.
+    pub(crate) above: Vec<Image<[u16; 4]>>,
+    wide: OnceLock<Image<[u16; 4]>>,
+}
+
+impl Bytes8 {
+    /// Every level in 16 bits, level 0 first (widened on the first call).
+    pub(crate) fn levels16(&self) -> Vec<&Image<[u16; 4]>> {
+        let wide = self.wide.get_or_init(|| {
+            let mut t = vec![[0u16; 4]; self.base.texels().len()];
+            crate::image::advise_huge_pages(&t);
+            t.par_chunks_mut(1 << 14)
+                .zip(self.base.texels().par_chunks(1 << 14))
+                .for_each(|(o, b)| {
+                    for (o, &b) in o.as_flattened_mut().iter_mut().zip(b.as_flattened()) {
+                        *o = u16::from(b) * 257;
+                    }
+                });
+            Image::from_vec(self.base.width(), self.base.height(), t).expect("the size of level 0")
+        });
+        std::iter::once(wide).chain(&self.above).collect()
+    }
+
+    fn level_count(&self) -> usize {
+        1 + self.above.len()
+    }
+}
+
+#[cfg(test)]
+impl MipMap {
+    /// A linear 8-bit pyramid with level 0 in 16 bits too, as every 8-bit
+    /// pyramid was before level 0 kept its bytes.
+    pub(crate) fn widened(&self) -> MipMap {
+        let Levels::Bytes(b) = &self.levels else {
+            panic!("not a linear 8-bit pyramid")
+        };
+        MipMap {
+            levels: Levels::Unorm16(b.levels16().into_iter().cloned().collect()),
+            filter: self.filter,
+            sat: OnceLock::new(),
+        }
+    }
 }
 
 /// A texture and its pyramid of prefiltered levels.
@@ -137,45 +192,49 @@ impl MipMap {
                 ),
             ));
         }
-        // One table per channel: colour channels decode sRGB (or not), alpha never.
-        let lin: [u16; 256] = std::array::from_fn(|c| c as u16 * 257);
-        let colour = match space {
-            ColorSpace::Srgb => srgb8_to_unorm16_table(),
-            ColorSpace::Linear => lin,
-        };
         crate::image::Limits::DEFAULT.check("image", width.into(), height.into())?;
-        // Level 0 at 8 bytes a texel, the levels above a third more.
+        // Level 0 at 8 bytes a texel (sRGB) or 4, plus 8 once a filter that
+        // reads several levels widens it (linear); the levels above a third
+        // of 8 more.
+        let level0 = match space {
+            ColorSpace::Srgb => 8,
+            ColorSpace::Linear => 12,
+        };
         crate::limits::check_memory(
             format_args!("a {width} x {height} mip-map"),
-            crate::limits::bytes_of::<[u16; 4]>(n as u64 / 3 * 4),
+            n as u64 * level0 + crate::limits::bytes_of::<[u16; 4]>(n as u64 / 3),
         )?;
-        let mut texels = vec![[0u16; 4]; n];
-        crate::image::advise_huge_pages(&texels);
-        texels
-            .par_chunks_mut(1 << 14)
-            .zip(bytes.par_chunks(4 << 14))
-            .for_each(|(out, inp)| match space {
-                // One widening multiply a byte, which vectorises (a table
-                // lookup a byte was a third of a 4096^2 pyramid's time).
-                ColorSpace::Linear => {
-                    for (o, &b) in out.as_flattened_mut().iter_mut().zip(inp) {
-                        *o = u16::from(b) * 257;
-                    }
-                }
-                ColorSpace::Srgb => {
-                    for (o, c) in out.iter_mut().zip(inp.chunks_exact(4)) {
+        let size = (width, height);
+        let levels = match space {
+            // A copy of the bytes.
+            ColorSpace::Linear => {
+                let copy = |i: &[u8], o: &mut [[u8; 4]]| o.as_flattened_mut().copy_from_slice(i);
+                let (base, above) = decode_and_build(size, bytes, copy, filter, wrap);
+                Levels::Bytes(Bytes8 {
+                    base,
+                    above,
+                    wide: OnceLock::new(),
+                })
+            }
+            // One table for the colour channels; alpha is linear (b * 257).
+            ColorSpace::Srgb => {
+                let colour = srgb8_to_unorm16_table();
+                let decode = |i: &[u8], o: &mut [[u16; 4]]| {
+                    for (o, c) in o.iter_mut().zip(i.chunks_exact(4)) {
                         *o = [
                             colour[c[0] as usize],
                             colour[c[1] as usize],
                             colour[c[2] as usize],
-                            lin[c[3] as usize],
+                            u16::from(c[3]) * 257,
                         ];
                     }
-                }
-            });
-        let base = Image::from_vec(width, height, texels)?;
+                };
+                let (base, above) = decode_and_build(size, bytes, decode, filter, wrap);
+                Levels::Unorm16(std::iter::once(base).chain(above).collect())
+            }
+        };
         Ok(MipMap {
-            levels: Levels::Unorm16(build(base, filter, wrap)),
+            levels,
             filter,
             sat: OnceLock::new(),
         })
@@ -240,6 +299,7 @@ impl MipMap {
             .get_or_init(|| {
                 match &self.levels {
                     Levels::Unorm16(l) => SummedAreaTable::from_texels(&l[0]),
+                    Levels::Bytes(b) => SummedAreaTable::from_texels(&b.base),
                     Levels::Float(l) => SummedAreaTable::from_texels(&l[0]),
                     Levels::Cached(c) => Err(Error::invalid_filter(
                         "filter 'sat'",
@@ -261,6 +321,7 @@ impl MipMap {
     pub fn level_count(&self) -> usize {
         match &self.levels {
             Levels::Unorm16(l) => l.len(),
+            Levels::Bytes(b) => b.level_count(),
             Levels::Float(l) => l.len(),
             Levels::Cached(c) => c.levels().len(),
         }
@@ -272,6 +333,8 @@ impl MipMap {
         let k = k.min(self.level_count() - 1);
         match &self.levels {
             Levels::Unorm16(l) => (l[k].width(), l[k].height()),
+            Levels::Bytes(b) if k == 0 => (b.base.width(), b.base.height()),
+            Levels::Bytes(b) => (b.above[k - 1].width(), b.above[k - 1].height()),
             Levels::Float(l) => (l[k].width(), l[k].height()),
             Levels::Cached(c) => c.levels()[k],
         }
@@ -320,6 +383,8 @@ impl MipMap {
         let k = k.min(self.level_count() - 1);
         match &self.levels {
             Levels::Unorm16(l) => Ok(l[k].map(|t| t.load().into())),
+            Levels::Bytes(b) if k == 0 => Ok(b.base.map(|t| t.load().into())),
+            Levels::Bytes(b) => Ok(b.above[k - 1].map(|t| t.load().into())),
             Levels::Float(l) => Ok(l[k].clone()),
             Levels::Cached(c) => c.level(k),
         }
@@ -350,6 +415,17 @@ impl MipMap {
         let k = k.min(self.level_count() - 1);
         match &self.levels {
             Levels::Unorm16(l) => l[k]
+                .texels()
+                .iter()
+                .map(|t| f32::from(t[c]) / 65535.0)
+                .collect(),
+            Levels::Bytes(b) if k == 0 => b
+                .base
+                .texels()
+                .iter()
+                .map(|t| f32::from(u16::from(t[c]) * 257) / 65535.0)
+                .collect(),
+            Levels::Bytes(b) => b.above[k - 1]
                 .texels()
                 .iter()
                 .map(|t| f32::from(t[c]) / 65535.0)
@@ -414,18 +490,21 @@ impl MipMap {
             .collect();
         let mut out = self.clone();
         out.sat = OnceLock::new();
-        match &mut out.levels {
-            Levels::Unorm16(l) => {
-                for (level, &s) in l.iter_mut().zip(&scales) {
-                    if s != 1.0 {
-                        let scale = |v: u16| (f32::from(v) * s).round().min(65535.0) as u16;
-                        level
-                            .texels_mut()
-                            .iter_mut()
-                            .for_each(|t| t[c] = scale(t[c]));
-                    }
+        let scale16 = |levels: &mut [Image<[u16; 4]>], scales: &[f32]| {
+            for (level, &s) in levels.iter_mut().zip(scales) {
+                if s != 1.0 {
+                    let scale = |v: u16| (f32::from(v) * s).round().min(65535.0) as u16;
+                    level
+                        .texels_mut()
+                        .iter_mut()
+                        .for_each(|t| t[c] = scale(t[c]));
                 }
             }
+        };
+        match &mut out.levels {
+            Levels::Unorm16(l) => scale16(l, &scales),
+            // Level 0's scale is 1: its bytes (and their widened copy) stay.
+            Levels::Bytes(b) => scale16(&mut b.above, &scales[1..]),
             Levels::Float(l) => {
                 for (level, &s) in l.iter_mut().zip(&scales) {
                     if s != 1.0 {
@@ -560,6 +639,41 @@ mod tests {
         let c = m.level(1).get(0, 0);
         assert!((c.r - 0.5).abs() < 2e-5, "{c:?}");
         assert!((c.a - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn linear_bytes_build_the_pyramid_of_their_16_bit_values() {
+        // Odd sides, single-texel axes, both build paths (the box fused
+        // with the copy, the windowed filters after it).
+        for (w, h) in [(37, 20), (20, 37), (1, 5), (6, 1), (1, 1), (33, 33)] {
+            let img = Image::from_fn(w, h, |x, y| {
+                [
+                    (x * 37 + y) as u8,
+                    (y * 91) as u8,
+                    (x * y * 13) as u8,
+                    (x + y) as u8,
+                ]
+            })
+            .unwrap();
+            for filter in MipFilter::ALL {
+                let wrap = Wrap2::both(WrapMode::Repeat);
+                let m = MipMap::from_rgba8(&img, ColorSpace::Linear, filter, wrap);
+                assert!(matches!(m.levels, Levels::Bytes(_)));
+                let wide = img.map(|t| t.map(|b| u16::from(b) * 257));
+                let want = build(wide, filter, wrap);
+                let Levels::Bytes(b) = &m.levels else {
+                    unreachable!()
+                };
+                let got = b.levels16();
+                assert_eq!(got.len(), want.len(), "{w} x {h} {filter}");
+                for (k, (g, e)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(g.texels(), e.texels(), "{w} x {h} {filter} level {k}");
+                }
+                for k in 0..m.level_count() {
+                    assert_eq!(m.level(k).texels(), m.widened().level(k).texels());
+                }
+            }
+        }
     }
 
     #[test]

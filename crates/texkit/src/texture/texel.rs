@@ -1,8 +1,12 @@
-//! How texels are stored in memory. 8-bit sources are decoded once, at load,
-//! into 16-bit unsigned-normalised linear light (`[u16; 4]`, 8 bytes a texel):
-//! every 8-bit sRGB code keeps a distinct value (the smallest step between
-//! codes, 3e-4, is twenty 16-bit steps) and the filters read half the memory
-//! of f32. Float sources (HDR, EXR, numpy float32) keep f32 (`Rgba`).
+//! How texels are stored in memory. 8-bit sRGB sources are decoded once,
+//! at load, into 16-bit unsigned-normalised linear light (`[u16; 4]`, 8
+//! bytes a texel): every 8-bit sRGB code keeps a distinct value (the
+//! smallest step between codes, 3e-4, is twenty 16-bit steps) and the
+//! filters read half the memory of f32. Linear 8-bit sources keep level 0
+//! as their bytes (`[u8; 4]`, half the memory again), each read as the
+//! 16-bit value it would have been decoded to (b * 257), so the filters
+//! give the same bits; their levels above are 16-bit. Float sources (HDR,
+//! EXR, numpy float32) keep f32 (`Rgba`).
 //!
 //! The scalar definitions read a level through [`Grid`]: an in-memory
 //! [`Image`], or a level whose tiles live in the tile cache
@@ -57,6 +61,26 @@ impl<T: Texel> Grid for Image<T> {
         let k = y as usize * stride + x as usize;
         let t = self.texels();
         [t[k], t[k + 1], t[k + stride], t[k + stride + 1]]
+    }
+}
+
+impl<G: Grid> Grid for &G {
+    type T = G::T;
+    #[inline(always)]
+    fn width(&self) -> u32 {
+        (**self).width()
+    }
+    #[inline(always)]
+    fn height(&self) -> u32 {
+        (**self).height()
+    }
+    #[inline(always)]
+    fn texel(&self, x: u32, y: u32) -> Self::T {
+        (**self).texel(x, y)
+    }
+    #[inline(always)]
+    fn quad(&self, x: u32, y: u32) -> [Self::T; 4] {
+        (**self).quad(x, y)
     }
 }
 
@@ -163,6 +187,57 @@ impl Texel for [u16; 4] {
             o[i] = ((s + 2) >> 2) as u16;
         }
         o
+    }
+}
+
+/// Linear 8-bit texels on the 16-bit scale: byte b reads as b * 257, the
+/// value [`MipMap::from_rgba8`](super::mipmap::MipMap::from_rgba8) decodes
+/// it to in 16 bits, so every filter gives the bits it gives on the 16-bit
+/// level.
+impl Texel for [u8; 4] {
+    const SCALE: f32 = U16_SCALE;
+
+    /// The texel at `p` in four f32 lanes, unscaled (b * 257 each).
+    ///
+    /// # Safety
+    ///
+    /// `p` must point to a readable texel; only for functions compiled with
+    /// SSSE3 and SSE4.1 (every AVX2 caller is).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn raw_sse(p: *const Self) -> std::arch::x86_64::__m128 {
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
+            use std::arch::x86_64::*;
+            // Byte c into both bytes of the low half of lane c: b * 257.
+            let spread = _mm_setr_epi8(0, 0, -1, -1, 1, 1, -1, -1, 2, 2, -1, -1, 3, 3, -1, -1);
+            let t = _mm_cvtsi32_si128(p.cast::<i32>().read_unaligned());
+            _mm_cvtepi32_ps(_mm_shuffle_epi8(t, spread))
+        }
+    }
+
+    #[inline(always)]
+    fn raw(self) -> Vec4 {
+        Vec4::new(
+            f32::from(u16::from(self[0]) * 257),
+            f32::from(u16::from(self[1]) * 257),
+            f32::from(u16::from(self[2]) * 257),
+            f32::from(u16::from(self[3]) * 257),
+        )
+    }
+
+    #[inline(always)]
+    fn store(v: Vec4) -> Self {
+        let q = (v.clamp(Vec4::ZERO, Vec4::ONE) * 255.0 + 0.5).to_array();
+        [q[0] as u8, q[1] as u8, q[2] as u8, q[3] as u8]
+    }
+
+    #[inline(always)]
+    fn average4(a: Self, b: Self, c: Self, d: Self) -> Self {
+        std::array::from_fn(|i| {
+            let s = u32::from(a[i]) + u32::from(b[i]) + u32::from(c[i]) + u32::from(d[i]);
+            ((s + 2) >> 2) as u8
+        })
     }
 }
 

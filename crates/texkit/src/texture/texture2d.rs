@@ -332,6 +332,7 @@ impl Texture2D {
             .zip(uvs.par_chunks(CHUNK).zip(lods.par_chunks(CHUNK)))
             .for_each(|(o, at)| match &self.mip.levels {
                 Levels::Unorm16(l) => go(l, at, blend, &s, o),
+                Levels::Bytes(b) => go(&b.levels16(), at, blend, &s, o),
                 Levels::Float(l) => go(l, at, blend, &s, o),
                 Levels::Cached(c) => with_micro(|micro| {
                     let grids = c.grids(micro, self.border);

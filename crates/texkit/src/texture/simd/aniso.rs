@@ -81,6 +81,7 @@ impl Avx2<'_> {
                 Texels::Unorm16(l) => ([bases(l, k0), bases(l, k1)], none),
                 Texels::Float(l) => ([[std::ptr::null(); 8]; 2], [bases(l, k0), bases(l, k1)]),
                 Texels::Cached(_) => ([[std::ptr::null(); 8]; 2], none),
+                Texels::Bytes(_) => unreachable!("Avx2::new gives aniso 16-bit levels"),
             };
             *out = [Vec4::ZERO; 8];
             for i in 0..count {
@@ -100,6 +101,7 @@ impl Avx2<'_> {
                 match &self.texels {
                     Texels::Unorm16(_) => accumulate(&bases16, taps, live, out),
                     Texels::Float(_) => accumulate(&bases32, taps, live, out),
+                    Texels::Bytes(_) => unreachable!("Avx2::new gives aniso 16-bit levels"),
                     Texels::Cached(p) => {
                         accumulate_cached(p, [k0, k1], taps, live, self.border, out)
                     }

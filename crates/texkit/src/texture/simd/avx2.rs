@@ -11,6 +11,7 @@ use glam::Vec4;
 use super::lanes::{reduce, Coords8};
 use super::RowPlanes;
 use crate::color::Rgba;
+use crate::image::Image;
 use crate::texture::cache::CachedPyramid;
 use crate::texture::coord::TexCoord;
 use crate::texture::filter::{Filter, LodRule};
@@ -28,6 +29,9 @@ pub(crate) struct Avx2<'a> {
     pub(super) texels: Texels<'a>,
     /// The pyramid and settings, for the filters run a lookup at a time.
     pub(super) levels: &'a Levels,
+    /// A linear 8-bit pyramid's levels in 16 bits, for the filters that
+    /// read several levels (empty otherwise).
+    pub(super) wide: Vec<&'a Image<[u16; 4]>>,
     pub(super) sampling: Sampling,
     /// Level 0's size; level k is max(1, size >> k) on each axis.
     pub(super) width: i32,
@@ -85,8 +89,16 @@ impl<'a> Avx2<'a> {
         if !halved || sizes.len() > MAX_LEVELS {
             return None;
         }
+        let mut wide = Vec::new();
         let texels = match &mip.levels {
             Levels::Unorm16(l) => Texels::Unorm16(l.iter().map(|l| l.texels()).collect()),
+            Levels::Bytes(b) => match filter {
+                LaneFilter::Nearest | LaneFilter::Bilinear => Texels::Bytes(b.base.texels()),
+                _ => {
+                    wide = b.levels16();
+                    Texels::Unorm16(wide.iter().map(|l| l.texels()).collect())
+                }
+            },
             Levels::Float(l) => Texels::Float(l.iter().map(|l| l.texels()).collect()),
             // The taps of bilinear, trilinear and aniso read a cached level
             // through the tile cache; nearest and EWA index levels directly
@@ -101,6 +113,7 @@ impl<'a> Avx2<'a> {
         Some(Avx2 {
             texels,
             levels: &mip.levels,
+            wide,
             sampling: tex.sampling(),
             width: i32::try_from(width).ok()?,
             height: i32::try_from(height).ok()?,
@@ -226,6 +239,7 @@ impl Avx2<'_> {
         unsafe {
             let (base, bytes) = match &self.texels {
                 Texels::Unorm16(l) => (l[0].as_ptr().cast::<i8>(), 8),
+                Texels::Bytes(l) => (l.as_ptr().cast::<i8>(), 4),
                 Texels::Float(l) => (l[0].as_ptr().cast::<i8>(), 16),
                 // Tiles are not at addresses known ahead.
                 Texels::Cached(_) => return,
@@ -318,6 +332,8 @@ impl Avx2<'_> {
 /// pyramid (f32 tiles).
 pub(super) enum Texels<'a> {
     Unorm16(Vec<&'a [[u16; 4]]>),
+    /// Level 0 of a linear 8-bit pyramid, for nearest and bilinear.
+    Bytes(&'a [[u8; 4]]),
     Float(Vec<&'a [Rgba]>),
     Cached(&'a CachedPyramid),
 }
@@ -326,6 +342,7 @@ impl Texels<'_> {
     pub(super) fn scale(&self) -> f32 {
         match self {
             Texels::Unorm16(_) => <[u16; 4] as Texel>::SCALE,
+            Texels::Bytes(_) => <[u8; 4] as Texel>::SCALE,
             Texels::Float(_) | Texels::Cached(_) => <Rgba as Texel>::SCALE,
         }
     }

@@ -30,12 +30,11 @@ use glam::{Vec2, Vec4};
 
 use super::avx2::{Avx2, Texels};
 use super::lanes::{ellipse, finite_mask, inside, log2, reduce, wrap, Coords8};
-use crate::image::Image;
 use crate::texture::coord::TexCoord;
 use crate::texture::ewa::{level_result, ELLIPSE_SCALE, MAX_TEXELS, TABLE_SIZE, WEIGHTS};
 use crate::texture::lookup::COORD_LIMIT;
 use crate::texture::mipmap::Levels;
-use crate::texture::texel::Texel;
+use crate::texture::texel::{Grid, Texel};
 use crate::texture::wrap::{Wrap2, WrapMode};
 
 /// Eight footprint ellipses in level-0 texels (already scaled by
@@ -430,6 +429,7 @@ impl Avx2<'_> {
         unsafe {
             match (&self.levels, &self.texels) {
                 (Levels::Unorm16(l), Texels::Unorm16(t)) => self.ewa_in(l, t, c, out),
+                (Levels::Bytes(_), Texels::Unorm16(t)) => self.ewa_in(&self.wide, t, c, out),
                 (Levels::Float(l), Texels::Float(t)) => self.ewa_in(l, t, c, out),
                 _ => unreachable!("texels are made from the levels"),
             }
@@ -444,9 +444,9 @@ impl Avx2<'_> {
     /// `avx2_allowed`) before dispatching here.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn ewa_in<T: Texel>(
+    unsafe fn ewa_in<T: Texel, G: Grid<T = T>>(
         &self,
-        levels: &[Image<T>],
+        levels: &[G],
         texels: &[&[T]],
         c: &Coords8,
         out: &mut [Vec4; 8],

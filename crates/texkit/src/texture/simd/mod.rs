@@ -317,6 +317,13 @@ impl<'a> Sampler<'a> {
         }
         match &self.tex.mipmap().levels {
             Levels::Unorm16(l) => each(self, l, get, out),
+            // Level-0 filters read the bytes, the others 16 bits.
+            Levels::Bytes(b) => match self.filter {
+                Filter::Nearest | Filter::Bilinear | Filter::Convolve => {
+                    each(self, std::slice::from_ref(&b.base), get, out);
+                }
+                _ => each(self, &b.levels16(), get, out),
+            },
             Levels::Float(l) => each(self, l, get, out),
             Levels::Cached(c) => with_micro(|micro| {
                 let grids = c.grids(micro, self.tex.border());

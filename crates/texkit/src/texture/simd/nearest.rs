@@ -37,6 +37,7 @@ impl Avx2<'_> {
             _mm256_storeu_si256(at.as_mut_ptr().cast(), idx);
             match &self.texels {
                 Texels::Unorm16(l) => read(l[0], &at, hit, self.border, out),
+                Texels::Bytes(l) => read(l, &at, hit, self.border, out),
                 Texels::Float(l) => read(l[0], &at, hit, self.border, out),
                 Texels::Cached(_) => unreachable!("Avx2::new keeps cached nearest scalar"),
             }

@@ -60,12 +60,13 @@ fn coords(rng: &mut Rng, n: usize) -> Vec<TexCoord> {
     c
 }
 
-fn pyramids() -> [MipMap; 3] {
+fn pyramids() -> [MipMap; 4] {
     let img = Image::from_fn(37, 20, |x, y| {
         [(x * 7) as u8, (y * 11) as u8, ((x * y) % 256) as u8, 200]
     })
     .unwrap();
     let unorm = MipMap::from_rgba8(&img, ColorSpace::Srgb, MipFilter::Box, Wrap2::default());
+    let bytes = MipMap::from_rgba8(&img, ColorSpace::Linear, MipFilter::Box, Wrap2::default());
     let float = MipMap::from_image(
         Image::from_fn(24, 40, |x, y| {
             Rgba::new(x as f32 / 7.0, y as f32 / 5.0, 2.0, 0.5)
@@ -81,7 +82,7 @@ fn pyramids() -> [MipMap; 3] {
         Wrap2::default(),
     )
     .unwrap();
-    [unorm, float, one]
+    [unorm, float, one, bytes]
 }
 
 /// How far the two paths may differ for `filter` at value `want`: 1e-6
@@ -128,8 +129,46 @@ fn both_paths_agree_on_every_filter_wrap_and_lod_rule() {
         }
     }
     if simd_path() == SimdPath::Avx2Fma {
-        // Five lane filters on three pyramids, every rule and wrap pair.
-        assert_eq!(lane_runs, 5 * 3 * LodRule::ALL.len() * 16);
+        // Five lane filters on four pyramids, every rule and wrap pair.
+        assert_eq!(lane_runs, 5 * 4 * LodRule::ALL.len() * 16);
+    }
+}
+
+/// A linear 8-bit level 0 read as bytes gives the bits it gives in 16
+/// bits, on both paths, with every filter and wrap mode.
+#[test]
+fn bytes_read_as_their_16_bit_values() {
+    let [.., bytes] = pyramids();
+    let wide = bytes.widened();
+    let mut rng = Rng(5);
+    for filter in Filter::ALL {
+        for wrap in WrapMode::ALL {
+            let tex = |m: &MipMap| {
+                Texture2D::new(m.clone())
+                    .with_filter(filter)
+                    .with_wrap(Wrap2::both(wrap))
+                    .with_border(Rgba::new(0.25, 0.5, 0.75, 1.0))
+            };
+            let (a, b) = (tex(&bytes), tex(&wide));
+            let c = coords(&mut rng, 203);
+            for (sa, sb) in [
+                (Sampler::new(&a), Sampler::new(&b)),
+                (Sampler::portable(&a), Sampler::portable(&b)),
+            ] {
+                let mut got = vec![Rgba::TRANSPARENT; c.len()];
+                let mut want = got.clone();
+                sa.sample_with(|i| c[i], &mut got);
+                sb.sample_with(|i| c[i], &mut want);
+                for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(
+                        g.to_vec4().to_array().map(f32::to_bits),
+                        w.to_vec4().to_array().map(f32::to_bits),
+                        "{filter} {wrap} lookup {k} {:?}",
+                        c[k]
+                    );
+                }
+            }
+        }
     }
 }
 

@@ -82,6 +82,11 @@ impl Avx2<'_> {
                     Texels::Float(l) => {
                         accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
                     }
+                    // Bilinear only: level 0.
+                    Texels::Bytes(l) => {
+                        let l = [*l];
+                        accumulate(&[bases(&l, k0), bases(&l, k1)], taps, 0xff, &mut out[b]);
+                    }
                     Texels::Cached(p) => {
                         accumulate_cached(p, [k0, k1], taps, 0xff, self.border, &mut out[b]);
                     }
