@@ -89,6 +89,16 @@ pub(crate) fn rows<'a, T: numpy::Element, const N: usize>(
     a.as_slice().map_err(|e| value_error(e.to_string()))
 }
 
+/// [`rows`] as arrays of `N`: an (n, N) array's rows in place.
+pub(crate) fn rows_of<'a, T: numpy::Element, const N: usize>(
+    a: &'a PyReadonlyArray2<'_, T>,
+) -> PyResult<&'a [[T; N]]> {
+    let flat = rows::<T, N>(a)?;
+    // SAFETY: `[T; N]` is N consecutive `T`s with `T`'s alignment, and
+    // `rows` checked that the slice holds whole rows of N.
+    Ok(unsafe { std::slice::from_raw_parts(flat.as_ptr().cast::<[T; N]>(), flat.len() / N) })
+}
+
 /// How 8- and 16-bit colour is read: sRGB-encoded, or linear data.
 pub(crate) fn color_space(srgb: bool) -> ColorSpace {
     if srgb {

@@ -20,7 +20,7 @@ use arrays::{load_image, save_image};
 use cache::{is_tiled, TextureSystem};
 use envmap::{env_convert, env_irradiance, env_sample, env_sh9, CubeTexture};
 use errors::{_panic, _set_errors, err, guard};
-use procedural::{noise, solid};
+use procedural::{noise, noise_f32, solid};
 use scene::{compare_toml, maketx, render_toml};
 use texture::{nv_levels, sample_texels, SummedAreaTable, Texture};
 
@@ -55,6 +55,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sample_texels, m)?)?;
     m.add_function(wrap_pyfunction!(nv_levels, m)?)?;
     m.add_function(wrap_pyfunction!(noise, m)?)?;
+    m.add_function(wrap_pyfunction!(noise_f32, m)?)?;
     m.add_function(wrap_pyfunction!(solid, m)?)?;
     m.add_function(wrap_pyfunction!(env_convert, m)?)?;
     m.add_function(wrap_pyfunction!(env_irradiance, m)?)?;

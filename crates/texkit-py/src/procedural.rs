@@ -6,8 +6,23 @@ use texkit::glam::{DVec3, Vec3};
 use texkit::procedural::noise::{fbm, turbulence, Noise};
 use texkit::procedural::solid::Solid;
 
-use crate::arrays::{rgba_array, row, rows};
+use crate::arrays::{rgba_array, row, rows, rows_of};
 use crate::errors::{err, guard, value_error};
+
+/// The noise field of `kind` (perlin1985, improved, fbm, turbulence) and
+/// `seed` (None: Perlin's permutation, or seed 0 for perlin1985).
+fn field(kind: &str, seed: Option<u64>) -> PyResult<Noise> {
+    Ok(match (kind, seed) {
+        ("perlin1985", s) => Noise::classic(s.unwrap_or(0)),
+        ("improved" | "fbm" | "turbulence", Some(s)) => Noise::seeded(s),
+        ("improved" | "fbm" | "turbulence", None) => Noise::improved(),
+        (other, _) => {
+            return Err(value_error(format!(
+                "unknown noise '{other}'; expected one of: perlin1985, improved, fbm, turbulence"
+            )))
+        }
+    })
+}
 
 /// Noise at points (n, 3), f64: kind perlin1985, improved, fbm, turbulence.
 #[pyfunction]
@@ -20,28 +35,17 @@ pub(crate) fn noise<'py>(
     octaves: u32,
 ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
     guard(|| {
-        let flat = rows::<f64, 3>(&points)?;
-        let p: Vec<[f64; 3]> = (0..flat.len() / 3).map(|i| row(flat, i)).collect();
+        let p = rows_of::<f64, 3>(&points)?;
         if !(1..=32).contains(&octaves) {
             return Err(value_error(format!("octaves {octaves}; expected 1 to 32")));
         }
-        let n = match (kind, seed) {
-            ("perlin1985", s) => Noise::classic(s.unwrap_or(0)),
-            ("improved" | "fbm" | "turbulence", Some(s)) => Noise::seeded(s),
-            ("improved" | "fbm" | "turbulence", None) => Noise::improved(),
-            (other, _) => {
-                return Err(value_error(format!(
-                "unknown noise '{other}'; expected one of: perlin1985, improved, fbm, turbulence"
-            )))
-            }
-        };
-        let kind = kind.to_owned();
-        let out: Vec<f64> = crate::pool::detach(py, move || {
+        let n = field(kind, seed)?;
+        let out: Vec<f64> = crate::pool::detach(py, || {
             use rayon::prelude::*;
             p.par_iter()
                 .map(|&[x, y, z]| {
                     let q = DVec3::new(x, y, z);
-                    match kind.as_str() {
+                    match kind {
                         "fbm" => fbm(&n, q, octaves, 2.0, 0.5),
                         "turbulence" => turbulence(&n, q, octaves),
                         _ => n.value(q),
@@ -49,6 +53,31 @@ pub(crate) fn noise<'py>(
                 })
                 .collect()
         });
+        Ok(out.into_pyarray(py))
+    })
+}
+
+/// Noise at points (n, 3) in f32 arithmetic, eight points at a time
+/// (`Noise::noise3_many`, within 2e-6 of the f64 value): kind perlin1985
+/// or improved.
+#[pyfunction]
+#[pyo3(signature = (points, kind, seed))]
+pub(crate) fn noise_f32<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f32>,
+    kind: &str,
+    seed: Option<u64>,
+) -> PyResult<Bound<'py, numpy::PyArray1<f32>>> {
+    guard(|| {
+        let p = rows_of::<f32, 3>(&points)?;
+        if !matches!(kind, "perlin1985" | "improved") {
+            return Err(value_error(format!(
+                "noise '{kind}' in f32; expected one of: perlin1985, improved"
+            )));
+        }
+        let n = field(kind, seed)?;
+        let mut out = vec![0f32; p.len()];
+        crate::pool::detach(py, || n.noise3_many(p, &mut out)).map_err(err)?;
         Ok(out.into_pyarray(py))
     })
 }

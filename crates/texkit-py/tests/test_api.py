@@ -59,6 +59,25 @@ def test_noise_reference_values_and_solids():
         noise.perlin(p, kind="simplex")
 
 
+def test_float32_points_give_float32_noise_near_the_f64_values():
+    # 1001 points: eight-point blocks and a tail; negative and lattice points.
+    p32 = (np.random.default_rng(3).random((1001, 3), dtype=np.float32) * 200 - 100).astype(np.float32)
+    p32[::50] = np.round(p32[::50])
+    p32[7] = [np.nan, 1, 2]
+    p64 = p32.astype(np.float64)
+    for kind, seed in [("improved", None), ("improved", 9), ("perlin1985", None), ("perlin1985", 4)]:
+        got = noise.perlin(p32.reshape(7, 143, 3), kind=kind, seed=seed)
+        assert got.dtype == np.float32 and got.shape == (7, 143)
+        want = noise.perlin(p64, kind=kind, seed=seed)
+        assert want.dtype == np.float64
+        got = got.reshape(-1)
+        assert got[7] == 0 and want[7] == 0
+        np.testing.assert_allclose(got, want, rtol=0, atol=2e-6)
+    f = noise.fbm(p32, octaves=3)
+    assert f.dtype == np.float32
+    np.testing.assert_array_equal(f, noise.fbm(p64, octaves=3).astype(np.float32))
+
+
 def test_envmaps():
     # A constant panorama: every layout and the diffuse map stay constant.
     lat = np.full((16, 32, 3), 0.25, np.float32)

@@ -1,7 +1,11 @@
 """Perlin noise and the solid textures on (N, 3) points.
 
-Noise is evaluated in f64; with the default seed, ``perlin(kind="improved")``
-is Perlin's 2002 reference: 0.13691995878400012 at (3.14, 42, 7).
+Noise is evaluated in f64 and returned as float64; with the default seed,
+``perlin(kind="improved")`` is Perlin's 2002 reference: 0.13691995878400012
+at (3.14, 42, 7). float32 points give float32 noise, as numpy's functions
+do: ``perlin`` then computes in f32, eight points at a time with SIMD
+(within 2e-6 of the f64 value at the same points, several times faster);
+``fbm`` and ``turbulence`` compute in f64 and round the result.
 """
 
 from __future__ import annotations
@@ -17,8 +21,13 @@ __all__ = ["perlin", "fbm", "turbulence", "wood", "marble", "bombing"]
 
 
 def _noise(points, kind: str, seed: Optional[int], octaves: int) -> np.ndarray:
+    single = np.asarray(points).dtype == np.float32
+    if single and kind in ("improved", "perlin1985"):
+        p, lead = rows(points, 3, np.float32, "points")
+        return _native.noise_f32(p, kind, seed).reshape(lead)
     p, lead = rows(points, 3, np.float64, "points")
-    return _native.noise(p, kind, seed, int(octaves)).reshape(lead)
+    out = _native.noise(p, kind, seed, int(octaves)).reshape(lead)
+    return out.astype(np.float32) if single else out
 
 
 def perlin(points, kind: str = "improved", seed: Optional[int] = None) -> np.ndarray:
@@ -31,7 +40,8 @@ def perlin(points, kind: str = "improved", seed: Optional[int] = None) -> np.nda
             or seed 0 for perlin1985).
 
     Returns:
-        (...) float64 values in about [-1, 1].
+        (...) values in about [-1, 1]: float32 for float32 points (computed
+        in f32), float64 otherwise.
     """
     return _noise(points, kind, seed, 1)
 
@@ -45,7 +55,7 @@ def fbm(points, octaves: int = 6, seed: Optional[int] = None) -> np.ndarray:
         seed: Permutation seed (None: Perlin's).
 
     Returns:
-        (...) float64.
+        (...) float64 (float32 for float32 points).
     """
     return _noise(points, "fbm", seed, octaves)
 
@@ -59,7 +69,7 @@ def turbulence(points, octaves: int = 6, seed: Optional[int] = None) -> np.ndarr
         seed: Permutation seed (None: Perlin's).
 
     Returns:
-        (...) float64, >= 0.
+        (...) float64 (float32 for float32 points), >= 0.
     """
     return _noise(points, "turbulence", seed, octaves)
 
