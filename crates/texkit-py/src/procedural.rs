@@ -42,16 +42,26 @@ pub(crate) fn noise<'py>(
         let n = field(kind, seed)?;
         let out: Vec<f64> = crate::pool::detach(py, || {
             use rayon::prelude::*;
-            p.par_iter()
-                .map(|&[x, y, z]| {
-                    let q = DVec3::new(x, y, z);
-                    match kind {
-                        "fbm" => fbm(&n, q, octaves, 2.0, 0.5),
-                        "turbulence" => turbulence(&n, q, octaves),
-                        _ => n.value(q),
-                    }
-                })
-                .collect()
+            match kind {
+                "fbm" | "turbulence" => p
+                    .par_iter()
+                    .map(|&[x, y, z]| {
+                        let q = DVec3::new(x, y, z);
+                        if kind == "fbm" {
+                            fbm(&n, q, octaves, 2.0, 0.5)
+                        } else {
+                            turbulence(&n, q, octaves)
+                        }
+                    })
+                    .collect(),
+                // One octave: the batch lanes, the same bits as `value`.
+                _ => {
+                    let mut out = vec![0.0; p.len()];
+                    n.noise3_many_f64(p, &mut out)
+                        .expect("the output has a value a point");
+                    out
+                }
+            }
         });
         Ok(out.into_pyarray(py))
     })

@@ -318,6 +318,24 @@ impl Noise {
     /// a time (`procedural/batch.rs`): `out[i]` is the noise at `points[i]`,
     /// within 2e-6 of [`Noise::noise3`] there.
     pub fn noise3_many(&self, points: &[[f32; 3]], out: &mut [f32]) -> crate::error::Result<()> {
+        self.many(points, out)
+    }
+
+    /// [`Noise::noise3_many`] in f64: `out[i]` is [`Noise::noise3`] at
+    /// `points[i]`, bit for bit.
+    pub fn noise3_many_f64(
+        &self,
+        points: &[[f64; 3]],
+        out: &mut [f64],
+    ) -> crate::error::Result<()> {
+        self.many(points, out)
+    }
+
+    fn many<F: super::batch::Float>(
+        &self,
+        points: &[[F; 3]],
+        out: &mut [F],
+    ) -> crate::error::Result<()> {
         use rayon::prelude::*;
         if points.len() != out.len() {
             return Err(crate::error::Error::invalid(
