@@ -12,7 +12,7 @@ use super::coord::TexCoord;
 use super::filter::FilterOptions;
 use super::lookup::{self, Sampling};
 use super::mipmap::{Levels, MipFilter, MipMap};
-use super::simd::Sampler;
+use super::simd::{Flat, Sampler};
 use super::texel::Grid;
 use super::wrap::Wrap2;
 use crate::color::Rgba;
@@ -249,15 +249,17 @@ impl Texture2D {
                 ("dy", 2, dy.map(<[f32]>::len)),
             ],
         )?;
-        let pair = |a: &[f32], i: usize| Vec2::new(a[2 * i], a[2 * i + 1]);
-        let get = |i: usize| {
-            TexCoord::new(
-                pair(uv, i),
-                dx.map_or(Vec2::ZERO, |d| pair(d, i)),
-                dy.map_or(Vec2::ZERO, |d| pair(d, i)),
-            )
-        };
-        self.run_checked(get, out)
+        self.check_cached()?;
+        let f = Flat { uv, dx, dy };
+        let sampler = Sampler::new(self);
+        if n <= CHUNK {
+            sampler.sample_flat(f, out);
+        } else {
+            out.par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(|(c, o)| sampler.sample_flat(f.from(c * CHUNK), o));
+        }
+        self.mip.take_error().map_or(Ok(()), Err)
     }
 
     /// [`sample_arrays`](Self::sample_arrays) with each lookup's Jacobian

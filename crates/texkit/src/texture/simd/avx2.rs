@@ -163,6 +163,39 @@ impl<'a> Avx2<'a> {
     }
 }
 
+/// The lanes of lookups `start`..`start` + 32 of `n`, a lookup at a time
+/// (lookups past `n` repeat the one at `start`).
+///
+/// # Safety
+/// Only for functions compiled with AVX2, into which it is inlined; the
+/// CPU must support AVX2.
+#[inline(always)]
+unsafe fn group_of(get: &impl Fn(usize) -> TexCoord, start: usize, n: usize) -> [Coords8; 4] {
+    let mut a = [[0f32; 8]; 24];
+    for k in 0..32 {
+        let i = start + k;
+        let c = get(if i < n { i } else { start });
+        let (b, l) = (6 * (k / 8), k % 8);
+        let fields = [c.uv.x, c.uv.y, c.dx.x, c.dx.y, c.dy.x, c.dy.y];
+        for (f, x) in fields.into_iter().enumerate() {
+            a[b + f][l] = x;
+        }
+    }
+    // SAFETY: unaligned loads of eight floats from arrays of eight, with
+    // AVX2 (the caller's contract).
+    let lanes = |b: usize| unsafe {
+        Coords8 {
+            u: _mm256_loadu_ps(a[6 * b].as_ptr()),
+            v: _mm256_loadu_ps(a[6 * b + 1].as_ptr()),
+            dudx: _mm256_loadu_ps(a[6 * b + 2].as_ptr()),
+            dvdx: _mm256_loadu_ps(a[6 * b + 3].as_ptr()),
+            dudy: _mm256_loadu_ps(a[6 * b + 4].as_ptr()),
+            dvdy: _mm256_loadu_ps(a[6 * b + 5].as_ptr()),
+        }
+    };
+    [lanes(0), lanes(1), lanes(2), lanes(3)]
+}
+
 impl Avx2<'_> {
     /// `out[i]` = the lookup of `get(i)`: four blocks of eight at a time,
     /// as the renderer calls [`Avx2::sample`]; a last partial group
@@ -172,40 +205,83 @@ impl Avx2<'_> {
     /// The CPU must support AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn sample_with(&self, get: impl Fn(usize) -> TexCoord, out: &mut [Rgba]) {
+        let n = out.len();
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe { self.groups(|start| group_of(&get, start, n), out) }
+    }
+
+    /// [`Avx2::sample_with`] of flat arrays: whole groups' fields are read
+    /// eight lookups at a time, two loads each.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA; `f` holds `out.len()` lookups.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn sample_flat(&self, f: super::Flat<'_>, out: &mut [Rgba]) {
+        let n = out.len();
+        assert!(f.uv.len() >= 2 * n && [f.dx, f.dy].iter().flatten().all(|d| d.len() >= 2 * n));
+        // The u and v of lookups `at`..`at` + 8 of (u, v) pairs `a`, or zero.
+        let pairs = |a: Option<&[f32]>, at: usize| match a {
+            // SAFETY: AVX2 is enabled here; `at` + 8 <= n (the caller's
+            // whole groups), and `a` holds 2 n floats (asserted above).
+            Some(a) => unsafe {
+                let p = a.as_ptr().add(2 * at);
+                let (lo, hi) = (_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)));
+                // Within each half: u0 u1 u4 u5 | u2 u3 u6 u7; then in order.
+                let order = |x: __m256| {
+                    _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_castps_pd(x)))
+                };
+                (
+                    order(_mm256_shuffle_ps::<0b10_00_10_00>(lo, hi)),
+                    order(_mm256_shuffle_ps::<0b11_01_11_01>(lo, hi)),
+                )
+            },
+            None => (_mm256_setzero_ps(), _mm256_setzero_ps()),
+        };
+        let block = |at: usize| {
+            let ((u, v), (dudx, dvdx), (dudy, dvdy)) =
+                (pairs(Some(f.uv), at), pairs(f.dx, at), pairs(f.dy, at));
+            Coords8 {
+                u,
+                v,
+                dudx,
+                dvdx,
+                dudy,
+                dvdy,
+            }
+        };
+        let group = |start: usize| {
+            if start + 32 <= n {
+                [
+                    block(start),
+                    block(start + 8),
+                    block(start + 16),
+                    block(start + 24),
+                ]
+            } else {
+                // SAFETY: AVX2 is enabled here.
+                unsafe { group_of(&|i| f.get(i), start, n) }
+            }
+        };
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe { self.groups(group, out) }
+    }
+
+    /// `out` in groups of 32 lookups, `group(start)` giving the lanes of
+    /// those from `start`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[inline(always)]
+    unsafe fn groups(&self, group: impl Fn(usize) -> [Coords8; 4], out: &mut [Rgba]) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
             let n = out.len();
-            // 32 lookups from `start` into plain arrays, field by field, then
-            // into four blocks of lanes.
-            let read = |start: usize| -> [[f32; 8]; 24] {
-                let mut a = [[0f32; 8]; 24];
-                for k in 0..32 {
-                    let i = start + k;
-                    let c = get(if i < n { i } else { start });
-                    let (b, l) = (6 * (k / 8), k % 8);
-                    let fields = [c.uv.x, c.uv.y, c.dx.x, c.dx.y, c.dy.x, c.dy.y];
-                    for (f, x) in fields.into_iter().enumerate() {
-                        a[b + f][l] = x;
-                    }
-                }
-                a
-            };
-            let lanes = |a: &[[f32; 8]; 24], b: usize| Coords8 {
-                u: _mm256_loadu_ps(a[6 * b].as_ptr()),
-                v: _mm256_loadu_ps(a[6 * b + 1].as_ptr()),
-                dudx: _mm256_loadu_ps(a[6 * b + 2].as_ptr()),
-                dvdx: _mm256_loadu_ps(a[6 * b + 3].as_ptr()),
-                dudy: _mm256_loadu_ps(a[6 * b + 4].as_ptr()),
-                dvdy: _mm256_loadu_ps(a[6 * b + 5].as_ptr()),
-            };
-            let group = |start: usize| -> [Coords8; 4] {
-                let a = read(start);
-                [lanes(&a, 0), lanes(&a, 1), lanes(&a, 2), lanes(&a, 3)]
-            };
             // Level-0 filters on scattered lookups wait on memory: the rows of
             // the next group are asked for before this group is read.
             let ahead = matches!(self.filter, LaneFilter::Nearest | LaneFilter::Bilinear);
             let mut next = (n > 0).then(|| group(0));
+            // Every group writes all of it (lanes past the end included).
+            let mut v = [[Vec4::ZERO; 8]; 4];
             for (g, o) in out.chunks_mut(32).enumerate() {
                 let Some(c) = next.take() else { break };
                 let start = 32 * (g + 1);
@@ -216,7 +292,6 @@ impl Avx2<'_> {
                     }
                     next = Some(following);
                 }
-                let mut v = [[Vec4::ZERO; 8]; 4];
                 self.sample(&c, &mut v);
                 for (o, v) in o.iter_mut().zip(v.as_flattened()) {
                     *o = Rgba::from(*v);

@@ -203,6 +203,40 @@ fn scaled(c: TexCoord, k: Vec2) -> TexCoord {
     TexCoord::new(c.uv * k, c.dx * k, c.dy * k)
 }
 
+/// A batch's lookups as numpy holds them: (u, v) pairs and, for the
+/// footprint filters, (du, dv) pairs along x and y (`None`: zero). The
+/// lane form reads eight lookups' fields with two loads each rather than
+/// building a [`TexCoord`] a lookup.
+#[derive(Clone, Copy)]
+pub(crate) struct Flat<'a> {
+    pub uv: &'a [f32],
+    pub dx: Option<&'a [f32]>,
+    pub dy: Option<&'a [f32]>,
+}
+
+impl<'a> Flat<'a> {
+    /// Lookup `i`.
+    #[inline(always)]
+    pub(crate) fn get(&self, i: usize) -> TexCoord {
+        let pair = |a: &[f32]| Vec2::new(a[2 * i], a[2 * i + 1]);
+        TexCoord::new(
+            pair(self.uv),
+            self.dx.map_or(Vec2::ZERO, pair),
+            self.dy.map_or(Vec2::ZERO, pair),
+        )
+    }
+
+    /// The lookups from `first` on.
+    pub(crate) fn from(&self, first: usize) -> Flat<'a> {
+        let tail = |a: &'a [f32]| &a[2 * first..];
+        Flat {
+            uv: tail(self.uv),
+            dx: self.dx.map(tail),
+            dy: self.dy.map(tail),
+        }
+    }
+}
+
 /// A texture ready for lookups on the path of this process.
 pub(crate) struct Sampler<'a> {
     tex: &'a Texture2D,
@@ -275,6 +309,20 @@ impl<'a> Sampler<'a> {
             return;
         }
         self.definitions(get, out);
+    }
+
+    /// [`Sampler::sample_with`] of flat arrays (`out.len()` lookups).
+    pub(crate) fn sample_flat(&self, f: Flat<'_>, out: &mut [Rgba]) {
+        #[cfg(target_arch = "x86_64")]
+        if let (Some(lanes), false) = (
+            &self.lanes,
+            matches!(self.tex.mipmap().levels, Levels::Cached(_)),
+        ) {
+            // SAFETY: `Avx2::new` succeeded, so the CPU has AVX2 and FMA.
+            unsafe { lanes.sample_flat(f, out) };
+            return;
+        }
+        self.sample_with(|i| f.get(i), out);
     }
 
     /// `N` blocks of eight lookups along a row of sub-pixels, the first

@@ -252,3 +252,44 @@ fn report_the_setting() {
         Err(e) => println!("setting refused: {e}"),
     }
 }
+
+/// Flat arrays (numpy's layout, read eight lookups at a time by the lane
+/// form) give the bits of the same lookups one `TexCoord` at a time, with
+/// and without derivatives, on both paths.
+#[test]
+fn flat_arrays_read_as_their_lookups() {
+    let mut rng = Rng(29);
+    let [_, _, _, bytes] = pyramids();
+    for filter in Filter::ALL {
+        let tex = Texture2D::new(bytes.clone()).with_filter(filter);
+        // 203: whole groups of 32, then a partial one.
+        let c = coords(&mut rng, 203);
+        let flat = |f: fn(&TexCoord) -> Vec2| c.iter().flat_map(|c| f(c).to_array()).collect();
+        let (uv, dx, dy): (Vec<f32>, Vec<f32>, Vec<f32>) =
+            (flat(|c| c.uv), flat(|c| c.dx), flat(|c| c.dy));
+        for s in [Sampler::new(&tex), Sampler::portable(&tex)] {
+            for derivatives in [true, false] {
+                let f = Flat {
+                    uv: &uv,
+                    dx: derivatives.then_some(&dx[..]),
+                    dy: derivatives.then_some(&dy[..]),
+                };
+                let mut got = vec![Rgba::TRANSPARENT; c.len()];
+                s.sample_flat(f, &mut got);
+                let mut want = got.clone();
+                s.sample_with(|i| f.get(i), &mut want);
+                for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(g, w, "{filter} lookup {k} (derivatives {derivatives})");
+                }
+                // `from` starts at a lookup.
+                s.sample_flat(f.from(40), &mut got[40..]);
+                assert_eq!(got, want, "{filter} from lookup 40");
+                if derivatives {
+                    let mut one = want.clone();
+                    s.sample_with(|i| c[i], &mut one);
+                    assert_eq!(one, want, "{filter}: Flat::get is the lookup");
+                }
+            }
+        }
+    }
+}
