@@ -1,6 +1,7 @@
 """Perlin noise and the solid textures on (N, 3) points.
 
-Noise is evaluated in f64 and returned as float64; with the default seed,
+Noise is evaluated in f64 and returned as float64 (``perlin`` eight points
+at a time, with the same bits as one at a time); with the default seed,
 ``perlin(kind="improved")`` is Perlin's 2002 reference: 0.13691995878400012
 at (3.14, 42, 7). float32 points give float32 noise, as numpy's functions
 do: ``perlin`` then computes in f32, eight points at a time with SIMD
