@@ -37,8 +37,13 @@ pub(super) trait Float:
     fn floor(self) -> Self;
     /// The low 8 bits of the integer `self` (a floor), as `(i64) & 255`.
     fn cell(self) -> usize;
-    /// `out[i]` = noise at `points[i]`, on the fastest path the CPU has.
-    fn run(b: &Batch<'_, Self>, points: &[[Self; 3]], out: &mut [Self]);
+    /// `out[i]` = noise at `points[i]` with AVX2.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2; [`Batch::run`] checks it.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn run_avx2(b: &Batch<'_, Self>, points: &[[Self; 3]], out: &mut [Self]);
 }
 
 impl Float for f32 {
@@ -61,14 +66,11 @@ impl Float for f32 {
         // coordinates have no fraction left to noise anyway.
         (self as i64 & 255) as usize
     }
-    fn run(b: &Batch<'_, f32>, points: &[[f32; 3]], out: &mut [f32]) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::texture::simd::avx2_allowed() {
-            // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
-            unsafe { b.run_avx2(points, out) };
-            return;
-        }
-        b.run_portable(points, out);
+    /// The hand-written form, `batch_avx2.rs`.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn run_avx2(b: &Batch<'_, f32>, points: &[[f32; 3]], out: &mut [f32]) {
+        // SAFETY: the caller upholds the contract (AVX2).
+        unsafe { b.run_avx2(points, out) }
     }
 }
 
@@ -92,14 +94,11 @@ impl Float for f64 {
     fn cell(self) -> usize {
         (self as i64 & 255) as usize
     }
-    fn run(b: &Batch<'_, f64>, points: &[[f64; 3]], out: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::texture::simd::avx2_allowed() {
-            // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
-            unsafe { b.run_portable_avx2(points, out) };
-            return;
-        }
-        b.run_portable(points, out);
+    /// The portable lanes compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn run_avx2(b: &Batch<'_, f64>, points: &[[f64; 3]], out: &mut [f64]) {
+        // SAFETY: the caller upholds the contract (AVX2).
+        unsafe { b.run_portable_avx2(points, out) }
     }
 }
 
@@ -132,7 +131,13 @@ impl<'a, F: Float> Batch<'a, F> {
 
     /// `out[i]` = noise at `points[i]`.
     pub(super) fn run(&self, points: &[[F; 3]], out: &mut [F]) {
-        F::run(self, points, out);
+        #[cfg(target_arch = "x86_64")]
+        if crate::texture::simd::avx2_allowed() {
+            // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
+            unsafe { F::run_avx2(self, points, out) };
+            return;
+        }
+        self.run_portable(points, out);
     }
 
     /// The portable lanes compiled for AVX2.

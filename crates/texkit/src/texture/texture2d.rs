@@ -191,8 +191,13 @@ impl Texture2D {
     /// The public batch lookups' run: the cached-texture check, the
     /// lookups, then a tile error if one was met.
     fn run_checked(&self, get: impl Fn(usize) -> TexCoord + Sync, out: &mut [Rgba]) -> Result<()> {
+        self.checked(|| self.run(get, out))
+    }
+
+    /// `lookups` between the cached-texture check and the tile error.
+    fn checked(&self, lookups: impl FnOnce()) -> Result<()> {
         self.check_cached()?;
-        self.run(get, out);
+        lookups();
         self.mip.take_error().map_or(Ok(()), Err)
     }
 
@@ -249,17 +254,8 @@ impl Texture2D {
                 ("dy", 2, dy.map(<[f32]>::len)),
             ],
         )?;
-        self.check_cached()?;
         let f = Flat { uv, dx, dy };
-        let sampler = Sampler::new(self);
-        if n <= CHUNK {
-            sampler.sample_flat(f, out);
-        } else {
-            out.par_chunks_mut(CHUNK)
-                .enumerate()
-                .for_each(|(c, o)| sampler.sample_flat(f.from(c * CHUNK), o));
-        }
-        self.mip.take_error().map_or(Ok(()), Err)
+        self.checked(|| self.in_chunks(out, |s, first, o| s.sample_flat(f.from(first), o)))
     }
 
     /// [`sample_arrays`](Self::sample_arrays) with each lookup's Jacobian
@@ -365,14 +361,19 @@ impl Texture2D {
     /// `out[i]` = the lookup of `get(i)`, in parallel chunks, through the
     /// texture core ([`super::simd`]).
     fn run(&self, get: impl Fn(usize) -> TexCoord + Sync, out: &mut [Rgba]) {
+        self.in_chunks(out, |s, first, o| s.sample_with(|i| get(first + i), o));
+    }
+
+    /// `each(sampler, first, o)` on `out` in parallel chunks, `o` the
+    /// chunk of lookups from `first` on.
+    fn in_chunks(&self, out: &mut [Rgba], each: impl Fn(&Sampler, usize, &mut [Rgba]) + Sync) {
         let sampler = Sampler::new(self);
         if out.len() <= CHUNK {
-            sampler.sample_with(get, out);
+            each(&sampler, 0, out);
         } else {
-            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
-                let first = c * CHUNK;
-                sampler.sample_with(|i| get(first + i), o);
-            });
+            out.par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each(|(c, o)| each(&sampler, c * CHUNK, o));
         }
     }
 }
