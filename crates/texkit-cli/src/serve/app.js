@@ -77,18 +77,27 @@ function labels() {
 
 async function fetchInto(img, side, preview) {
   const p = params(side, preview);
-  p.set("seq", String(++seq));
+  const mine = String(++seq);
+  p.set("seq", mine);
+  // The newest request owns the image: an older response that arrives
+  // later (its render had started before the newer one was asked for)
+  // must not replace it.
+  img.dataset.want = mine;
+  const stale = () => img.dataset.want !== mine;
   img.dataset.state = "loading";
   const r = await fetch("/api/render?" + p.toString());
-  if (r.status === 409) return null; // replaced by a newer request
+  if (r.status === 409 || stale()) return null; // replaced by a newer request
   if (!r.ok) {
     $("status").textContent = "Error " + r.status + ": " + (await r.text());
     img.dataset.state = "error";
     return null;
   }
   const blob = await r.blob();
+  if (stale()) return null;
   const url = URL.createObjectURL(blob);
   await new Promise((done) => { img.onload = done; img.src = url; });
+  URL.revokeObjectURL(url);
+  if (stale()) return null;
   // CSS pixels = device pixels / ratio: shown at the size it was rendered for.
   if (!preview && img.id === "image-a") img.style.width = img.naturalWidth / (window.devicePixelRatio || 1) + "px";
   img.dataset.state = preview ? "preview" : "ready";
