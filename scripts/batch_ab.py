@@ -43,6 +43,8 @@ cases = {
  "pyramid_linear8": (pyr, lambda T, m: m.Texture.from_array(big, srgb=False)),
  "pyramid_srgb8": (pyr, lambda T, m: m.Texture.from_array(big, srgb=True)),
  "perlin3d_f64": (None, lambda T, m: m.noise.perlin(pts64)),
+ "fbm_f64": (None, lambda T, m: m.noise.fbm(pts64[:1_000_000], octaves=6)),
+ "turbulence_f64": (None, lambda T, m: m.noise.turbulence(pts64[:1_000_000], octaves=6)),
 }
 only = sys.argv[1:] or list(cases)
 for name in only:

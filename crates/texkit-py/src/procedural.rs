@@ -2,8 +2,8 @@
 
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
-use texkit::glam::{DVec3, Vec3};
-use texkit::procedural::noise::{fbm, turbulence, Noise};
+use texkit::glam::Vec3;
+use texkit::procedural::noise::Noise;
 use texkit::procedural::solid::Solid;
 
 use crate::arrays::{rgba_array, row, rows, rows_of};
@@ -40,29 +40,14 @@ pub(crate) fn noise<'py>(
             return Err(value_error(format!("octaves {octaves}; expected 1 to 32")));
         }
         let n = field(kind, seed)?;
-        let out: Vec<f64> = crate::pool::detach(py, || {
-            use rayon::prelude::*;
-            match kind {
-                "fbm" | "turbulence" => p
-                    .par_iter()
-                    .map(|&[x, y, z]| {
-                        let q = DVec3::new(x, y, z);
-                        if kind == "fbm" {
-                            fbm(&n, q, octaves, 2.0, 0.5)
-                        } else {
-                            turbulence(&n, q, octaves)
-                        }
-                    })
-                    .collect(),
-                // One octave: the batch lanes, the same bits as `value`.
-                _ => {
-                    let mut out = vec![0.0; p.len()];
-                    n.noise3_many_f64(p, &mut out)
-                        .expect("the output has a value a point");
-                    out
-                }
-            }
-        });
+        let mut out = vec![0.0; p.len()];
+        crate::pool::detach(py, || match kind {
+            // The batch lanes, the same bits as a point at a time.
+            "fbm" => n.fbm_many_f64(p, &mut out, octaves, 2.0, 0.5),
+            "turbulence" => n.turbulence_many_f64(p, &mut out, octaves),
+            _ => n.noise3_many_f64(p, &mut out),
+        })
+        .map_err(err)?;
         Ok(out.into_pyarray(py))
     })
 }

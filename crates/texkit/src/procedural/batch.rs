@@ -349,6 +349,39 @@ mod tests {
         }
     }
 
+    #[test]
+    fn octave_batches_give_fbm_and_turbulence_bit_for_bit() {
+        use crate::procedural::noise::{fbm, turbulence};
+        use glam::DVec3;
+        let n = Noise::seeded(11);
+        let points: Vec<[f64; 3]> = (0..9001)
+            .map(|i| {
+                let i = f64::from(i);
+                [
+                    (i * 0.618_034).fract() * 40.0 - 20.0,
+                    i * 0.003,
+                    -(i * 0.3).fract(),
+                ]
+            })
+            .chain([[f64::NAN, 0.0, 1.0], [1e300, 2.0, 3.0], [-0.0, 0.5, 7.0]])
+            .collect();
+        let mut out = vec![0f64; points.len()];
+        for octaves in [1, 6, 40] {
+            n.fbm_many_f64(&points, &mut out, octaves, 2.03, 0.47)
+                .unwrap();
+            for (p, o) in points.iter().zip(&out) {
+                let want = fbm(&n, DVec3::from_array(*p), octaves, 2.03, 0.47);
+                assert_eq!(o.to_bits(), want.to_bits(), "fbm {octaves} at {p:?}");
+            }
+            n.turbulence_many_f64(&points, &mut out, octaves).unwrap();
+            for (p, o) in points.iter().zip(&out) {
+                let want = turbulence(&n, DVec3::from_array(*p), octaves);
+                assert_eq!(o.to_bits(), want.to_bits(), "turbulence {octaves} at {p:?}");
+            }
+        }
+        assert!(n.fbm_many_f64(&points, &mut out[1..], 3, 2.0, 0.5).is_err());
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx2_path_gives_the_portable_bits() {

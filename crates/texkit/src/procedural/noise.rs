@@ -331,22 +331,79 @@ impl Noise {
         self.many(points, out)
     }
 
+    /// [`fbm`] at many points, in f64 lanes: `out[i]` is
+    /// `fbm(self, points[i], octaves, lacunarity, gain)` bit for bit.
+    pub fn fbm_many_f64(
+        &self,
+        points: &[[f64; 3]],
+        out: &mut [f64],
+        octaves: u32,
+        lacunarity: f64,
+        gain: f64,
+    ) -> crate::error::Result<()> {
+        self.octaves_many(
+            points,
+            out,
+            octaves,
+            lacunarity,
+            |amp, v| amp * v,
+            |amp| amp * gain,
+        )
+    }
+
+    /// [`turbulence`] at many points, in f64 lanes, bit for bit.
+    pub fn turbulence_many_f64(
+        &self,
+        points: &[[f64; 3]],
+        out: &mut [f64],
+        octaves: u32,
+    ) -> crate::error::Result<()> {
+        // p 2^k as (p 2) 2 ...: doubling is exact.
+        self.octaves_many(points, out, octaves, 2.0, |s, v| v.abs() / s, |s| s * 2.0)
+    }
+
+    /// `out[i]` = the sum over octaves k of `term(w_k, noise(q_k))`, with
+    /// q_0 = `points[i]`, q_k+1 = q_k `factor`, w_0 = 1, w_k+1 =
+    /// `next(w_k)`: [`fbm`]'s and [`turbulence`]'s loops, one octave of a
+    /// chunk of points at a time through the lanes.
+    fn octaves_many(
+        &self,
+        points: &[[f64; 3]],
+        out: &mut [f64],
+        octaves: u32,
+        factor: f64,
+        term: impl Fn(f64, f64) -> f64 + Sync,
+        next: impl Fn(f64) -> f64 + Sync,
+    ) -> crate::error::Result<()> {
+        use rayon::prelude::*;
+        same_length(points.len(), out.len())?;
+        let batch = super::batch::Batch::new(self);
+        out.par_chunks_mut(4096)
+            .zip(points.par_chunks(4096))
+            .for_each(|(o, p)| {
+                let (mut q, mut v, mut w) = (p.to_vec(), vec![0.0; p.len()], 1.0);
+                o.fill(0.0);
+                for _ in 0..octaves.min(32) {
+                    batch.run(&q, &mut v);
+                    for (o, v) in o.iter_mut().zip(&v) {
+                        *o += term(w, *v);
+                    }
+                    w = next(w);
+                    for q in &mut q {
+                        *q = q.map(|c| c * factor);
+                    }
+                }
+            });
+        Ok(())
+    }
+
     fn many<F: super::batch::Float>(
         &self,
         points: &[[F; 3]],
         out: &mut [F],
     ) -> crate::error::Result<()> {
         use rayon::prelude::*;
-        if points.len() != out.len() {
-            return Err(crate::error::Error::invalid(
-                "output",
-                format!(
-                    "{} points need an output of the same length, not {}",
-                    points.len(),
-                    out.len()
-                ),
-            ));
-        }
+        same_length(points.len(), out.len())?;
         let batch = super::batch::Batch::new(self);
         out.par_chunks_mut(4096)
             .zip(points.par_chunks(4096))
@@ -359,6 +416,17 @@ impl Noise {
     pub fn noise1(&self, x: f64) -> f64 {
         self.noise3(x, 0.0, 0.0)
     }
+}
+
+/// That a batch of `points` has an output of its length.
+fn same_length(points: usize, out: usize) -> crate::error::Result<()> {
+    if points == out {
+        return Ok(());
+    }
+    Err(crate::error::Error::invalid(
+        "output",
+        format!("{points} points need an output of the same length, not {out}"),
+    ))
 }
 
 /// Fractional Brownian motion: sum over `octaves` of gain^i noise(lacunarity^i p).
