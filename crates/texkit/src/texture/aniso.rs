@@ -68,7 +68,7 @@ pub(crate) fn aniso<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sam
 }
 
 /// Probes for an axis ratio (at least 1, at most [`MAX_ANISO_LIMIT`]).
-fn probe_count(ratio: f32) -> usize {
+pub(crate) fn probe_count(ratio: f32) -> usize {
     if ratio.is_finite() {
         (ratio.ceil() as usize).clamp(1, MAX_ANISO_LIMIT.into())
     } else {

@@ -83,7 +83,7 @@ fn half(n: u32) -> u32 {
 }
 
 /// Taps of one output texel along an axis: (source index, weight).
-type Taps = Vec<(u32, f32)>;
+pub(crate) type Taps = Vec<(u32, f32)>;
 
 /// One level step of a `w` x `h` level.
 pub(crate) struct Step {
@@ -113,6 +113,23 @@ impl Step {
 
     fn is_box(&self) -> bool {
         self.ty.is_empty()
+    }
+
+    /// The step as a separable linear map, (horizontal, vertical) taps of
+    /// each output column and row, and whether its result is clamped at
+    /// zero (the windowed filters); the box as taps of weight 1/2. For the
+    /// pyramid's adjoint (`grad/pyramid.rs`).
+    pub(crate) fn separable(&self) -> (Vec<Taps>, Vec<Taps>, bool) {
+        if !self.is_box() {
+            return (self.tx.clone(), self.ty.clone(), true);
+        }
+        let (nw, nh) = self.out_size();
+        let pair = |i: u32, n: u32| vec![((2 * i).min(n - 1), 0.5), ((2 * i + 1).min(n - 1), 0.5)];
+        (
+            (0..nw).map(|i| pair(i, self.w)).collect(),
+            (0..nh).map(|j| pair(j, self.h)).collect(),
+            false,
+        )
     }
 
     /// The rows of level k that output row `y` reads.

@@ -133,13 +133,13 @@ fn plan<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Pl
 }
 
 /// 2^-k, exactly (k is a level: at most 32), without `powi`'s libm call.
-fn exp2_neg(k: usize) -> f32 {
+pub(crate) fn exp2_neg(k: usize) -> f32 {
     f32::from_bits((127 - k as u32) << 23)
 }
 
 /// Texels in the bounding box of the supported ellipse on a level `scale`
 /// times the size of level 0.
-fn bounding_box_texels(e: &Ellipse, scale: f32) -> f32 {
+pub(crate) fn bounding_box_texels(e: &Ellipse, scale: f32) -> f32 {
     let (a, b) = (e.major * scale, e.minor * scale);
     4.0 * (a * a + 1.0).sqrt() * (b * b + 1.0).sqrt()
 }
@@ -344,14 +344,14 @@ impl Chord {
 
 /// The table entry of r2 (0 at the centre, 1 on the ellipse).
 #[inline(always)]
-fn weight_index(r2: f32) -> usize {
+pub(crate) fn weight_index(r2: f32) -> usize {
     let lut = (TABLE_SIZE - 1) as f32;
     (r2 * lut + 0.5).clamp(0.0, lut) as usize
 }
 
 /// ceil for |x| <= COORD_LIMIT.
 #[inline(always)]
-fn ceil_i32(x: f32) -> i32 {
+pub(crate) fn ceil_i32(x: f32) -> i32 {
     -floor_i32(-x)
 }
 
