@@ -76,11 +76,13 @@ fi
 VENV=target/py-venv
 [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
 # Dask and pyarrow for texkit.distributed (the package's `dask` extra),
-# pinned to the versions its tests ran on.
+# PyTorch and JAX for texkit.torch and texkit.jax (the `torch` and `jax`
+# extras; torch brings its CUDA packages, about 5 GB, even for the CPU),
+# pinned to the versions their tests ran on.
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" "numpy>=1.21" "pytest>=7" \
-  "dask[distributed,dataframe]==2026.8.0" "pyarrow==26.0.1"
+  "dask[distributed,dataframe]==2026.8.0" "pyarrow==26.0.1" "jax==0.10.2" "torch==2.16.0"
 VIRTUAL_ENV="$PWD/$VENV" "$VENV/bin/maturin" develop --quiet --locked -m crates/texkit-py/Cargo.toml
-TEXKIT_BIN="$PWD/target/debug/texkit" "$VENV/bin/python" -m pytest -q crates/texkit-py/tests
+TEXKIT_REQUIRE_ALL=1 TEXKIT_BIN="$PWD/target/debug/texkit" "$VENV/bin/python" -m pytest -q crates/texkit-py/tests
 
 step "Tiled texture files against OpenImageIO (oiiotool, maketx)"
 # texkit maketx's files as OpenImageIO sees them, and OpenImageIO's maketx

@@ -61,6 +61,23 @@ impl Texture {
         })
     }
 
+    /// From a whole pyramid of (H_k, W_k, 4) float32 levels, level 0 first,
+    /// each half the one below down to 1 x 1 (a user's own mip levels).
+    #[staticmethod]
+    fn from_float_levels(py: Python<'_>, levels: Vec<PyReadonlyArray3<'_, f32>>) -> PyResult<Self> {
+        guard(|| {
+            let imgs = levels
+                .iter()
+                .map(array_image)
+                .collect::<PyResult<Vec<_>>>()?;
+            let mip = crate::pool::detach(py, || MipMap::from_levels(imgs, MipFilter::Box))
+                .map_err(err)?;
+            Ok(Texture {
+                inner: Texture2D::new(mip),
+            })
+        })
+    }
+
     /// Reads an image file.
     #[staticmethod]
     fn load(py: Python<'_>, path: &str, srgb: bool) -> PyResult<Self> {

@@ -5,7 +5,9 @@ said otherwise. The main entry points:
 
 - :class:`Texture`: a mip-mapped texture and its batch lookups
   (nearest, bilinear, trilinear, aniso, ewa, sat, convolve);
-- :func:`texture`: nvdiffrast's ``dr.texture()`` on the CPU;
+- :func:`texture`: nvdiffrast's ``dr.texture()`` on the CPU, and
+  :func:`texture_grad` its deterministic backward pass
+  (:mod:`texkit.torch` and :mod:`texkit.jax` wrap both for autograd);
 - :func:`render` and :func:`compare`: the scanline renderer on a scene file
   or dict, and the filter / surface-detail comparison;
 - :func:`maketx`: a tiled, mip-mapped texture file for the tile cache
@@ -27,6 +29,7 @@ import numpy as np
 from . import _native
 from ._arrays import expand, optional_rows, rgba_image, rows
 from ._nv import TextureMip, texture, texture_construct_mip
+from ._grad import TextureGrad, texture_grad
 from .errors import *  # noqa: F401,F403
 from .errors import NATIVE_KINDS, InvalidArgumentError, SceneError, ShapeError, TexkitError
 from . import envmap, noise  # noqa: E402
@@ -44,6 +47,8 @@ __all__ = [
     "TextureSystem",
     "texture",
     "texture_construct_mip",
+    "texture_grad",
+    "TextureGrad",
     "TextureMip",
     "render",
     "compare",

@@ -30,7 +30,14 @@ it when the texture changes: it holds every level, level 0 included).
 There is no implicit cache keyed on the array: it would go stale after an
 in-place update.
 
-Differences: no gradients (texkit is not differentiable); any number of
+``mip`` may also be a list of the levels above 0, each [minibatch, H_k,
+W_k, C] (or [H_k, W_k, C]) and half the one below, as nvdiffrast's custom
+mip stacks; the lookups then read no level past the last one given.
+
+Gradients: :func:`texkit.texture_grad` (numpy), :func:`texkit.torch.texture`
+and :func:`texkit.jax.texture` (autograd) differentiate these lookups.
+
+Differences: any number of
 channels; texture sizes need not be powers of two (nvdiffrast raises
 "Mip-map size error" for odd sizes with mip-maps; texkit accepts them,
 halving with floor to 1 x 1); infinite derivatives read level 0 on 2D
@@ -55,13 +62,22 @@ class TextureMip:
     """A texture's pyramid built once by :func:`texture_construct_mip`, for
     ``texture(..., mip=...)``."""
 
-    __slots__ = ("shape", "max_mip_level", "cube", "_natives")
+    __slots__ = ("shape", "max_mip_level", "cube", "_natives", "_tex", "_levels")
 
-    def __init__(self, shape, max_mip_level, cube, natives):
+    def __init__(self, shape, max_mip_level, cube, natives, tex=None):
         self.shape = shape
         self.max_mip_level = max_mip_level
         self.cube = cube
         self._natives = natives
+        self._tex = tex
+        self._levels = None
+
+    def levels(self) -> list:
+        """Per minibatch entry, the pyramid's levels as [H_k, W_k, C]
+        float32 arrays, level 0 first (built on first use)."""
+        if self._levels is None:
+            self._levels = [_native.build_pyramid(np.ascontiguousarray(t)) for t in self._tex]
+        return self._levels
 
     def __repr__(self) -> str:
         return f"TextureMip(shape={self.shape}, max_mip_level={self.max_mip_level}, cube_mode={self.cube})"
@@ -79,6 +95,14 @@ def _texture_array(tex, cube: bool) -> np.ndarray:
     return t
 
 
+def _groups(a: np.ndarray, g: int) -> np.ndarray:
+    """Channels g .. g + 4 of ``a`` (texels last), zero-padded to four."""
+    chunk = np.zeros(a.shape[:-1] + (4,), dtype=np.float32)
+    k = min(4, a.shape[-1] - g)
+    chunk[..., :k] = a[..., g : g + k]
+    return chunk
+
+
 def _natives(t: np.ndarray, cube: bool) -> list:
     """Per minibatch entry, per group of four channels: a texture (or a
     cube map) with its pyramid."""
@@ -86,10 +110,45 @@ def _natives(t: np.ndarray, cube: bool) -> list:
     for b in range(t.shape[0]):
         groups = []
         for g in range(0, t.shape[-1], 4):
-            chunk = np.zeros(t.shape[1:-1] + (4,), dtype=np.float32)
-            k = min(4, t.shape[-1] - g)
-            chunk[..., :k] = t[b, ..., g : g + k]
+            chunk = _groups(t[b], g)
             groups.append(_native.CubeTexture.from_faces(chunk) if cube else _native.Texture.from_float(chunk))
+        out.append(groups)
+    return out
+
+
+def _mip_list(t: np.ndarray, mip) -> list:
+    """The user's levels above 0 as [minibatch, H_k, W_k, C] float32,
+    checked against ``t`` [minibatch, H, W, C]."""
+    levels = []
+    h, w = t.shape[1], t.shape[2]
+    most = int(np.floor(np.log2(max(h, w))))
+    if len(mip) > most:
+        raise ShapeError(f"{len(mip)} mip levels for a {h} x {w} texture; it has at most {most} above level 0")
+    for k, m in enumerate(mip, start=1):
+        a = np.asarray(m, dtype=np.float32)
+        if a.ndim == 3:
+            a = a[None]
+        h, w = max(h // 2, 1), max(w // 2, 1)
+        if a.ndim != 4 or a.shape[1:] != (h, w, t.shape[3]):
+            raise ShapeError(f"mip level {k} must have shape [minibatch, {h}, {w}, {t.shape[3]}] (half the level below); got {np.shape(m)}")
+        if a.shape[0] not in (1, t.shape[0]):
+            raise ShapeError(f"mip level {k}'s minibatch {a.shape[0]} does not match tex's {t.shape[0]}")
+        levels.append(a)
+    return levels
+
+
+def _list_natives(t: np.ndarray, levels: list) -> list:
+    """Natives over tex and the user's levels, padded to 1 x 1 with box
+    levels that the lookups never read (the cap stops at the last given)."""
+    out = []
+    for b in range(t.shape[0]):
+        stack = [t[b]] + [lv[b if lv.shape[0] > 1 else 0] for lv in levels]
+        h, w = stack[-1].shape[:2]
+        if (h, w) != (1, 1):
+            stack += _native.build_pyramid(np.ascontiguousarray(stack[-1]))[1:]
+        groups = []
+        for g in range(0, t.shape[-1], 4):
+            groups.append(_native.Texture.from_float_levels([np.ascontiguousarray(_groups(s, g)) for s in stack]))
         out.append(groups)
     return out
 
@@ -107,7 +166,7 @@ def texture_construct_mip(tex, max_mip_level: Optional[int] = None, cube_mode: b
     if max_mip_level is not None and int(max_mip_level) < 0:
         raise ShapeError(f"max_mip_level must be >= 0; got {max_mip_level}")
     t = _texture_array(tex, bool(cube_mode))
-    return TextureMip(t.shape, max_mip_level, bool(cube_mode), _natives(t, bool(cube_mode)))
+    return TextureMip(t.shape, max_mip_level, bool(cube_mode), _natives(t, bool(cube_mode)), t.copy())
 
 
 def _batch(a: Optional[np.ndarray], n: int, name: str):
@@ -115,38 +174,19 @@ def _batch(a: Optional[np.ndarray], n: int, name: str):
         raise ShapeError(f"{name}'s minibatch {a.shape[0]} does not broadcast to {n}")
 
 
-def texture(
-    tex,
-    uv,
-    uv_da=None,
-    mip_level_bias=None,
-    mip: Optional[TextureMip] = None,
-    filter_mode: str = "auto",
-    boundary_mode: str = "wrap",
-    max_mip_level: Optional[int] = None,
-) -> np.ndarray:
-    """Texture sampling with nvdiffrast's interface, in linear float32.
+def _pick(a, b):
+    """Minibatch entry ``b`` of ``a``, broadcasting a minibatch of 1."""
+    return a[b if a.shape[0] > 1 else 0]
 
-    Args:
-        tex: [minibatch, H, W, C] (or [H, W, C]) float32 texels.
-            Broadcasting is supported along the minibatch axis.
-        uv: [minibatch, h, w, 2] texture coordinates.
-        uv_da: [minibatch, h, w, 4] image-space derivatives
-            (du/dX, du/dY, dv/dX, dv/dY).
-        mip_level_bias: [minibatch, h, w] added to each lookup's mip level
-            (the level itself without ``uv_da``).
-        mip: The pyramid from :func:`texture_construct_mip` (None: built
-            on this call for the mip-mapped modes).
-        filter_mode: auto (linear-mipmap-linear with uv_da or a bias, else
-            linear), nearest, linear, linear-mipmap-nearest,
-            linear-mipmap-linear, or texkit's aniso, ewa, sat.
-        boundary_mode: wrap, clamp, zero or cube (see the module docs for
-            the cube map shapes).
-        max_mip_level: Largest mip level used (None: all).
 
-    Returns:
-        [minibatch, h, w, C] float32.
-    """
+class _Call:
+    """The checked arguments of one :func:`texture` or ``texture_grad``
+    call."""
+
+    __slots__ = ("t", "u", "da", "bias", "mip", "levels", "filter_mode", "cube", "wrap", "cap", "top", "n")
+
+
+def _prepare(tex, uv, uv_da, mip_level_bias, mip, filter_mode, boundary_mode, max_mip_level) -> _Call:
     if filter_mode not in _FILTERS:
         raise UnknownValueError(f"unknown filter_mode '{filter_mode}'; expected one of: {', '.join(_FILTERS)}")
     cube = boundary_mode == "cube"
@@ -177,9 +217,16 @@ def texture(
         raise ShapeError(f"filter_mode '{filter_mode}' needs uv_da")
     if max_mip_level is not None and int(max_mip_level) < 0:
         raise ShapeError(f"max_mip_level must be >= 0; got {max_mip_level}")
-    if mip is not None:
+    levels = None
+    if isinstance(mip, (list, tuple)):
+        if cube:
+            raise ShapeError("a list of mip levels is for 2D textures; cube maps take texture_construct_mip(tex, cube_mode=True)")
+        levels = _mip_list(t, mip)
+        given = len(levels)
+        max_mip_level = given if max_mip_level is None else min(int(max_mip_level), given)
+    elif mip is not None:
         if not isinstance(mip, TextureMip):
-            raise ShapeError(f"mip must come from texkit.texture_construct_mip; got {type(mip).__name__}")
+            raise ShapeError(f"mip must come from texkit.texture_construct_mip or be a list of levels; got {type(mip).__name__}")
         if mip.cube != cube:
             raise ShapeError(f"mip was built with cube_mode={mip.cube}; this call has boundary_mode '{boundary_mode}'")
         if mip.shape != t.shape:
@@ -196,12 +243,56 @@ def texture(
     _batch(u, n, "uv")
     _batch(da, n, "uv_da")
     _batch(bias, n, "mip_level_bias")
+    for k, lv in enumerate(levels or [], start=1):
+        _batch(lv, n, f"mip level {k}")
+    h, w = t.shape[-3], t.shape[-2]
+    c = _Call()
+    c.t, c.u, c.da, c.bias, c.mip, c.levels = t, u, da, bias, mip, levels
+    c.filter_mode, c.cube, c.wrap, c.n = filter_mode, cube, _BOUNDARIES.get(boundary_mode), n
+    c.top = float(np.floor(np.log2(max(w, h))))
+    c.cap = c.top if max_mip_level is None else min(c.top, float(max_mip_level))
+    return c
+
+
+def texture(
+    tex,
+    uv,
+    uv_da=None,
+    mip_level_bias=None,
+    mip=None,
+    filter_mode: str = "auto",
+    boundary_mode: str = "wrap",
+    max_mip_level: Optional[int] = None,
+) -> np.ndarray:
+    """Texture sampling with nvdiffrast's interface, in linear float32.
+
+    Args:
+        tex: [minibatch, H, W, C] (or [H, W, C]) float32 texels.
+            Broadcasting is supported along the minibatch axis.
+        uv: [minibatch, h, w, 2] texture coordinates.
+        uv_da: [minibatch, h, w, 4] image-space derivatives
+            (du/dX, du/dY, dv/dX, dv/dY).
+        mip_level_bias: [minibatch, h, w] added to each lookup's mip level
+            (the level itself without ``uv_da``).
+        mip: The pyramid from :func:`texture_construct_mip`, or a list of
+            the levels above 0 (None: built on this call for the
+            mip-mapped modes).
+        filter_mode: auto (linear-mipmap-linear with uv_da or a bias, else
+            linear), nearest, linear, linear-mipmap-nearest,
+            linear-mipmap-linear, or texkit's aniso, ewa, sat.
+        boundary_mode: wrap, clamp, zero or cube (see the module docs for
+            the cube map shapes).
+        max_mip_level: Largest mip level used (None: all).
+
+    Returns:
+        [minibatch, h, w, C] float32.
+    """
+    a = _prepare(tex, uv, uv_da, mip_level_bias, mip, filter_mode, boundary_mode, max_mip_level)
+    t, u, da, bias, n, filter_mode, cap, top = a.t, a.u, a.da, a.bias, a.n, a.filter_mode, a.cap, a.top
     h, w, c = t.shape[-3], t.shape[-2], t.shape[-1]
     out = np.empty((n,) + u.shape[1:3] + (c,), dtype=np.float32)
-    pick = lambda a, b: a[b if a.shape[0] > 1 else 0]  # noqa: E731
-    top = float(np.floor(np.log2(max(w, h))))
-    cap = top if max_mip_level is None else min(top, float(max_mip_level))
-    if cube:
+    pick = _pick
+    if a.cube:
         natives = mip._natives if mip is not None else _natives(t, True)
         for b in range(n):
             ub = np.ascontiguousarray(pick(u, b).reshape(-1, 3))
@@ -212,7 +303,7 @@ def texture(
                 k = min(4, c - 4 * gi)
                 ob[:, 4 * gi : 4 * gi + k] = native.sample_nv(ub, db, bb, filter_mode, cap)[:, :k]
         return out
-    wrap = _BOUNDARIES[boundary_mode]
+    wrap = a.wrap
     zero = [0.0, 0.0, 0.0, 0.0]
     if filter_mode in ("nearest", "linear"):
         # The caller's texels, read in place.
@@ -222,7 +313,10 @@ def texture(
             ub = np.ascontiguousarray(pick(u, b).reshape(-1, 2))
             _native.sample_texels(tb, ub, kind, wrap, zero, out[b].reshape(-1, c))
         return out
-    natives = mip._natives if mip is not None else _natives(t, False)
+    if a.levels is not None:
+        natives = _list_natives(t, a.levels)
+    else:
+        natives = mip._natives if mip is not None else _natives(t, False)
     # nvdiffrast's level rule is texkit's lod=major: with uv_da alone and
     # no cap below the pyramid's top, the Jacobians go to the lane form of
     # trilinear as they are.

@@ -1,0 +1,152 @@
+"""Gradients of :func:`texkit.texture`: ``texture_grad``, the backward pass
+of nvdiffrast's ``dr.texture()`` on the CPU, deterministic (the same bits
+on any number of threads), for every filter but ``sat``, aniso and EWA
+included.
+
+The gradient of sum(dy * texture(...)) with respect to each input:
+
+- ``tex``: every filter is linear in its texels, so this is the exact
+  transpose of the lookups. Gradients on levels above 0 reach ``tex``
+  through the transpose of the pyramid's box steps (``mip=None`` or a
+  :func:`texture_construct_mip` result), or stay on the user's levels
+  (``mip`` a list: one gradient a level, in ``TextureGrad.mip``).
+- ``uv``: bilinear's weights differentiated (nearest: None, it is flat);
+  through probe placement for aniso and through the ellipse for EWA.
+- ``uv_da``: through the level of detail (nvdiffrast's: log2 of the
+  footprint's major singular value in texels), and for aniso and EWA the
+  footprint's shape.
+- ``mip_level_bias``: through the level of detail (mip-mapped modes).
+
+Kinks take one-sided derivatives: at a texel centre the cell to the
+right/below, at an integer level the blend toward the next level, zero
+where a clamp is in force. EWA's texel weights are the forward pass's
+table; their derivative is the analytic w'(r2) of exp(-2 r2) - exp(-2).
+NaN or infinite uv gives zero gradients there (the forward pass reads
+the border). Details: docs/ARCHITECTURE.md, "Gradients".
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from typing import Optional
+
+import numpy as np
+
+from . import _native
+from ._nv import _pick, _prepare
+from .errors import ShapeError, UnknownValueError
+
+TextureGrad = namedtuple("TextureGrad", "tex uv uv_da mip_level_bias mip")
+TextureGrad.__doc__ = """Gradients of :func:`texture_grad`: each a float32
+array of its input's shape, or None for an input not given or without a
+gradient in the mode; ``mip`` a list (one a level) when ``mip`` was a
+list."""
+
+_GRAD_FILTERS = {
+    "nearest": "nearest",
+    "linear": "bilinear",
+    "linear-mipmap-nearest": "mip-nearest",
+    "linear-mipmap-linear": "mip-linear",
+    "aniso": "aniso",
+    "ewa": "ewa",
+}
+
+
+def _sum_to(g: np.ndarray, shape: tuple) -> np.ndarray:
+    """A minibatch gradient summed over the entries that broadcast (in
+    order, so the result is deterministic)."""
+    if g.shape[0] == shape[0]:
+        return g
+    return np.add.reduce(g, axis=0, keepdims=True) if shape[0] == 1 else g
+
+
+def texture_grad(
+    tex,
+    uv,
+    dy,
+    uv_da=None,
+    mip_level_bias=None,
+    mip=None,
+    filter_mode: str = "auto",
+    boundary_mode: str = "wrap",
+    max_mip_level: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> TextureGrad:
+    """The gradients of ``sum(dy * texture(tex, uv, uv_da, ...))``.
+
+    Args:
+        tex, uv, uv_da, mip_level_bias, mip, filter_mode, boundary_mode,
+            max_mip_level: as :func:`texkit.texture`.
+        dy: [minibatch, h, w, C], the gradient of the output.
+        threads: Worker threads for this call (the result is the same
+            bits on any count).
+
+    Returns:
+        :class:`TextureGrad`.
+    """
+    a = _prepare(tex, uv, uv_da, mip_level_bias, mip, filter_mode, boundary_mode, max_mip_level)
+    if a.cube:
+        raise UnknownValueError("texture_grad has no cube map form yet; boundary modes with gradients: wrap, clamp, zero")
+    if a.filter_mode not in _GRAD_FILTERS:
+        raise UnknownValueError(
+            f"filter_mode '{a.filter_mode}' has no gradient; expected one of: auto, {', '.join(_GRAD_FILTERS)}"
+        )
+    t, u, n = a.t, a.u, a.n
+    c = t.shape[-1]
+    g = np.asarray(dy, dtype=np.float32)
+    want = (n,) + u.shape[1:3] + (c,)
+    if g.shape != want:
+        raise ShapeError(f"dy must have the output's shape {want}; got {g.shape}")
+    kind = _GRAD_FILTERS[a.filter_mode]
+    mipped = kind not in ("nearest", "bilinear")
+    cap = int(a.cap) if kind in ("mip-nearest", "mip-linear") else None
+    gtex = np.zeros((n,) + t.shape[1:], np.float32)
+    glevels = None if a.levels is None else [np.zeros((n,) + lv.shape[1:], np.float32) for lv in a.levels]
+    guv = np.zeros_like(u) if kind != "nearest" else None
+    gda = np.zeros_like(a.da) if a.da is not None and mipped else None
+    gbias = np.zeros_like(a.bias) if a.bias is not None and kind in ("mip-nearest", "mip-linear") else None
+    for b in range(n):
+        if not mipped:
+            levels = [np.ascontiguousarray(_pick(t, b))]
+        elif a.levels is not None:
+            levels = [np.ascontiguousarray(_pick(t, b))] + [np.ascontiguousarray(_pick(lv, b)) for lv in a.levels]
+        elif a.mip is not None:
+            levels = a.mip.levels()[b if t.shape[0] > 1 else 0]
+        else:
+            levels = _native.build_pyramid(np.ascontiguousarray(_pick(t, b)))
+        ub = np.ascontiguousarray(_pick(u, b).reshape(-1, 2))
+        db = None if a.da is None else np.ascontiguousarray(_pick(a.da, b).reshape(-1, 4))
+        bb = None if a.bias is None else np.ascontiguousarray(_pick(a.bias, b).reshape(-1))
+        gl, uvg, gda_b, gb = _native.texture_grad(
+            levels, ub, db, bb, np.ascontiguousarray(g[b].reshape(-1, c)), kind, a.wrap, cap, 16, threads
+        )
+        if glevels is not None:
+            gtex[b] = gl[0]
+            for k, lv in enumerate(gl[1:]):
+                glevels[k][b] = lv
+        elif len(gl) > 1:
+            gtex[b] = _native.pyramid_adjoint(levels, gl)
+        else:
+            gtex[b] = gl[0]
+        if guv is not None:
+            guv[b if u.shape[0] > 1 else 0] += uvg.reshape(u.shape[1:])
+        if gda is not None:
+            gda[b if a.da.shape[0] > 1 else 0] += gda_b.reshape(a.da.shape[1:])
+        if gbias is not None:
+            gbias[b if a.bias.shape[0] > 1 else 0] += gb.reshape(a.bias.shape[1:])
+    gtex = _sum_to(gtex, t.shape)
+    if np.ndim(tex) == 3:
+        gtex = gtex[0]
+    mip_grads = None
+    if glevels is not None:
+        mip_grads = []
+        for given, m, gm in zip(mip, a.levels, glevels):
+            gm = _sum_to(gm, m.shape)
+            mip_grads.append(gm[0] if np.ndim(given) == 3 else gm)
+    return TextureGrad(
+        gtex,
+        guv,
+        gda,
+        gbias,
+        mip_grads,
+    )

@@ -1,0 +1,261 @@
+//! The adjoints of `texkit::texture::grad` on numpy arrays: the pyramid of
+//! an (H, W, C) float32 texture, its adjoint, and the gradients of a batch
+//! of lookups. `texkit.texture_grad` (python/texkit/_grad.py) is built on
+//! these.
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadonlyArray3, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use texkit::texture::grad::pyramid::{adjoint, build, FloatLevel};
+use texkit::texture::grad::{
+    texture_forward, texture_grad as grad, GradFilter, GradOptions, Level, Levels, Lookups,
+};
+use texkit::{MipFilter, Wrap2, WrapMode};
+
+use crate::arrays::{optional_slice, rows_of};
+use crate::errors::{err, guard, parse, value_error};
+
+type Levels3<'py> = Vec<PyReadonlyArray3<'py, f32>>;
+
+fn side(n: usize) -> PyResult<u32> {
+    u32::try_from(n).map_err(|_| value_error(format!("a side of {n} texels")))
+}
+
+/// The levels' shapes and texels, checked.
+fn levels_of<'a>(levels: &'a [PyReadonlyArray3<'_, f32>]) -> PyResult<Levels<'a>> {
+    let c = levels.first().map_or(0, |l| l.shape()[2]);
+    let mut out = Vec::with_capacity(levels.len());
+    for (k, l) in levels.iter().enumerate() {
+        let s = l.shape();
+        if s[2] != c {
+            return Err(value_error(format!(
+                "mip level {k} has {} channels; level 0 has {c}",
+                s[2]
+            )));
+        }
+        out.push(Level {
+            width: side(s[1])?,
+            height: side(s[0])?,
+            texels: l
+                .as_slice()
+                .map_err(|_| value_error(format!("mip level {k} must be C-contiguous float32")))?,
+        });
+    }
+    Levels::new(c, out).map_err(err)
+}
+
+fn to_array3<'py>(py: Python<'py>, l: FloatLevel, c: usize) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    Ok(
+        Array3::from_shape_vec((l.height as usize, l.width as usize, c), l.texels)
+            .map_err(|e| value_error(e.to_string()))?
+            .into_pyarray(py),
+    )
+}
+
+fn mip_filter(name: &str) -> PyResult<MipFilter> {
+    parse(name)
+}
+
+/// Every level of the pyramid over `tex` (H, W, C) by `filter` (box,
+/// kaiser, lanczos), level 0 (a copy) first: the levels the forward pass
+/// builds.
+#[pyfunction]
+#[pyo3(signature = (tex, filter="box"))]
+pub(crate) fn build_pyramid<'py>(
+    py: Python<'py>,
+    tex: PyReadonlyArray3<'py, f32>,
+    filter: &str,
+) -> PyResult<Vec<Bound<'py, PyArray3<f32>>>> {
+    guard(|| {
+        let filter = mip_filter(filter)?;
+        let s = tex.shape().to_vec();
+        let data = tex
+            .as_slice()
+            .map_err(|_| value_error("tex must be C-contiguous float32"))?;
+        let (w, h) = (side(s[1])?, side(s[0])?);
+        if w == 0 || h == 0 || s[2] == 0 {
+            return Err(value_error(format!(
+                "tex must have texels and channels; got shape {s:?}"
+            )));
+        }
+        let levels = crate::pool::detach(py, || build(data, w, h, s[2], filter, Wrap2::default()))
+            .map_err(err)?;
+        levels.into_iter().map(|l| to_array3(py, l, s[2])).collect()
+    })
+}
+
+/// The gradient with respect to level 0 of gradients `grads` on the
+/// levels of the pyramid `levels` (from `build_pyramid` with `filter`).
+#[pyfunction]
+#[pyo3(signature = (levels, grads, filter="box"))]
+pub(crate) fn pyramid_adjoint<'py>(
+    py: Python<'py>,
+    levels: Levels3<'py>,
+    grads: Levels3<'py>,
+    filter: &str,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    guard(|| {
+        let filter = mip_filter(filter)?;
+        let lv = levels_of(&levels)?;
+        if grads.len() > levels.len() || grads.is_empty() {
+            return Err(value_error(format!(
+                "{} gradient levels for {} levels",
+                grads.len(),
+                levels.len()
+            )));
+        }
+        let c = lv.channels();
+        let mut fl = Vec::new();
+        for l in lv.levels() {
+            fl.push(FloatLevel {
+                width: l.width,
+                height: l.height,
+                texels: l.texels.to_vec(),
+            });
+        }
+        let mut gs = Vec::new();
+        for (k, g) in grads.iter().enumerate() {
+            if g.shape() != levels[k].shape() {
+                return Err(value_error(format!(
+                    "gradient of level {k} has shape {:?}; the level is {:?}",
+                    g.shape(),
+                    levels[k].shape()
+                )));
+            }
+            gs.push(
+                g.as_slice()
+                    .map_err(|_| value_error("gradients must be C-contiguous float32"))?
+                    .to_vec(),
+            );
+        }
+        let g0 = crate::pool::detach(py, || adjoint(&fl, &gs, c, filter, Wrap2::default()));
+        let (w, h) = (fl[0].width, fl[0].height);
+        to_array3(
+            py,
+            FloatLevel {
+                width: w,
+                height: h,
+                texels: g0,
+            },
+            c,
+        )
+    })
+}
+
+fn options(
+    filter: &str,
+    wrap: &str,
+    max_level: Option<u32>,
+    max_aniso: u16,
+) -> PyResult<GradOptions> {
+    let mut o = GradOptions::new(parse::<GradFilter>(filter)?);
+    o.wrap = Wrap2::both(parse::<WrapMode>(wrap)?);
+    o.max_level = max_level;
+    o.max_aniso = max_aniso;
+    Ok(o)
+}
+
+/// (level gradients, uv (n, 2), uv_da (n, 4), bias (n,)), each None where
+/// the filter has no such gradient or the input was not given.
+type GradTuple<'py> = (
+    Vec<Bound<'py, PyArray3<f32>>>,
+    Option<Bound<'py, PyArray2<f32>>>,
+    Option<Bound<'py, PyArray2<f32>>>,
+    Option<Bound<'py, PyArray1<f32>>>,
+);
+
+/// The gradients of sum(dy * lookups) of `uv` (n, 2), `uv_da` (n, 4),
+/// `bias` (n,) on `levels` (each (H_k, W_k, C)), `dy` (n, C).
+#[pyfunction]
+#[pyo3(signature = (levels, uv, uv_da, bias, dy, filter, wrap, max_level=None, max_aniso=16, threads=None))]
+#[allow(clippy::too_many_arguments)] // nvdiffrast's arguments, one each
+pub(crate) fn texture_grad<'py>(
+    py: Python<'py>,
+    levels: Levels3<'py>,
+    uv: PyReadonlyArray2<'py, f32>,
+    uv_da: Option<PyReadonlyArray2<'py, f32>>,
+    bias: Option<PyReadonlyArray1<'py, f32>>,
+    dy: PyReadonlyArray2<'py, f32>,
+    filter: &str,
+    wrap: &str,
+    max_level: Option<u32>,
+    max_aniso: u16,
+    threads: Option<usize>,
+) -> PyResult<GradTuple<'py>> {
+    guard(|| {
+        let opts = options(filter, wrap, max_level, max_aniso)?;
+        let lv = levels_of(&levels)?;
+        let c = lv.channels();
+        let lk = Lookups {
+            uv: rows_of::<f32, 2>(&uv)?,
+            uv_da: uv_da.as_ref().map(rows_of::<f32, 4>).transpose()?,
+            bias: optional_slice(&bias, "mip_level_bias")?,
+        };
+        let n = lk.uv.len();
+        if dy.shape() != [n, c] {
+            return Err(value_error(format!(
+                "dy has shape {:?}; the lookups' output is ({n}, {c})",
+                dy.shape()
+            )));
+        }
+        let dys = dy
+            .as_slice()
+            .map_err(|_| value_error("dy must be C-contiguous float32"))?;
+        let g = crate::pool::detach_on(py, threads, || grad(&lv, &lk, dys, &opts))?.map_err(err)?;
+        let mut out = Vec::new();
+        for (l, t) in lv.levels().iter().zip(g.levels) {
+            out.push(to_array3(
+                py,
+                FloatLevel {
+                    width: l.width,
+                    height: l.height,
+                    texels: t,
+                },
+                c,
+            )?);
+        }
+        let a2 = |v: Vec<f32>, k: usize| -> PyResult<Bound<'py, PyArray2<f32>>> {
+            Ok(Array2::from_shape_vec((n, k), v)
+                .map_err(|e| value_error(e.to_string()))?
+                .into_pyarray(py))
+        };
+        let uvg = g.uv.map(|v| a2(v.into_flattened(), 2)).transpose()?;
+        let dag = g.uv_da.map(|v| a2(v.into_flattened(), 4)).transpose()?;
+        let bg = g.bias.map(|v| Array1::from_vec(v).into_pyarray(py));
+        Ok((out, uvg, dag, bg))
+    })
+}
+
+/// The lookups as the adjoint's taps sum them (n, C): the function
+/// `texture_grad` differentiates, for tests.
+#[pyfunction]
+#[pyo3(signature = (levels, uv, uv_da, bias, filter, wrap, max_level=None, max_aniso=16))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn texture_taps<'py>(
+    py: Python<'py>,
+    levels: Levels3<'py>,
+    uv: PyReadonlyArray2<'py, f32>,
+    uv_da: Option<PyReadonlyArray2<'py, f32>>,
+    bias: Option<PyReadonlyArray1<'py, f32>>,
+    filter: &str,
+    wrap: &str,
+    max_level: Option<u32>,
+    max_aniso: u16,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    guard(|| {
+        let opts = options(filter, wrap, max_level, max_aniso)?;
+        let lv = levels_of(&levels)?;
+        let lk = Lookups {
+            uv: rows_of::<f32, 2>(&uv)?,
+            uv_da: uv_da.as_ref().map(rows_of::<f32, 4>).transpose()?,
+            bias: optional_slice(&bias, "mip_level_bias")?,
+        };
+        let out = crate::pool::detach(py, || texture_forward(&lv, &lk, &opts)).map_err(err)?;
+        Ok(Array2::from_shape_vec((lk.uv.len(), lv.channels()), out)
+            .map_err(|e| value_error(e.to_string()))?
+            .into_pyarray(py))
+    })
+}
