@@ -108,14 +108,6 @@ pub(crate) fn pyramid_adjoint<'py>(
             )));
         }
         let c = lv.channels();
-        let mut fl = Vec::new();
-        for l in lv.levels() {
-            fl.push(FloatLevel {
-                width: l.width,
-                height: l.height,
-                texels: l.texels.to_vec(),
-            });
-        }
         let mut gs = Vec::new();
         for (k, g) in grads.iter().enumerate() {
             if g.shape() != levels[k].shape() {
@@ -131,13 +123,13 @@ pub(crate) fn pyramid_adjoint<'py>(
                     .to_vec(),
             );
         }
-        let g0 = crate::pool::detach(py, || adjoint(&fl, &gs, c, filter, Wrap2::default()));
-        let (w, h) = (fl[0].width, fl[0].height);
+        let g0 = crate::pool::detach(py, || adjoint(&lv, gs, filter, Wrap2::default()));
+        let l0 = lv.levels()[0];
         to_array3(
             py,
             FloatLevel {
-                width: w,
-                height: h,
+                width: l0.width,
+                height: l0.height,
                 texels: g0,
             },
             c,
@@ -168,9 +160,11 @@ type GradTuple<'py> = (
 );
 
 /// The gradients of sum(dy * lookups) of `uv` (n, 2), `uv_da` (n, 4),
-/// `bias` (n,) on `levels` (each (H_k, W_k, C)), `dy` (n, C).
+/// `bias` (n,) on `levels` (each (H_k, W_k, C)), `dy` (n, C). With
+/// `fold` (a mip filter), `levels` is the pyramid that filter built and
+/// the result has level 0's gradient alone, the others carried back to it.
 #[pyfunction]
-#[pyo3(signature = (levels, uv, uv_da, bias, dy, filter, wrap, max_level=None, max_aniso=16, threads=None))]
+#[pyo3(signature = (levels, uv, uv_da, bias, dy, filter, wrap, max_level=None, max_aniso=16, threads=None, fold=None))]
 #[allow(clippy::too_many_arguments)] // nvdiffrast's arguments, one each
 pub(crate) fn texture_grad<'py>(
     py: Python<'py>,
@@ -184,6 +178,7 @@ pub(crate) fn texture_grad<'py>(
     max_level: Option<u32>,
     max_aniso: u16,
     threads: Option<usize>,
+    fold: Option<&str>,
 ) -> PyResult<GradTuple<'py>> {
     guard(|| {
         let opts = options(filter, wrap, max_level, max_aniso)?;
@@ -204,7 +199,22 @@ pub(crate) fn texture_grad<'py>(
         let dys = dy
             .as_slice()
             .map_err(|_| value_error("dy must be C-contiguous float32"))?;
-        let g = crate::pool::detach_on(py, threads, || grad(&lv, &lk, dys, &opts))?.map_err(err)?;
+        let fold = fold.map(mip_filter).transpose()?;
+        let g = crate::pool::detach_on(py, threads, || {
+            grad(&lv, &lk, dys, &opts).map(|mut g| {
+                if let Some(f) = fold {
+                    // Every level's gradient carried back to level 0.
+                    g.levels = vec![adjoint(
+                        &lv,
+                        std::mem::take(&mut g.levels),
+                        f,
+                        Wrap2::default(),
+                    )];
+                }
+                g
+            })
+        })?
+        .map_err(err)?;
         let mut out = Vec::new();
         for (l, t) in lv.levels().iter().zip(g.levels) {
             out.push(to_array3(

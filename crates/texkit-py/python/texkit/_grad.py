@@ -52,12 +52,15 @@ _GRAD_FILTERS = {
 }
 
 
-def _sum_to(g: np.ndarray, shape: tuple) -> np.ndarray:
-    """A minibatch gradient summed over the entries that broadcast (in
-    order, so the result is deterministic)."""
-    if g.shape[0] == shape[0]:
-        return g
-    return np.add.reduce(g, axis=0, keepdims=True) if shape[0] == 1 else g
+def _combine(parts: list, batch: int, shape: tuple) -> np.ndarray:
+    """Per-minibatch gradients as one array of minibatch ``batch``: stacked,
+    or summed in order where the input broadcast (deterministic)."""
+    if len(parts) == batch:
+        return parts[0].reshape((1,) + shape) if batch == 1 else np.stack([p.reshape(shape) for p in parts])
+    acc = parts[0].reshape(shape).copy()
+    for p in parts[1:]:
+        acc += p.reshape(shape)
+    return acc[None]
 
 
 def texture_grad(
@@ -100,48 +103,43 @@ def texture_grad(
     kind = _GRAD_FILTERS[a.filter_mode]
     mipped = kind not in ("nearest", "bilinear")
     cap = int(a.cap) if kind in ("mip-nearest", "mip-linear") else None
-    gtex = np.zeros((n,) + t.shape[1:], np.float32)
-    glevels = None if a.levels is None else [np.zeros((n,) + lv.shape[1:], np.float32) for lv in a.levels]
-    guv = np.zeros_like(u) if kind != "nearest" else None
-    gda = np.zeros_like(a.da) if a.da is not None and mipped else None
-    gbias = np.zeros_like(a.bias) if a.bias is not None and kind in ("mip-nearest", "mip-linear") else None
+    want_da = a.da is not None and mipped
+    want_bias = a.bias is not None and kind in ("mip-nearest", "mip-linear")
+    parts = {"tex": [], "uv": [], "uv_da": [], "bias": [], "mip": []}
     for b in range(n):
+        fold = None
         if not mipped:
             levels = [np.ascontiguousarray(_pick(t, b))]
         elif a.levels is not None:
             levels = [np.ascontiguousarray(_pick(t, b))] + [np.ascontiguousarray(_pick(lv, b)) for lv in a.levels]
-        elif a.mip is not None:
-            levels = a.mip.levels()[b if t.shape[0] > 1 else 0]
         else:
-            levels = _native.build_pyramid(np.ascontiguousarray(_pick(t, b)))
+            # texkit's pyramid (built now or by texture_construct_mip): its
+            # levels' gradients are carried back to tex natively.
+            built = a.mip.levels()[b if t.shape[0] > 1 else 0] if a.mip is not None else None
+            levels = built or _native.build_pyramid(np.ascontiguousarray(_pick(t, b)))
+            fold = "box"
         ub = np.ascontiguousarray(_pick(u, b).reshape(-1, 2))
         db = None if a.da is None else np.ascontiguousarray(_pick(a.da, b).reshape(-1, 4))
         bb = None if a.bias is None else np.ascontiguousarray(_pick(a.bias, b).reshape(-1))
-        gl, uvg, gda_b, gb = _native.texture_grad(
-            levels, ub, db, bb, np.ascontiguousarray(g[b].reshape(-1, c)), kind, a.wrap, cap, 16, threads
+        gl, uvg, gda, gb = _native.texture_grad(
+            levels, ub, db, bb, np.ascontiguousarray(g[b].reshape(-1, c)), kind, a.wrap, cap, 16, threads, fold
         )
-        if glevels is not None:
-            gtex[b] = gl[0]
-            for k, lv in enumerate(gl[1:]):
-                glevels[k][b] = lv
-        elif len(gl) > 1:
-            gtex[b] = _native.pyramid_adjoint(levels, gl)
-        else:
-            gtex[b] = gl[0]
-        if guv is not None:
-            guv[b if u.shape[0] > 1 else 0] += uvg.reshape(u.shape[1:])
-        if gda is not None:
-            gda[b if a.da.shape[0] > 1 else 0] += gda_b.reshape(a.da.shape[1:])
-        if gbias is not None:
-            gbias[b if a.bias.shape[0] > 1 else 0] += gb.reshape(a.bias.shape[1:])
-    gtex = _sum_to(gtex, t.shape)
+        parts["tex"].append(gl[0])
+        parts["mip"].append(gl[1:])
+        parts["uv"].append(uvg)
+        parts["uv_da"].append(gda)
+        parts["bias"].append(gb)
+    gtex = _combine(parts["tex"], t.shape[0], t.shape[1:])
     if np.ndim(tex) == 3:
         gtex = gtex[0]
+    guv = None if kind == "nearest" else _combine(parts["uv"], u.shape[0], u.shape[1:])
+    gda = _combine(parts["uv_da"], a.da.shape[0], a.da.shape[1:]) if want_da else None
+    gbias = _combine(parts["bias"], a.bias.shape[0], a.bias.shape[1:]) if want_bias else None
     mip_grads = None
-    if glevels is not None:
+    if a.levels is not None:
         mip_grads = []
-        for given, m, gm in zip(mip, a.levels, glevels):
-            gm = _sum_to(gm, m.shape)
+        for k, (given, m) in enumerate(zip(mip, a.levels)):
+            gm = _combine([p[k] for p in parts["mip"]], m.shape[0], m.shape[1:])
             mip_grads.append(gm[0] if np.ndim(given) == 3 else gm)
     return TextureGrad(
         gtex,

@@ -4,16 +4,16 @@
 //! Deterministic without atomics: lookups are processed in rounds of
 //! [`ROUND`], each split into chunks of [`CHUNK`] run in parallel. A chunk
 //! computes its lookups' parameter gradients (each lookup's own, so no
-//! sharing) and lists its texel taps (texel, lookup, weight) by the band of
-//! rows they fall in. Then every band of every level, in parallel, adds the
+//! sharing) and lists its texel taps (texel, weight times `dy`) by the band
+//! of rows they fall in. Then every band of every level, in parallel, adds the
 //! taps of its rows chunk by chunk, in order. So each texel's gradient is
 //! the sum over lookups in their order, on any number of threads: the same
 //! bits as one thread. The cost over a plain scatter is writing and reading
-//! 12 bytes a tap (docs/PERFORMANCE.md).
+//! 4 + 4 C bytes a tap (docs/PERFORMANCE.md).
 
 use rayon::prelude::*;
 
-use super::dual::{Dual, PARAMS};
+use super::dual::PARAMS;
 use super::{check, lookup, taps, GradOptions, Gradients, Level, Levels, Lookups, Sink};
 use crate::error::{Error, Result};
 
@@ -22,42 +22,108 @@ const CHUNK: usize = 1024;
 /// Lookups whose taps are held at once (bounds the tap lists' memory).
 const ROUND: usize = 64 * CHUNK;
 
-/// One texel tap of one lookup: the texel's index in its level, the lookup
-/// and the weight.
-#[derive(Clone, Copy)]
-struct BandTap {
-    texel: u32,
-    lookup: u32,
-    w: f32,
+/// Bytes of gradient a band of rows holds (about; half a core's L2).
+const BAND_BYTES: usize = 256 << 10;
+
+/// How many lookups ahead level 0's texels are prefetched.
+const PREFETCH: usize = 8;
+
+/// Asks for the texels around lookup `i`'s uv on the levels its filter
+/// reads first (nearest and bilinear: level 0; the mip-mapped filters:
+/// the two levels around D): lookups are scattered over the texture, and
+/// waiting for texels is most of a lookup's time otherwise (the parameter
+/// gradient's inner products need them). The forward pass hides the same
+/// latency by taking eight lookups at once in SIMD lanes.
+#[inline(always)]
+fn prefetch(levels: &Levels, sizes: &[(u32, u32)], lk: &Lookups, i: usize, opts: &GradOptions) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(&[u, v]) = lk.uv.get(i) {
+        use super::GradFilter as F;
+        let last = sizes.len() - 1;
+        let (k, two) = match opts.filter {
+            F::Nearest | F::Bilinear => (0, false),
+            F::MipNearest | F::MipLinear => {
+                let da = lk.uv_da.map_or([0.0; 4], |d| d[i]);
+                let size = glam::Vec2::new(sizes[0].0 as f32, sizes[0].1 as f32);
+                let mut d = lk.bias.map_or(0.0, |b| b[i]);
+                if lk.uv_da.is_some() {
+                    let (dx, dy) = (glam::Vec2::new(da[0], da[2]), glam::Vec2::new(da[1], da[3]));
+                    d += crate::texture::filter::level_of_detail(dx, dy, size, opts.lod);
+                }
+                // NaN and negative levels to 0, by the saturating cast.
+                ((d as usize).min(last), opts.filter == F::MipLinear)
+            }
+            F::Aniso | F::Ewa => return,
+        };
+        let c = levels.channels();
+        for l in &levels.levels()[k..(k + 1 + usize::from(two)).min(last + 1)] {
+            let (w, h) = (l.width as f32, l.height as f32);
+            // Casts saturate (NaN to 0): any uv gives an index in the level.
+            let x = ((u - u.floor()) * w - 0.5).clamp(0.0, w - 1.0) as usize;
+            let y = ((v - v.floor()) * h - 0.5).clamp(0.0, h - 1.0) as usize;
+            for y in [y, (y + 1).min(l.height as usize - 1)] {
+                // SAFETY: x < width and y < height index a texel of the
+                // level; a prefetch has no other effect.
+                unsafe {
+                    use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+                    _mm_prefetch::<_MM_HINT_T0>(
+                        l.texels.as_ptr().add((y * l.width as usize + x) * c).cast(),
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The texel taps of a chunk's lookups in one band: each tap's texel (its
+/// index in the level) and its gradient, the weight times the lookup's
+/// `dy` (`channels` values), in lookup order.
+#[derive(Clone, Default)]
+struct TapList {
+    texels: Vec<u32>,
+    values: Vec<f32>,
 }
 
 /// Which band of rows each level's rows fall in.
 struct Bands {
-    /// Rows a band, per level.
-    rows: Vec<u32>,
+    /// log2 of the rows a band, per level.
+    shift: Vec<u32>,
     /// Index of each level's first band.
     first: Vec<usize>,
     count: usize,
 }
 
 impl Bands {
-    fn new(sizes: &[(u32, u32)]) -> Bands {
-        // More bands than threads, so the band pass balances; the count
-        // does not change any result.
-        let per_level = 4 * rayon::current_num_threads() as u32;
-        let (mut rows, mut first, mut count) = (Vec::new(), Vec::new(), 0);
-        for &(_, h) in sizes {
-            let r = h.div_ceil(per_level.min(h));
+    /// Bands of about [`BAND_BYTES`] of gradient: a band's rows stay in
+    /// cache while its taps are added, and a large level has many bands a
+    /// thread, so the band pass balances. Rows a band are a power of two,
+    /// so a row's band is a shift. The bands change no result.
+    fn new(sizes: &[(u32, u32)], channels: usize) -> Bands {
+        let (mut shift, mut first, mut count) = (Vec::new(), Vec::new(), 0);
+        for &(w, h) in sizes {
+            let row = (w as usize * channels * 4).max(1);
+            let rows = (BAND_BYTES / row).clamp(1, h as usize);
+            // The largest power of two at most `rows`.
+            let s = usize::BITS - 1 - rows.leading_zeros();
             first.push(count);
-            rows.push(r);
-            count += h.div_ceil(r) as usize;
+            shift.push(s);
+            count += h.div_ceil(1 << s) as usize;
         }
-        Bands { rows, first, count }
+        Bands {
+            shift,
+            first,
+            count,
+        }
+    }
+
+    /// Rows a band of `level`.
+    fn rows(&self, level: usize) -> usize {
+        1 << self.shift[level]
     }
 
     #[inline(always)]
     fn of(&self, level: usize, y: u32) -> usize {
-        self.first[level] + (y / self.rows[level]) as usize
+        self.first[level] + (y >> self.shift[level]) as usize
     }
 }
 
@@ -88,27 +154,28 @@ struct GradSink<'a, 'b> {
     levels: &'a [Level<'a>],
     c: usize,
     dy: &'a [f32],
-    lookup: u32,
     params: [f32; PARAMS],
     bands: &'a Bands,
-    lists: &'b mut [Vec<BandTap>],
+    lists: &'b mut [TapList],
 }
 
 impl Sink for GradSink<'_, '_> {
     #[inline(always)]
-    fn tap(&mut self, level: usize, x: u32, y: u32, w: &Dual) {
+    fn tap(&mut self, level: usize, x: u32, y: u32, w: f32) -> f32 {
         let l = &self.levels[level];
         let t = texel(l, self.c, x, y);
-        let g: f32 = self.dy.iter().zip(t).map(|(a, b)| a * b).sum();
-        for (p, d) in self.params.iter_mut().zip(&w.d) {
-            *p += d * g;
+        if w != 0.0 {
+            let list = &mut self.lists[self.bands.of(level, y)];
+            list.texels.push(y * l.width + x);
+            list.values.extend(self.dy.iter().map(|d| w * d));
         }
-        if w.v != 0.0 {
-            self.lists[self.bands.of(level, y)].push(BandTap {
-                texel: y * l.width + x,
-                lookup: self.lookup,
-                w: w.v,
-            });
+        self.dy.iter().zip(t).map(|(a, b)| a * b).sum()
+    }
+
+    #[inline(always)]
+    fn add(&mut self, d: &[f32; PARAMS]) {
+        for (p, d) in self.params.iter_mut().zip(d) {
+            *p += d;
         }
     }
 }
@@ -122,12 +189,16 @@ struct ValueSink<'a> {
 
 impl Sink for ValueSink<'_> {
     #[inline(always)]
-    fn tap(&mut self, level: usize, x: u32, y: u32, w: &Dual) {
+    fn tap(&mut self, level: usize, x: u32, y: u32, w: f32) -> f32 {
         let t = texel(&self.levels[level], self.c, x, y);
         for (o, v) in self.out.iter_mut().zip(t) {
-            *o += w.v * v;
+            *o += w * v;
         }
+        0.0
     }
+
+    #[inline(always)]
+    fn add(&mut self, _: &[f32; PARAMS]) {}
 }
 
 /// The lookups' results as the taps of [`texture_grad`] give them
@@ -185,23 +256,37 @@ pub fn texture_grad(
         ));
     }
     let sizes = sizes(levels, opts);
-    let bands = Bands::new(&sizes);
+    let bands = Bands::new(&sizes, c);
     let mut grads: Vec<Vec<f32>> = levels
         .levels()
         .iter()
-        .map(|l| vec![0f32; l.texels.len()])
+        .map(|l| {
+            let g = vec![0f32; l.texels.len()];
+            // Its pages are first touched by the band pass's scattered adds.
+            crate::image::advise_huge_pages(&g);
+            g
+        })
         .collect();
     let mut params = vec![[0f32; PARAMS]; n];
+    // The tap lists of a round's chunks, kept from round to round so that
+    // only the first grows them.
+    let mut lists: Vec<Vec<TapList>> =
+        vec![vec![TapList::default(); bands.count]; n.min(ROUND).div_ceil(CHUNK)];
     for start in (0..n).step_by(ROUND) {
         let end = (start + ROUND).min(n);
         // Pass 1: parameter gradients and tap lists, a chunk a task.
-        let lists: Vec<Vec<Vec<BandTap>>> = params[start..end]
+        params[start..end]
             .par_chunks_mut(CHUNK)
+            .zip(lists.par_iter_mut())
             .enumerate()
-            .map(|(k, pg)| {
-                let mut lists = vec![Vec::new(); bands.count];
+            .for_each(|(k, (pg, lists))| {
+                for l in lists.iter_mut() {
+                    l.texels.clear();
+                    l.values.clear();
+                }
                 for (j, p) in pg.iter_mut().enumerate() {
                     let i = start + k * CHUNK + j;
+                    prefetch(levels, &sizes, lk, i + PREFETCH, opts);
                     let Some(l) = lookup(lk, i, opts) else {
                         continue;
                     };
@@ -209,37 +294,35 @@ pub fn texture_grad(
                         levels: levels.levels(),
                         c,
                         dy: &dy[i * c..][..c],
-                        lookup: i as u32,
                         params: [0.0; PARAMS],
                         bands: &bands,
-                        lists: &mut lists,
+                        lists,
                     };
                     taps(&sizes, &l, &mut sink);
                     *p = sink.params;
                 }
-                lists
-            })
-            .collect();
+            });
+        let chunks = (end - start).div_ceil(CHUNK);
+        let lists = &lists[..chunks];
         // Pass 2: each band adds its taps, chunk by chunk in order.
         let mut slices: Vec<(usize, &mut [f32])> = Vec::with_capacity(bands.count);
         for (k, g) in grads.iter_mut().enumerate().take(sizes.len()) {
             let row = sizes[k].0 as usize * c;
             slices.extend(
-                g.chunks_mut(bands.rows[k] as usize * row)
+                g.chunks_mut(bands.rows(k) * row)
                     .enumerate()
                     .map(|(b, s)| (bands.first[k] + b, s)),
             );
         }
         slices.par_iter_mut().for_each(|(band, slice)| {
             let level = bands.first.partition_point(|&f| f <= *band) - 1;
-            let offset =
-                (*band - bands.first[level]) * bands.rows[level] as usize * sizes[level].0 as usize;
-            for chunk in &lists {
-                for t in &chunk[*band] {
-                    let o = &mut slice[(t.texel as usize - offset) * c..][..c];
-                    let d = &dy[t.lookup as usize * c..][..c];
-                    for (o, d) in o.iter_mut().zip(d) {
-                        *o += t.w * d;
+            let offset = (*band - bands.first[level]) * bands.rows(level) * sizes[level].0 as usize;
+            for chunk in lists {
+                let list = &chunk[*band];
+                for (&t, v) in list.texels.iter().zip(list.values.chunks_exact(c)) {
+                    let o = &mut slice[(t as usize - offset) * c..][..c];
+                    for (o, v) in o.iter_mut().zip(v) {
+                        *o += v;
                     }
                 }
             }

@@ -26,11 +26,12 @@ pub(super) fn nearest((w, h): (u32, u32), l: &Lookup, sink: &mut impl Sink) {
     let i = floor_i32(texel_space(l.uv.x, w).v);
     let j = floor_i32(texel_space(l.uv.y, h).v);
     if let (Some(x), Some(y)) = (remap(i, w, l.opts.wrap.u), remap(j, h, l.opts.wrap.v)) {
-        sink.tap(0, x, y, &Dual::c(1.0));
+        sink.tap(0, x, y, 1.0);
     }
 }
 
-/// Bilinear on level `k` of size `(w, h)` at `uv`, every weight times `pw`.
+/// Bilinear on level `k` of size `(w, h)` at `uv`, every weight times `pw`:
+/// the taps, and the parameter gradient through uv and `pw`.
 #[inline]
 pub(super) fn bilinear(
     (w, h): (u32, u32),
@@ -42,34 +43,43 @@ pub(super) fn bilinear(
 ) {
     let x = texel_space(uv.x, w) - 0.5;
     let y = texel_space(uv.y, h) - 0.5;
-    bilinear_texel((w, h), k, Dual2::new(x, y), pw, l.opts.wrap, sink);
+    let [sx, sy, b] = taps((w, h), k, x.v, y.v, pw.v, l.opts.wrap, sink);
+    // d/dθ = pw (Sx dx/dθ + Sy dy/dθ) + B dpw/dθ.
+    let (sx, sy) = (sx * pw.v, sy * pw.v);
+    sink.add(&std::array::from_fn(|i| {
+        sx * x.d[i] + sy * y.d[i] + b * pw.d[i]
+    }));
 }
 
-/// Bilinear at texel-space `p` = (u W - 0.5, v H - 0.5) on level `k`.
-#[inline]
-pub(super) fn bilinear_texel(
+/// The four taps around texel-space (x, y) on level `k`, weights times
+/// `pw`; returns the sums over them of d(weight)/dx <dy, texel>,
+/// d(weight)/dy <dy, texel> and weight <dy, texel>, `pw` left out.
+#[inline(always)]
+fn taps(
     (w, h): (u32, u32),
     k: usize,
-    p: Dual2,
-    pw: &Dual,
+    x: f32,
+    y: f32,
+    pw: f32,
     wrap: Wrap2,
     sink: &mut impl Sink,
-) {
-    let (i, j) = (floor_i32(p.x.v), floor_i32(p.y.v));
-    let fx = p.x - i as f32;
-    let fy = p.y - j as f32;
-    let (gx, gy) = (Dual::c(1.0) - fx, Dual::c(1.0) - fy);
+) -> [f32; 3] {
+    let (i, j) = (floor_i32(x), floor_i32(y));
+    let (fx, fy) = (x - i as f32, y - j as f32);
+    let (gx, gy) = (1.0 - fx, 1.0 - fy);
     let (x0, x1) = (remap(i, w, wrap.u), remap(i + 1, w, wrap.u));
     let (y0, y1) = (remap(j, h, wrap.v), remap(j + 1, h, wrap.v));
-    let wy0 = gy * *pw;
-    let wy1 = fy * *pw;
-    for (x, wx) in [(x0, gx), (x1, fx)] {
-        let Some(x) = x else { continue };
-        if let Some(y) = y0 {
-            sink.tap(k, x, y, &(wx * wy0));
-        }
-        if let Some(y) = y1 {
-            sink.tap(k, x, y, &(wx * wy1));
-        }
-    }
+    let mut at = |x: Option<u32>, y: Option<u32>, wt: f32| match (x, y) {
+        (Some(x), Some(y)) => sink.tap(k, x, y, wt * pw),
+        _ => 0.0,
+    };
+    let g00 = at(x0, y0, gx * gy);
+    let g10 = at(x1, y0, fx * gy);
+    let g01 = at(x0, y1, gx * fy);
+    let g11 = at(x1, y1, fx * fy);
+    [
+        gy * (g10 - g00) + fy * (g11 - g01),
+        gx * (g01 - g00) + fx * (g11 - g10),
+        gy * (gx * g00 + fx * g10) + fy * (gx * g01 + fx * g11),
+    ]
 }

@@ -137,7 +137,7 @@ fn level(
     if total.v > 0.0 {
         let s = *share / total;
         for (x, y, wt) in &taps {
-            sink.tap(k, *x, *y, &(*wt * s));
+            sink.tap_dual(k, *x, *y, &(*wt * s));
         }
     } else {
         bilinear((w, h), k, l.uv, share, l, sink);

@@ -287,9 +287,20 @@ pub(crate) struct Lookup<'o> {
     pub(crate) opts: &'o GradOptions,
 }
 
-/// Where a lookup's taps go: level `level`'s texel (x, y) with weight `w`.
+/// Where a lookup's taps and its parameter gradient go.
 pub(crate) trait Sink {
-    fn tap(&mut self, level: usize, x: u32, y: u32, w: &Dual);
+    /// Level `level`'s texel (x, y) with weight `w`; returns <dy, texel>
+    /// (0 when there is no `dy`, as for the forward pass).
+    fn tap(&mut self, level: usize, x: u32, y: u32, w: f32) -> f32;
+    /// Adds `d` to the lookup's parameter gradient.
+    fn add(&mut self, d: &[f32; dual::PARAMS]);
+    /// A tap whose weight's derivatives are known: the texel, and its
+    /// share of the parameter gradient (the derivative times <dy, texel>).
+    #[inline(always)]
+    fn tap_dual(&mut self, level: usize, x: u32, y: u32, w: &Dual) {
+        let g = self.tap(level, x, y, w.v);
+        self.add(&w.d.map(|d| d * g));
+    }
 }
 
 /// Sizes of the levels a lookup may read (up to `max_level`).

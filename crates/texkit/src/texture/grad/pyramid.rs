@@ -22,6 +22,8 @@ use crate::texture::downsample::{build as build_levels, Step, Taps};
 use crate::texture::mipmap::MipFilter;
 use crate::texture::wrap::Wrap2;
 
+use super::{Level, Levels};
+
 /// One level of an f32 pyramid: width, height and texels (`channels` a
 /// texel, row by row).
 #[derive(Clone, Debug, PartialEq)]
@@ -95,67 +97,122 @@ fn transpose(taps: &[Taps], n_in: u32) -> Vec<Vec<(u32, f32)>> {
 /// `grads` (one buffer a level, in each level's shape; fewer than the
 /// levels is allowed: the rest are zero).
 pub fn adjoint(
-    levels: &[FloatLevel],
-    grads: &[Vec<f32>],
-    channels: usize,
+    levels: &Levels,
+    mut grads: Vec<Vec<f32>>,
     filter: MipFilter,
     wrap: Wrap2,
 ) -> Vec<f32> {
-    let c = channels;
+    let c = levels.channels();
+    let levels = levels.levels();
     let top = grads.len().min(levels.len());
     assert!(top > 0, "the caller passes level 0's gradient");
-    let mut g = grads[top - 1].clone();
-    for k in (0..top - 1).rev() {
+    grads.truncate(top);
+    while grads.len() > 1 {
+        let g = grads.pop().expect("more than one level");
+        let k = grads.len() - 1;
         let (src, dst) = (&levels[k], &levels[k + 1]);
-        let step = Step::new(src.width, src.height, filter, wrap);
-        let (tx, ty, clamps) = step.separable();
-        let (w, nw) = (src.width as usize, dst.width as usize);
-        if clamps {
-            // Zero where the forward step clamped its result.
-            let v = unclamped(src, &tx, &ty, c);
-            for (g, v) in g.iter_mut().zip(&v) {
-                if *v < 0.0 {
-                    *g = 0.0;
-                }
-            }
+        if filter == MipFilter::Box {
+            box_adjoint(
+                &g,
+                (src.width, src.height),
+                (dst.width, dst.height),
+                c,
+                &mut grads[k],
+            );
+        } else {
+            windowed_adjoint(g, src, c, filter, wrap, &mut grads[k]);
         }
-        // Vertical pass transposed: the gradient of the horizontal pass's
-        // rows (src.height x nw).
-        let ty_t = transpose(&ty, src.height);
-        let mut mid = vec![0f32; src.height as usize * nw * c];
-        mid.par_chunks_mut(nw * c).enumerate().for_each(|(row, m)| {
-            for &(j, wt) in &ty_t[row] {
-                let gj = &g[j as usize * nw * c..][..nw * c];
-                for (m, gj) in m.iter_mut().zip(gj) {
-                    *m += wt * gj;
+    }
+    grads.pop().expect("level 0")
+}
+
+/// Adds the box step's transpose of `g` (level k + 1, `nw` x `nh`) to
+/// `below` (level k, `w` x `h`): each texel gets a quarter of the gradient
+/// of the output texel it is averaged into (two quarters along an axis of
+/// one texel, none for an odd last row or column).
+fn box_adjoint(g: &[f32], (w, h): (u32, u32), (nw, nh): (u32, u32), c: usize, below: &mut [f32]) {
+    let (w, nw) = (w as usize, nw as usize);
+    // The output index of an input index along an axis and its count.
+    let axis = |i: usize, n: usize, out: usize| -> Option<(usize, f32)> {
+        if n == 1 {
+            Some((0, 2.0))
+        } else {
+            (i / 2 < out).then_some((i / 2, 1.0))
+        }
+    };
+    below
+        .par_chunks_mut(w * c)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let Some((j, my)) = axis(y, h as usize, nh as usize) else {
+                return;
+            };
+            let src = &g[j * nw * c..][..nw * c];
+            for x in 0..w {
+                let Some((i, mx)) = axis(x, w, nw) else {
+                    continue;
+                };
+                let s = 0.25 * mx * my;
+                for (o, v) in row[x * c..][..c].iter_mut().zip(&src[i * c..][..c]) {
+                    *o += s * v;
                 }
             }
         });
-        // Horizontal pass transposed, plus level k's own gradient.
-        let tx_t = transpose(&tx, src.width);
-        let mut below = grads[k].clone();
-        below
-            .par_chunks_mut(w * c)
-            .zip(mid.par_chunks(nw * c))
-            .for_each(|(row, m)| {
-                for (x, taps) in tx_t.iter().enumerate() {
-                    let o = &mut row[x * c..][..c];
-                    for &(i, wt) in taps {
-                        let mi = &m[i as usize * c..][..c];
-                        for (o, mi) in o.iter_mut().zip(mi) {
-                            *o += wt * mi;
-                        }
+}
+
+/// Adds the windowed step's transpose of `g` (level k + 1) to `below`
+/// (level k, read from `src`).
+fn windowed_adjoint(
+    mut g: Vec<f32>,
+    src: &Level,
+    c: usize,
+    filter: MipFilter,
+    wrap: Wrap2,
+    below: &mut [f32],
+) {
+    let step = Step::new(src.width, src.height, filter, wrap);
+    let (tx, ty, _) = step.separable();
+    let (w, nw) = (src.width as usize, tx.len());
+    // Zero where the forward step clamped its result.
+    let v = unclamped(src, &tx, &ty, c);
+    for (g, v) in g.iter_mut().zip(&v) {
+        if *v < 0.0 {
+            *g = 0.0;
+        }
+    }
+    // The vertical pass transposed: the gradient of the horizontal pass's
+    // rows (src.height x nw).
+    let ty_t = transpose(&ty, src.height);
+    let mut mid = vec![0f32; src.height as usize * nw * c];
+    mid.par_chunks_mut(nw * c).enumerate().for_each(|(row, m)| {
+        for &(j, wt) in &ty_t[row] {
+            let gj = &g[j as usize * nw * c..][..nw * c];
+            for (m, gj) in m.iter_mut().zip(gj) {
+                *m += wt * gj;
+            }
+        }
+    });
+    // The horizontal pass transposed.
+    let tx_t = transpose(&tx, src.width);
+    below
+        .par_chunks_mut(w * c)
+        .zip(mid.par_chunks(nw * c))
+        .for_each(|(row, m)| {
+            for (x, taps) in tx_t.iter().enumerate() {
+                let o = &mut row[x * c..][..c];
+                for &(i, wt) in taps {
+                    let mi = &m[i as usize * c..][..c];
+                    for (o, mi) in o.iter_mut().zip(mi) {
+                        *o += wt * mi;
                     }
                 }
-            });
-        g = below;
-    }
-    g
+            }
+        });
 }
 
 /// Level k + 1 before the windowed step's clamp at zero, in the forward
 /// pass's order of operations (`Step::horizontal`, `Step::vertical`).
-fn unclamped(src: &FloatLevel, tx: &[Taps], ty: &[Taps], c: usize) -> Vec<f32> {
+fn unclamped(src: &Level, tx: &[Taps], ty: &[Taps], c: usize) -> Vec<f32> {
     let (w, nw) = (src.width as usize, tx.len());
     let mut mid = vec![0f32; src.height as usize * nw * c];
     mid.par_chunks_mut(nw * c).enumerate().for_each(|(y, m)| {

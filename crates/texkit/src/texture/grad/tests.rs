@@ -282,9 +282,11 @@ fn tap_set(
 ) -> Vec<(usize, u32, u32)> {
     struct Set(Vec<(usize, u32, u32)>);
     impl Sink for Set {
-        fn tap(&mut self, level: usize, x: u32, y: u32, _: &dual::Dual) {
+        fn tap(&mut self, level: usize, x: u32, y: u32, _: f32) -> f32 {
             self.0.push((level, x, y));
+            0.0
         }
+        fn add(&mut self, _: &[f32; dual::PARAMS]) {}
     }
     let sizes: Vec<(u32, u32)> = levels
         .levels()
@@ -388,7 +390,7 @@ fn pyramid_adjoint_is_the_transpose_of_the_build() {
                 .flat_map(|(g, l)| g.iter().zip(&l.texels))
                 .map(|(a, b)| f64::from(*a) * f64::from(*b))
                 .sum();
-            let g0 = adjoint(&pyr, &grads, c, filter, Wrap2::default());
+            let g0 = adjoint(&levels_of(&pyr, c), grads.clone(), filter, Wrap2::default());
             let rhs: f64 = g0
                 .iter()
                 .zip(&base)
