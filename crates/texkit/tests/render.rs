@@ -34,8 +34,13 @@ fn w1(interp: Interp) -> Scene {
 
 /// u = x / 4, v = -z / 4 where the pixel's ray meets y = 0 (None: sky or off the quad).
 fn analytic_uv(cam: &Camera, w: u32, h: u32, i: u32, j: u32) -> Option<(f64, f64)> {
+    analytic_uv_at(cam, w, h, f64::from(i) + 0.5, f64::from(j) + 0.5)
+}
+
+/// [`analytic_uv`] at image point (x, y).
+fn analytic_uv_at(cam: &Camera, w: u32, h: u32, x: f64, y: f64) -> Option<(f64, f64)> {
     let v = cam.view(w, h).unwrap();
-    let d = v.ray(f64::from(i) + 0.5, f64::from(j) + 0.5);
+    let d = v.ray(x, y);
     let o = v.origin;
     if d.y >= 0.0 {
         return None;
@@ -67,6 +72,40 @@ fn perspective_uv_matches_the_ray_plane_intersection_on_w1() {
     }
     assert!(checked > 20_000, "{checked}");
     assert!(worst < 1e-3, "max uv error {worst}");
+}
+
+#[test]
+fn uv_da_is_the_derivative_of_the_ray_plane_intersection() {
+    // The uv_da AOV (du/dX, du/dY, dv/dX, dv/dY) against central
+    // differences of the analytic uv across a pixel, in f64.
+    let scene = w1(Interp::Perspective);
+    let img = render(&scene, Aov::UvDa, &|_, _| {}).unwrap();
+    let (mut checked, mut worst) = (0, 0.0f64);
+    for j in (80..256).step_by(7) {
+        for i in (0..256).step_by(5) {
+            let (x, y) = (f64::from(i) + 0.5, f64::from(j) + 0.5);
+            let at = |dx: f64, dy: f64| analytic_uv_at(&scene.camera, 256, 256, x + dx, y + dy);
+            let (Some(px), Some(mx), Some(py), Some(my)) =
+                (at(0.01, 0.0), at(-0.01, 0.0), at(0.0, 0.01), at(0.0, -0.01))
+            else {
+                continue;
+            };
+            let want = [
+                (px.0 - mx.0) / 0.02,
+                (py.0 - my.0) / 0.02,
+                (px.1 - mx.1) / 0.02,
+                (py.1 - my.1) / 0.02,
+            ];
+            let c = img.get(i, j);
+            let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (got, want) in [c.r, c.g, c.b, c.a].into_iter().zip(want) {
+                worst = worst.max((f64::from(got) - want).abs() / scale);
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000, "{checked}");
+    assert!(worst < 1e-3, "max relative uv_da error {worst}");
 }
 
 #[test]

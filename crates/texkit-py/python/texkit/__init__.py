@@ -383,7 +383,8 @@ def render(
         scene: A scene file's path, or a dict with the scene-file schema
             (``{"camera": {...}, "objects": [{...}], ...}``; relative paths
             in it are relative to the working directory).
-        aov: color, uv, depth or normal.
+        aov: color, uv, depth, normal or uv_da (du/dX, du/dY, dv/dX, dv/dY:
+            exact uv derivatives a pixel, for :func:`texture`'s uv_da).
         width: Overrides ``output.width``.
         height: Overrides ``output.height``.
         spp: Overrides ``output.spp`` (N x N samples a pixel).

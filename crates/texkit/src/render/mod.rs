@@ -64,9 +64,14 @@ pub enum Aov {
     Depth,
     /// The world-space shading normal, A = hit.
     Normal,
+    /// The exact derivatives of uv along the image's axes, per pixel:
+    /// R, G, B, A = du/dX, du/dY, dv/dX, dv/dY (nvdiffrast's `uv_da`
+    /// order), zero where nothing was hit (the `uv` AOV's A says where).
+    /// With spp > 1 they are averaged over a pixel's samples like any AOV.
+    UvDa,
 }
 
-names!(Aov, "AOV", { Color => "color", Uv => "uv", Depth => "depth", Normal => "normal" });
+names!(Aov, "AOV", { Color => "color", Uv => "uv", Depth => "depth", Normal => "normal", UvDa => "uv_da" });
 
 /// Which shading path a render may take.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

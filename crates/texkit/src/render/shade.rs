@@ -123,6 +123,10 @@ pub(super) fn shade(shading: &Shading, eye: Vec3, frags: &[Fragment], aov: Aov) 
             .iter()
             .map(|f| Rgba::new(f.normal.x, f.normal.y, f.normal.z, 1.0))
             .collect(),
+        Aov::UvDa => frags
+            .iter()
+            .map(|f| Rgba::new(f.dx.x, f.dy.x, f.dx.y, f.dy.y))
+            .collect(),
         Aov::Color => colour(shading, eye, frags),
     }
 }
