@@ -9,6 +9,7 @@ use numpy::{
     PyReadonlyArray3, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use texkit::texture::grad::cube::{cube_grad as cube_adjoint, CubeLookups};
 use texkit::texture::grad::pyramid::{adjoint, build, FloatLevel};
 use texkit::texture::grad::{
     texture_forward, texture_grad as grad, GradFilter, GradOptions, Level, Levels, Lookups,
@@ -267,5 +268,88 @@ pub(crate) fn texture_taps<'py>(
         Ok(Array2::from_shape_vec((lk.uv.len(), lv.channels()), out)
             .map_err(|e| value_error(e.to_string()))?
             .into_pyarray(py))
+    })
+}
+
+/// (level gradients, dir (n, 3), uv_da (n, 6), bias (n,)) of cube lookups.
+type CubeTuple<'py> = (
+    Vec<Bound<'py, PyArray3<f32>>>,
+    Option<Bound<'py, PyArray2<f32>>>,
+    Option<Bound<'py, PyArray2<f32>>>,
+    Option<Bound<'py, PyArray1<f32>>>,
+);
+
+/// The gradients of sum(dy * lookups) of cube-map lookups: `levels` each
+/// (6 N_k, N_k, C), the six faces stacked in OpenGL's order; `dirs` (n, 3),
+/// `uv_da` (n, 6) as (dx/dX, dx/dY, dy/dX, dy/dY, dz/dX, dz/dY), `bias`
+/// (n,), `dy` (n, C).
+#[pyfunction]
+#[pyo3(signature = (levels, dirs, uv_da, bias, dy, filter, max_level=None, threads=None))]
+#[allow(clippy::too_many_arguments)] // nvdiffrast's arguments, one each
+pub(crate) fn cube_grad<'py>(
+    py: Python<'py>,
+    levels: Levels3<'py>,
+    dirs: PyReadonlyArray2<'py, f32>,
+    uv_da: Option<PyReadonlyArray2<'py, f32>>,
+    bias: Option<PyReadonlyArray1<'py, f32>>,
+    dy: PyReadonlyArray2<'py, f32>,
+    filter: &str,
+    max_level: Option<u32>,
+    threads: Option<usize>,
+) -> PyResult<CubeTuple<'py>> {
+    guard(|| {
+        let mut opts = GradOptions::new(parse::<GradFilter>(filter)?);
+        opts.max_level = max_level;
+        let c = levels.first().map_or(0, |l| l.shape()[2]);
+        let mut stack = Vec::with_capacity(levels.len());
+        for (k, l) in levels.iter().enumerate() {
+            let s = l.shape();
+            stack.push(Level {
+                width: side(s[1])?,
+                height: side(s[0])?,
+                texels: l.as_slice().map_err(|_| {
+                    value_error(format!("cube level {k} must be C-contiguous float32"))
+                })?,
+            });
+        }
+        let lv = Levels::cube(c, stack).map_err(err)?;
+        let lk = CubeLookups {
+            dir: rows_of::<f32, 3>(&dirs)?,
+            uv_da: uv_da.as_ref().map(rows_of::<f32, 6>).transpose()?,
+            bias: optional_slice(&bias, "mip_level_bias")?,
+        };
+        let n = lk.dir.len();
+        if dy.shape() != [n, c] {
+            return Err(value_error(format!(
+                "dy has shape {:?}; the lookups' output is ({n}, {c})",
+                dy.shape()
+            )));
+        }
+        let dys = dy
+            .as_slice()
+            .map_err(|_| value_error("dy must be C-contiguous float32"))?;
+        let g = crate::pool::detach_on(py, threads, || cube_adjoint(&lv, &lk, dys, &opts))?
+            .map_err(err)?;
+        let mut out = Vec::new();
+        for (l, t) in lv.levels().iter().zip(g.levels) {
+            out.push(to_array3(
+                py,
+                FloatLevel {
+                    width: l.width,
+                    height: l.height,
+                    texels: t,
+                },
+                c,
+            )?);
+        }
+        let a2 = |v: Vec<f32>, k: usize| -> PyResult<Bound<'py, PyArray2<f32>>> {
+            Ok(Array2::from_shape_vec((n, k), v)
+                .map_err(|e| value_error(e.to_string()))?
+                .into_pyarray(py))
+        };
+        let dg = g.dir.map(|v| a2(v.into_flattened(), 3)).transpose()?;
+        let da = g.uv_da.map(|v| a2(v.into_flattened(), 6)).transpose()?;
+        let bg = g.bias.map(|v| Array1::from_vec(v).into_pyarray(py));
+        Ok((out, dg, da, bg))
     })
 }

@@ -21,7 +21,7 @@ use arrays::{load_image, save_image};
 use cache::{is_tiled, TextureSystem};
 use envmap::{env_convert, env_irradiance, env_sample, env_sh9, CubeTexture};
 use errors::{_panic, _set_errors, err, guard};
-use grad::{build_pyramid, pyramid_adjoint, texture_grad, texture_taps};
+use grad::{build_pyramid, cube_grad, pyramid_adjoint, texture_grad, texture_taps};
 use procedural::{noise, noise_f32, solid};
 use scene::{compare_toml, maketx, render_toml};
 use texture::{nv_levels, sample_texels, SummedAreaTable, Texture};
@@ -59,6 +59,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(build_pyramid, m)?)?;
     m.add_function(wrap_pyfunction!(pyramid_adjoint, m)?)?;
     m.add_function(wrap_pyfunction!(texture_grad, m)?)?;
+    m.add_function(wrap_pyfunction!(cube_grad, m)?)?;
     m.add_function(wrap_pyfunction!(texture_taps, m)?)?;
     m.add_function(wrap_pyfunction!(noise, m)?)?;
     m.add_function(wrap_pyfunction!(noise_f32, m)?)?;

@@ -167,3 +167,38 @@ def test_bad_input():
     # Empty lookups: empty gradients.
     e = texkit.texture_grad(tex, uv[:, :0], dy[:, :0], uv_da=da[:, :0], filter_mode="ewa")
     assert e.uv.shape == (1, 0, 5, 2) and not e.tex.any()
+
+
+def cube_inputs(seed=8, n=8, c=3, lh=10, lw=12):
+    rng = np.random.default_rng(seed)
+    tex = (0.2 + 0.6 * rng.random((1, 6, n, n, c))).astype(np.float32)
+    d = rng.standard_normal((1, lh, lw, 3)).astype(np.float32)
+    da = (rng.standard_normal((1, lh, lw, 6)) * 2.0 / n).astype(np.float32)
+    bias = (rng.random((1, lh, lw)) * 2 - 0.5).astype(np.float32)
+    dy = (rng.random((1, lh, lw, c)) - 0.4).astype(np.float32)
+    return tex, d, da, bias, dy
+
+
+@pytest.mark.parametrize("mode", ["nearest", "linear", "linear-mipmap-nearest", "linear-mipmap-linear"])
+def test_cube_maps(mode):
+    tex, d, da, bias, dy = cube_inputs()
+    kw = dict(uv_da=da, mip_level_bias=bias if "mipmap" in mode else None, filter_mode=mode, boundary_mode="cube")
+    g = texkit.texture_grad(tex, d, dy, **kw)
+    assert g.tex.shape == tex.shape
+    # The transpose (the faces' pyramids and the corner rule included) and
+    # partition of unity.
+    lhs = loss(dy, tex, d, da, kw["mip_level_bias"], None, mode, "cube")
+    assert abs(lhs - float((g.tex.astype(np.float64) * tex).sum())) < 1e-4 * max(1.0, abs(lhs))
+    np.testing.assert_allclose(g.tex.sum(axis=(0, 1, 2, 3)), dy.sum(axis=(0, 1, 2)), rtol=1e-4)
+    if mode == "nearest":
+        assert g.uv is None
+        return
+    assert g.uv.shape == d.shape and (g.uv_da is not None) == ("mipmap" in mode)
+    # Directions moved at once in a random direction, against the forward
+    # pass (kinks of single lookups average out).
+    rng = np.random.default_rng(9)
+    step = rng.standard_normal(d.shape).astype(np.float32) * 2e-4
+    fd = (loss(dy, tex, d + step, da, kw["mip_level_bias"], None, mode, "cube")
+          - loss(dy, tex, d - step, da, kw["mip_level_bias"], None, mode, "cube")) / 2
+    got = float((g.uv.astype(np.float64) * step).sum())
+    assert abs(got - fd) < 0.05 * abs(fd) + 1e-6, (got, fd)

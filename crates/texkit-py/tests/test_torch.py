@@ -93,3 +93,17 @@ def test_mip_forms_and_drop_in_order():
     assert sum(float(lv.grad.sum()) for lv in levels) > 0
     with pytest.raises(texkit.errors.ShapeError, match="texkit runs on the CPU"):
         tt.texture(tex.to("meta"), uv)
+
+
+def test_cube_maps_through_autograd():
+    torch.manual_seed(3)
+    tex = torch.rand(1, 6, 8, 8, 3, requires_grad=True)
+    d = torch.randn(1, 5, 7, 3, requires_grad=True)
+    da = (torch.randn(1, 5, 7, 6) * 0.2).requires_grad_()
+    out = tt.texture(tex, d, da, filter_mode="linear-mipmap-linear", boundary_mode="cube")
+    dy = torch.rand_like(out)
+    out.backward(dy)
+    want = texkit.texture_grad(tex.detach().numpy(), d.detach().numpy(), dy.numpy(), uv_da=da.detach().numpy(),
+                               filter_mode="linear-mipmap-linear", boundary_mode="cube")
+    for got, w in ((tex.grad, want.tex), (d.grad, want.uv), (da.grad, want.uv_da)):
+        np.testing.assert_array_equal(got.numpy(), w)

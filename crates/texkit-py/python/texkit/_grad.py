@@ -16,6 +16,11 @@ The gradient of sum(dy * texture(...)) with respect to each input:
   footprint's major singular value in texels), and for aniso and EWA the
   footprint's shape.
 - ``mip_level_bias``: through the level of detail (mip-mapped modes).
+- Cube maps (``boundary_mode='cube'``): ``uv`` holds directions and gets
+  their gradient, through the face's uv and (for the level) its
+  derivatives; ``uv_da`` (6 a lookup) through the projection's chain rule;
+  taps past a face's edge send their gradient to the neighbouring face,
+  and the corner rule's three texels a third each.
 
 Kinks take one-sided derivatives: at a texel centre the cell to the
 right/below, at an integer level the blend toward the next level, zero
@@ -33,7 +38,7 @@ from typing import Optional
 import numpy as np
 
 from . import _native
-from ._nv import _pick, _prepare
+from ._nv import _cube_levels, _pick, _prepare
 from .errors import ShapeError, UnknownValueError
 
 TextureGrad = namedtuple("TextureGrad", "tex uv uv_da mip_level_bias mip")
@@ -88,8 +93,6 @@ def texture_grad(
         :class:`TextureGrad`.
     """
     a = _prepare(tex, uv, uv_da, mip_level_bias, mip, filter_mode, boundary_mode, max_mip_level)
-    if a.cube:
-        raise UnknownValueError("texture_grad has no cube map form yet; boundary modes with gradients: wrap, clamp, zero")
     if a.filter_mode not in _GRAD_FILTERS:
         raise UnknownValueError(
             f"filter_mode '{a.filter_mode}' has no gradient; expected one of: auto, {', '.join(_GRAD_FILTERS)}"
@@ -101,6 +104,8 @@ def texture_grad(
     if g.shape != want:
         raise ShapeError(f"dy must have the output's shape {want}; got {g.shape}")
     kind = _GRAD_FILTERS[a.filter_mode]
+    if a.cube:
+        return _cube_grad(a, tex, g, kind, threads)
     mipped = kind not in ("nearest", "bilinear")
     cap = int(a.cap) if kind in ("mip-nearest", "mip-linear") else None
     want_da = a.da is not None and mipped
@@ -148,3 +153,47 @@ def texture_grad(
         gbias,
         mip_grads,
     )
+
+
+def _cube_grad(a, tex, g: np.ndarray, kind: str, threads) -> TextureGrad:
+    """texture_grad of cube-map lookups (``boundary_mode='cube'``): the
+    faces' pyramids stacked, each face's level gradients carried back to
+    its level 0."""
+    t, u, n = a.t, a.u, a.n
+    c = t.shape[-1]
+    mipped = kind not in ("nearest", "bilinear")
+    cap = int(a.cap) if mipped else None
+    parts = {"tex": [], "uv": [], "uv_da": [], "bias": []}
+    for b in range(n):
+        tb = _pick(t, b)
+        if not mipped:
+            levels = [np.ascontiguousarray(tb.reshape(-1, tb.shape[2], c))]
+        elif a.mip is not None:
+            levels = a.mip.levels()[b if t.shape[0] > 1 else 0]
+        else:
+            levels = _cube_levels(tb)
+        ub = np.ascontiguousarray(_pick(u, b).reshape(-1, 3))
+        db = None if a.da is None else np.ascontiguousarray(_pick(a.da, b).reshape(-1, 6))
+        bb = None if a.bias is None else np.ascontiguousarray(_pick(a.bias, b).reshape(-1))
+        gl, gd, gda, gb = _native.cube_grad(levels, ub, db, bb, np.ascontiguousarray(g[b].reshape(-1, c)), kind, cap, threads)
+        m = tb.shape[1]
+        if len(gl) > 1:
+            # Each face's pyramid adjoint on its own levels.
+            faces = []
+            for f in range(6):
+                fl = [np.ascontiguousarray(lv[f * lv.shape[1] : (f + 1) * lv.shape[1]]) for lv in levels]
+                fg = [np.ascontiguousarray(gv[f * gv.shape[1] : (f + 1) * gv.shape[1]]) for gv in gl]
+                faces.append(_native.pyramid_adjoint(fl, fg))
+            parts["tex"].append(np.stack(faces))
+        else:
+            parts["tex"].append(gl[0].reshape(6, m, m, c))
+        parts["uv"].append(gd)
+        parts["uv_da"].append(gda)
+        parts["bias"].append(gb)
+    gtex = _combine(parts["tex"], t.shape[0], t.shape[1:])
+    if np.ndim(tex) == 4:
+        gtex = gtex[0]
+    guv = None if kind == "nearest" else _combine(parts["uv"], u.shape[0], u.shape[1:])
+    gda = _combine(parts["uv_da"], a.da.shape[0], a.da.shape[1:]) if a.da is not None and mipped else None
+    gbias = _combine(parts["bias"], a.bias.shape[0], a.bias.shape[1:]) if a.bias is not None and mipped else None
+    return TextureGrad(gtex, guv, gda, gbias, None)

@@ -72,6 +72,10 @@ def texture_grad(
     levels: list, uv: F32, uv_da: Optional[F32], bias: Optional[F32], dy: F32, filter: str, wrap: str,
     max_level: Optional[int] = None, max_aniso: int = 16, threads: Optional[int] = None,
 ) -> tuple: ...
+def cube_grad(
+    levels: list, dirs: F32, uv_da: Optional[F32], bias: Optional[F32], dy: F32, filter: str,
+    max_level: Optional[int] = None, threads: Optional[int] = None,
+) -> tuple: ...
 def texture_taps(
     levels: list, uv: F32, uv_da: Optional[F32], bias: Optional[F32], filter: str, wrap: str,
     max_level: Optional[int] = None, max_aniso: int = 16,

@@ -74,9 +74,11 @@ class TextureMip:
 
     def levels(self) -> list:
         """Per minibatch entry, the pyramid's levels as [H_k, W_k, C]
-        float32 arrays, level 0 first (built on first use)."""
+        float32 arrays, level 0 first (built on first use); a cube map's
+        as [6 N_k, N_k, C], its faces stacked."""
         if self._levels is None:
-            self._levels = [_native.build_pyramid(np.ascontiguousarray(t)) for t in self._tex]
+            build = _cube_levels if self.cube else lambda t: _native.build_pyramid(np.ascontiguousarray(t))
+            self._levels = [build(t) for t in self._tex]
         return self._levels
 
     def __repr__(self) -> str:
@@ -93,6 +95,14 @@ def _texture_array(tex, cube: bool) -> np.ndarray:
     elif t.ndim != 4 or 0 in t.shape:
         raise ShapeError(f"tex must have shape [minibatch, H, W, C]; got {np.shape(tex)}")
     return t
+
+
+def _cube_levels(faces: np.ndarray) -> list:
+    """The pyramid of each of a cube map's faces [6, N, N, C] (box, as the
+    forward pass builds them), the faces of each level stacked: [6 N_k,
+    N_k, C]."""
+    per = [_native.build_pyramid(np.ascontiguousarray(f)) for f in faces]
+    return [np.concatenate([p[k] for p in per], axis=0) for k in range(len(per[0]))]
 
 
 def _groups(a: np.ndarray, g: int) -> np.ndarray:

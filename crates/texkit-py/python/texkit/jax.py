@@ -26,8 +26,7 @@ from . import _grad, _nv
 __all__ = ["texture"]
 
 
-def _out_shape(tex, uv) -> tuple:
-    cube = np.ndim(tex) in (4, 5) and np.shape(tex)[-3] == np.shape(tex)[-2] and np.ndim(tex) == 5
+def _out_shape(tex, uv, cube: bool) -> tuple:
     tb = 1 if np.ndim(tex) == (4 if cube else 3) else np.shape(tex)[0]
     return (max(tb, np.shape(uv)[0]),) + tuple(np.shape(uv)[1:3]) + (np.shape(tex)[-1],)
 
@@ -50,7 +49,7 @@ def texture(
     docs)."""
     levels = list(mip) if isinstance(mip, (list, tuple)) else None
     prebuilt = None if levels is not None else mip
-    shape = jax.ShapeDtypeStruct(_out_shape(tex, uv), jnp.float32)
+    shape = jax.ShapeDtypeStruct(_out_shape(tex, uv, boundary_mode == "cube"), jnp.float32)
 
     def host_mip(ls):
         return [_host(m) for m in ls] if ls is not None else prebuilt

@@ -45,7 +45,10 @@ pub(crate) fn face_of(d: Vec3) -> usize {
 
 /// (sc, tc, ma) of a direction on `face` (OpenGL's table).
 #[inline]
-fn axes<T: Copy + std::ops::Neg<Output = T>>(face: usize, [x, y, z]: [T; 3]) -> (T, T, T) {
+pub(crate) fn axes<T: Copy + std::ops::Neg<Output = T>>(
+    face: usize,
+    [x, y, z]: [T; 3],
+) -> (T, T, T) {
     match face {
         0 => (-z, -y, x),
         1 => (z, -y, -x),
@@ -380,7 +383,7 @@ impl CubeMap {
 
 /// The texel index of a coordinate in [0, 1] on an axis of `n` texels.
 #[inline]
-fn texel_index(c: f32, n: u32) -> u32 {
+pub(crate) fn texel_index(c: f32, n: u32) -> u32 {
     ((c * n as f32) as i64).clamp(0, i64::from(n) - 1) as u32
 }
 

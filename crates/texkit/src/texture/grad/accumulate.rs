@@ -14,7 +14,7 @@
 use rayon::prelude::*;
 
 use super::dual::PARAMS;
-use super::{check, lookup, taps, GradOptions, Gradients, Level, Levels, Lookups, Sink};
+use super::{check, lookup, taps, GradOptions, Gradients, Level, Levels, Lookup, Lookups, Sink};
 use crate::error::{Error, Result};
 
 /// Lookups a parallel task handles.
@@ -208,24 +208,37 @@ impl Sink for ValueSink<'_> {
 /// EWA without the weight table.
 pub fn texture_forward(levels: &Levels, lk: &Lookups, opts: &GradOptions) -> Result<Vec<f32>> {
     check(levels, lk, opts)?;
-    let c = levels.channels();
     let sizes = sizes(levels, opts);
-    let mut out = vec![0f32; lk.uv.len() * c];
+    Ok(forward(levels, &sizes, lk.uv.len(), |i| {
+        lookup(lk, i, opts)
+    }))
+}
+
+/// The `n` lookups that `make` gives (None: no texel, a zero result) as
+/// their taps sum them.
+pub(crate) fn forward<'o>(
+    levels: &Levels,
+    sizes: &[(u32, u32)],
+    n: usize,
+    make: impl Fn(usize) -> Option<Lookup<'o>> + Sync,
+) -> Vec<f32> {
+    let c = levels.channels();
+    let mut out = vec![0f32; n * c];
     out.par_chunks_mut(CHUNK * c)
         .enumerate()
         .for_each(|(k, o)| {
             for (j, r) in o.chunks_exact_mut(c).enumerate() {
-                if let Some(l) = lookup(lk, k * CHUNK + j, opts) {
+                if let Some(l) = make(k * CHUNK + j) {
                     let mut sink = ValueSink {
                         levels: levels.levels(),
                         c,
                         out: r,
                     };
-                    taps(&sizes, &l, &mut sink);
+                    taps(sizes, &l, &mut sink);
                 }
             }
         });
-    Ok(out)
+    out
 }
 
 /// The gradients of sum(dy * lookups) with respect to every level's
@@ -256,7 +269,39 @@ pub fn texture_grad(
         ));
     }
     let sizes = sizes(levels, opts);
-    let bands = Bands::new(&sizes, c);
+    let (grads, params) = accumulate(
+        levels,
+        &sizes,
+        n,
+        dy,
+        |i| lookup(lk, i, opts),
+        |i| {
+            prefetch(levels, &sizes, lk, i, opts);
+        },
+    );
+    Ok(parameter_gradients(grads, &params, lk, opts))
+}
+
+/// The texel gradients (one buffer a level of `levels`) and the per-lookup
+/// parameter gradients of the `n` lookups that `make` gives (None: no
+/// texel, zero gradients), `dy` their output gradients; `ahead(i)` is
+/// called a few lookups before lookup i is made (a prefetch).
+pub(crate) fn accumulate<'o>(
+    levels: &Levels,
+    sizes: &[(u32, u32)],
+    n: usize,
+    dy: &[f32],
+    make: impl Fn(usize) -> Option<Lookup<'o>> + Sync,
+    ahead: impl Fn(usize) + Sync,
+) -> (Vec<Vec<f32>>, Vec<[f32; PARAMS]>) {
+    let c = levels.channels();
+    // The stored levels' sizes (a cube's faces stacked), which `sizes`,
+    // as the filters see a level, need not be.
+    let stored: Vec<(u32, u32)> = levels.levels()[..sizes.len()]
+        .iter()
+        .map(|l| (l.width, l.height))
+        .collect();
+    let bands = Bands::new(&stored, c);
     let mut grads: Vec<Vec<f32>> = levels
         .levels()
         .iter()
@@ -286,8 +331,8 @@ pub fn texture_grad(
                 }
                 for (j, p) in pg.iter_mut().enumerate() {
                     let i = start + k * CHUNK + j;
-                    prefetch(levels, &sizes, lk, i + PREFETCH, opts);
-                    let Some(l) = lookup(lk, i, opts) else {
+                    ahead(i + PREFETCH);
+                    let Some(l) = make(i) else {
                         continue;
                     };
                     let mut sink = GradSink {
@@ -298,7 +343,7 @@ pub fn texture_grad(
                         bands: &bands,
                         lists,
                     };
-                    taps(&sizes, &l, &mut sink);
+                    taps(sizes, &l, &mut sink);
                     *p = sink.params;
                 }
             });
@@ -306,8 +351,8 @@ pub fn texture_grad(
         let lists = &lists[..chunks];
         // Pass 2: each band adds its taps, chunk by chunk in order.
         let mut slices: Vec<(usize, &mut [f32])> = Vec::with_capacity(bands.count);
-        for (k, g) in grads.iter_mut().enumerate().take(sizes.len()) {
-            let row = sizes[k].0 as usize * c;
+        for (k, g) in grads.iter_mut().enumerate().take(stored.len()) {
+            let row = stored[k].0 as usize * c;
             slices.extend(
                 g.chunks_mut(bands.rows(k) * row)
                     .enumerate()
@@ -316,7 +361,8 @@ pub fn texture_grad(
         }
         slices.par_iter_mut().for_each(|(band, slice)| {
             let level = bands.first.partition_point(|&f| f <= *band) - 1;
-            let offset = (*band - bands.first[level]) * bands.rows(level) * sizes[level].0 as usize;
+            let offset =
+                (*band - bands.first[level]) * bands.rows(level) * stored[level].0 as usize;
             for chunk in lists {
                 let list = &chunk[*band];
                 for (&t, v) in list.texels.iter().zip(list.values.chunks_exact(c)) {
@@ -328,7 +374,7 @@ pub fn texture_grad(
             }
         });
     }
-    Ok(parameter_gradients(grads, &params, lk, opts))
+    (grads, params)
 }
 
 /// The per-lookup gradients the filter has, split by parameter.

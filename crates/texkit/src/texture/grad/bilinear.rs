@@ -6,8 +6,9 @@
 
 use super::dual::{Dual, Dual2};
 use super::{Lookup, Sink};
+use crate::envmap::cube::texel_index;
 use crate::texture::lookup::{floor_i32, COORD_LIMIT};
-use crate::texture::wrap::{remap, Wrap2};
+use crate::texture::wrap::remap;
 
 /// `t` (uv) in texels of an axis of `n`: `t n`, clamped to the forward
 /// passes' [`COORD_LIMIT`] (no derivative where the clamp is in force).
@@ -23,10 +24,52 @@ pub(super) fn texel_space(t: Dual, n: u32) -> Dual {
 
 /// Nearest on level 0 of size `(w, h)`.
 pub(super) fn nearest((w, h): (u32, u32), l: &Lookup, sink: &mut impl Sink) {
+    if let Some(face) = l.face {
+        // The face's texel under uv, uv clamped to the face.
+        let (x, y) = (texel_index(l.uv.x.v, w), texel_index(l.uv.y.v, w));
+        sink.tap(0, x, face as u32 * w + y, 1.0);
+        return;
+    }
     let i = floor_i32(texel_space(l.uv.x, w).v);
     let j = floor_i32(texel_space(l.uv.y, h).v);
     if let (Some(x), Some(y)) = (remap(i, w, l.opts.wrap.u), remap(j, h, l.opts.wrap.v)) {
         sink.tap(0, x, y, 1.0);
+    }
+}
+
+/// The texels (x, y in the stored level, share) that texel index (i, j)
+/// of a level of size `(w, h)` stands for: one, or none (the border), or
+/// for a cube map three (the corner rule).
+#[inline(always)]
+fn resolve((w, h): (u32, u32), i: i32, j: i32, l: &Lookup) -> Texels {
+    match l.face {
+        None => match (remap(i, w, l.opts.wrap.u), remap(j, h, l.opts.wrap.v)) {
+            (Some(x), Some(y)) => Texels::one(x, y),
+            _ => Texels::NONE,
+        },
+        Some(face) => super::cube::resolve(face, w, i, j),
+    }
+}
+
+/// Up to three texels with their shares of one tap.
+#[derive(Clone, Copy)]
+pub(super) struct Texels {
+    pub(super) at: [(u32, u32, f32); 3],
+    pub(super) len: usize,
+}
+
+impl Texels {
+    pub(super) const NONE: Texels = Texels {
+        at: [(0, 0, 0.0); 3],
+        len: 0,
+    };
+
+    #[inline(always)]
+    pub(super) fn one(x: u32, y: u32) -> Texels {
+        Texels {
+            at: [(x, y, 1.0); 3],
+            len: 1,
+        }
     }
 }
 
@@ -43,7 +86,7 @@ pub(super) fn bilinear(
 ) {
     let x = texel_space(uv.x, w) - 0.5;
     let y = texel_space(uv.y, h) - 0.5;
-    let [sx, sy, b] = taps((w, h), k, x.v, y.v, pw.v, l.opts.wrap, sink);
+    let [sx, sy, b] = taps((w, h), k, x.v, y.v, pw.v, l, sink);
     // d/dθ = pw (Sx dx/dθ + Sy dy/dθ) + B dpw/dθ.
     let (sx, sy) = (sx * pw.v, sy * pw.v);
     sink.add(&std::array::from_fn(|i| {
@@ -56,27 +99,29 @@ pub(super) fn bilinear(
 /// d(weight)/dy <dy, texel> and weight <dy, texel>, `pw` left out.
 #[inline(always)]
 fn taps(
-    (w, h): (u32, u32),
+    size: (u32, u32),
     k: usize,
     x: f32,
     y: f32,
     pw: f32,
-    wrap: Wrap2,
+    l: &Lookup,
     sink: &mut impl Sink,
 ) -> [f32; 3] {
     let (i, j) = (floor_i32(x), floor_i32(y));
     let (fx, fy) = (x - i as f32, y - j as f32);
     let (gx, gy) = (1.0 - fx, 1.0 - fy);
-    let (x0, x1) = (remap(i, w, wrap.u), remap(i + 1, w, wrap.u));
-    let (y0, y1) = (remap(j, h, wrap.v), remap(j + 1, h, wrap.v));
-    let mut at = |x: Option<u32>, y: Option<u32>, wt: f32| match (x, y) {
-        (Some(x), Some(y)) => sink.tap(k, x, y, wt * pw),
-        _ => 0.0,
+    let mut at = |i: i32, j: i32, wt: f32| {
+        let t = resolve(size, i, j, l);
+        let mut g = 0.0;
+        for &(x, y, share) in &t.at[..t.len] {
+            g += share * sink.tap(k, x, y, wt * pw * share);
+        }
+        g
     };
-    let g00 = at(x0, y0, gx * gy);
-    let g10 = at(x1, y0, fx * gy);
-    let g01 = at(x0, y1, gx * fy);
-    let g11 = at(x1, y1, fx * fy);
+    let g00 = at(i, j, gx * gy);
+    let g10 = at(i + 1, j, fx * gy);
+    let g01 = at(i, j + 1, gx * fy);
+    let g11 = at(i + 1, j + 1, fx * fy);
     [
         gy * (g10 - g00) + fy * (g11 - g01),
         gx * (g01 - g00) + fx * (g11 - g10),

@@ -24,33 +24,40 @@ pub(crate) enum Param {
 /// How many parameters a lookup has.
 pub(crate) const PARAMS: usize = 7;
 
-/// A value and its derivatives with respect to the lookup's parameters.
+/// A value and its derivatives with respect to the lookup's parameters
+/// (`N` of them: [`PARAMS`] for 2D lookups; cube maps differentiate their
+/// projection with respect to a direction and its derivatives, nine).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Dual {
+pub(crate) struct Dual<const N: usize = PARAMS> {
     pub(crate) v: f32,
-    pub(crate) d: [f32; PARAMS],
+    pub(crate) d: [f32; N],
 }
 
 impl Dual {
-    /// A constant (no derivatives).
-    #[inline(always)]
-    pub(crate) const fn c(v: f32) -> Dual {
-        Dual {
-            v,
-            d: [0.0; PARAMS],
-        }
-    }
-
     /// Parameter `p` itself, with value `v`.
     #[inline(always)]
     pub(crate) fn var(v: f32, p: Param) -> Dual {
-        let mut d = [0.0; PARAMS];
-        d[p as usize] = 1.0;
+        Dual::nth(v, p as usize)
+    }
+}
+
+impl<const N: usize> Dual<N> {
+    /// A constant (no derivatives).
+    #[inline(always)]
+    pub(crate) const fn c(v: f32) -> Self {
+        Dual { v, d: [0.0; N] }
+    }
+
+    /// Variable `i` itself, with value `v`.
+    #[inline(always)]
+    pub(crate) fn nth(v: f32, i: usize) -> Self {
+        let mut d = [0.0; N];
+        d[i] = 1.0;
         Dual { v, d }
     }
 
     #[inline(always)]
-    fn map(self, v: f32, slope: f32) -> Dual {
+    fn map(self, v: f32, slope: f32) -> Self {
         Dual {
             v,
             d: self.d.map(|x| x * slope),
@@ -58,7 +65,7 @@ impl Dual {
     }
 
     #[inline(always)]
-    pub(crate) fn sqrt(self) -> Dual {
+    pub(crate) fn sqrt(self) -> Self {
         let r = self.v.sqrt();
         // d sqrt(x) = dx / (2 sqrt x); at 0 the one-sided slope is
         // infinite, taken as 0 (a degenerate footprint).
@@ -68,7 +75,7 @@ impl Dual {
     /// log2, with the forward pass's [`log2`](crate::texture::filter::log2)
     /// as the value.
     #[inline(always)]
-    pub(crate) fn log2(self) -> Dual {
+    pub(crate) fn log2(self) -> Self {
         let slope = if self.v > 0.0 && self.v.is_finite() {
             std::f32::consts::LOG2_E / self.v
         } else {
@@ -80,7 +87,7 @@ impl Dual {
     /// The larger of the two; the derivative of the one taken (the first
     /// on a tie).
     #[inline(always)]
-    pub(crate) fn max(self, o: Dual) -> Dual {
+    pub(crate) fn max(self, o: Self) -> Self {
         if o.v > self.v {
             o
         } else {
@@ -89,7 +96,7 @@ impl Dual {
     }
 
     #[inline(always)]
-    pub(crate) fn abs(self) -> Dual {
+    pub(crate) fn abs(self) -> Self {
         if self.v < 0.0 {
             -self
         } else {
@@ -98,10 +105,10 @@ impl Dual {
     }
 }
 
-impl Add for Dual {
-    type Output = Dual;
+impl<const N: usize> Add for Dual<N> {
+    type Output = Self;
     #[inline(always)]
-    fn add(self, o: Dual) -> Dual {
+    fn add(self, o: Self) -> Self {
         Dual {
             v: self.v + o.v,
             d: std::array::from_fn(|i| self.d[i] + o.d[i]),
@@ -109,10 +116,10 @@ impl Add for Dual {
     }
 }
 
-impl Sub for Dual {
-    type Output = Dual;
+impl<const N: usize> Sub for Dual<N> {
+    type Output = Self;
     #[inline(always)]
-    fn sub(self, o: Dual) -> Dual {
+    fn sub(self, o: Self) -> Self {
         Dual {
             v: self.v - o.v,
             d: std::array::from_fn(|i| self.d[i] - o.d[i]),
@@ -120,11 +127,11 @@ impl Sub for Dual {
     }
 }
 
-impl Mul for Dual {
-    type Output = Dual;
+impl<const N: usize> Mul for Dual<N> {
+    type Output = Self;
     #[inline(always)]
     #[allow(clippy::suspicious_arithmetic_impl)] // the product rule
-    fn mul(self, o: Dual) -> Dual {
+    fn mul(self, o: Self) -> Self {
         Dual {
             v: self.v * o.v,
             d: std::array::from_fn(|i| self.d[i] * o.v + self.v * o.d[i]),
@@ -132,11 +139,11 @@ impl Mul for Dual {
     }
 }
 
-impl Div for Dual {
-    type Output = Dual;
+impl<const N: usize> Div for Dual<N> {
+    type Output = Self;
     #[inline(always)]
     #[allow(clippy::suspicious_arithmetic_impl)] // the quotient rule
-    fn div(self, o: Dual) -> Dual {
+    fn div(self, o: Self) -> Self {
         let q = self.v / o.v;
         Dual {
             v: q,
@@ -145,10 +152,10 @@ impl Div for Dual {
     }
 }
 
-impl Neg for Dual {
-    type Output = Dual;
+impl<const N: usize> Neg for Dual<N> {
+    type Output = Self;
     #[inline(always)]
-    fn neg(self) -> Dual {
+    fn neg(self) -> Self {
         Dual {
             v: -self.v,
             d: self.d.map(|x| -x),
@@ -156,28 +163,28 @@ impl Neg for Dual {
     }
 }
 
-impl Add<f32> for Dual {
-    type Output = Dual;
+impl<const N: usize> Add<f32> for Dual<N> {
+    type Output = Self;
     #[inline(always)]
-    fn add(mut self, o: f32) -> Dual {
+    fn add(mut self, o: f32) -> Self {
         self.v += o;
         self
     }
 }
 
-impl Sub<f32> for Dual {
-    type Output = Dual;
+impl<const N: usize> Sub<f32> for Dual<N> {
+    type Output = Self;
     #[inline(always)]
-    fn sub(mut self, o: f32) -> Dual {
+    fn sub(mut self, o: f32) -> Self {
         self.v -= o;
         self
     }
 }
 
-impl Mul<f32> for Dual {
-    type Output = Dual;
+impl<const N: usize> Mul<f32> for Dual<N> {
+    type Output = Self;
     #[inline(always)]
-    fn mul(self, o: f32) -> Dual {
+    fn mul(self, o: f32) -> Self {
         self.map(self.v * o, o)
     }
 }

@@ -48,6 +48,7 @@
 mod accumulate;
 mod aniso;
 mod bilinear;
+pub mod cube;
 pub(crate) mod dual;
 mod ewa;
 pub mod pyramid;
@@ -174,6 +175,8 @@ pub struct Level<'a> {
 pub struct Levels<'a> {
     channels: usize,
     levels: Vec<Level<'a>>,
+    /// A cube map's faces, stacked ([`Levels::cube`]).
+    cube: bool,
 }
 
 impl<'a> Levels<'a> {
@@ -228,7 +231,11 @@ impl<'a> Levels<'a> {
             }
             (w, h) = ((w / 2).max(1), (h / 2).max(1));
         }
-        Ok(Levels { channels, levels })
+        Ok(Levels {
+            channels,
+            levels,
+            cube: false,
+        })
     }
 
     /// Channels a texel.
@@ -284,6 +291,9 @@ pub(crate) struct Lookup<'o> {
     pub(crate) bias: Dual,
     /// Whether `uv_da` was given (without it the level is the bias).
     pub(crate) has_da: bool,
+    /// A cube map's face: uv is on it, and taps past its edges read the
+    /// neighbouring faces ([`Levels`] of a cube stack the faces).
+    pub(crate) face: Option<usize>,
     pub(crate) opts: &'o GradOptions,
 }
 
@@ -340,6 +350,7 @@ pub(crate) fn lookup<'o>(lk: &Lookups, i: usize, opts: &'o GradOptions) -> Optio
         dy: Dual2::new(Dual::var(da[1], Param::DuDy), Dual::var(da[3], Param::DvDy)),
         bias: Dual::var(bias, Param::Bias),
         has_da: lk.uv_da.is_some(),
+        face: None,
         opts,
     })
 }
@@ -377,9 +388,16 @@ pub(crate) fn check(levels: &Levels, lk: &Lookups, opts: &GradOptions) -> Result
             ),
         ));
     }
-    let _ = levels;
+    if levels.cube {
+        return Err(Error::invalid(
+            "texture",
+            "it is a cube map: its lookups are cube::cube_grad's",
+        ));
+    }
     Ok(())
 }
 
+#[cfg(test)]
+mod cube_tests;
 #[cfg(test)]
 mod tests;

@@ -282,8 +282,11 @@ fn tap_set(
 ) -> Vec<(usize, u32, u32)> {
     struct Set(Vec<(usize, u32, u32)>);
     impl Sink for Set {
-        fn tap(&mut self, level: usize, x: u32, y: u32, _: f32) -> f32 {
-            self.0.push((level, x, y));
+        fn tap(&mut self, level: usize, x: u32, y: u32, w: f32) -> f32 {
+            // A tap of weight zero (a level at the clamp) is not read.
+            if w != 0.0 {
+                self.0.push((level, x, y));
+            }
             0.0
         }
         fn add(&mut self, _: &[f32; dual::PARAMS]) {}
