@@ -22,6 +22,7 @@ use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::texture::aniso::probe_weights;
+pub(crate) use crate::texture::cube_face::{axes, direction, face_of, locate, texel_index};
 use crate::texture::footprint::texel_ellipse;
 use crate::texture::{
     level_of_detail, Filter, FilterOptions, LevelBlend, MipFilter, MipMap, WrapMode,
@@ -30,35 +31,6 @@ use crate::texture::{
 /// Face names in storage order.
 pub const FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 
-/// The face a direction points at (ties go to x, then y).
-#[inline]
-pub(crate) fn face_of(d: Vec3) -> usize {
-    let a = d.abs();
-    if a.x >= a.y && a.x >= a.z {
-        usize::from(d.x < 0.0)
-    } else if a.y >= a.z {
-        2 + usize::from(d.y < 0.0)
-    } else {
-        4 + usize::from(d.z < 0.0)
-    }
-}
-
-/// (sc, tc, ma) of a direction on `face` (OpenGL's table).
-#[inline]
-pub(crate) fn axes<T: Copy + std::ops::Neg<Output = T>>(
-    face: usize,
-    [x, y, z]: [T; 3],
-) -> (T, T, T) {
-    match face {
-        0 => (-z, -y, x),
-        1 => (z, -y, -x),
-        2 => (x, z, y),
-        3 => (x, -z, -y),
-        4 => (x, -y, z),
-        _ => (-x, -y, -z),
-    }
-}
-
 /// Face and uv of a direction, with the uv derivatives.
 pub(crate) fn coord(d: Dir) -> (usize, Dual, Dual) {
     let face = face_of(Vec3::new(d[0].v, d[1].v, d[2].v));
@@ -66,32 +38,6 @@ pub(crate) fn coord(d: Dir) -> (usize, Dual, Dual) {
     let s = (sc / ma).offset(1.0).scale(0.5);
     let t = (tc / ma).offset(1.0).scale(0.5);
     (face, s, t)
-}
-
-/// The (not normalised) direction of a point of `face`'s plane; uv outside
-/// [0, 1] extends the plane past the face's edges.
-#[inline]
-pub(crate) fn direction(face: usize, uv: Vec2) -> Vec3 {
-    let (sc, tc) = (2.0 * uv.x - 1.0, 2.0 * uv.y - 1.0);
-    match face {
-        0 => Vec3::new(1.0, -tc, -sc),
-        1 => Vec3::new(-1.0, -tc, sc),
-        2 => Vec3::new(sc, 1.0, tc),
-        3 => Vec3::new(sc, -1.0, -tc),
-        4 => Vec3::new(sc, -tc, 1.0),
-        _ => Vec3::new(-sc, -tc, -1.0),
-    }
-}
-
-/// Face and uv of a direction (values only).
-#[inline]
-pub(crate) fn locate(d: Vec3) -> (usize, Vec2) {
-    let face = face_of(d);
-    let (sc, tc, ma) = axes(face, d.to_array());
-    (
-        face,
-        Vec2::new((sc / ma + 1.0) * 0.5, (tc / ma + 1.0) * 0.5),
-    )
 }
 
 /// Solid angle of the face region [0, s] x [0, t] in face coordinates
@@ -379,12 +325,6 @@ impl CubeMap {
             _ => self.trilinear(face, uv, level_of_detail(dx, dy, size, o.lod)),
         }
     }
-}
-
-/// The texel index of a coordinate in [0, 1] on an axis of `n` texels.
-#[inline]
-pub(crate) fn texel_index(c: f32, n: u32) -> u32 {
-    ((c * n as f32) as i64).clamp(0, i64::from(n) - 1) as u32
 }
 
 /// The cross cell (column, row) and texel in it that show direction `d`.

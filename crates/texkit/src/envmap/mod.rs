@@ -45,6 +45,8 @@
 //! ```
 
 pub mod cube;
+#[cfg(test)]
+mod cube_grad_tests;
 pub(crate) mod cylinder;
 pub(crate) mod dual;
 pub mod irradiance;

@@ -6,7 +6,7 @@
 
 use super::dual::{Dual, Dual2};
 use super::{Lookup, Sink};
-use crate::envmap::cube::texel_index;
+use crate::texture::cube_face::texel_index;
 use crate::texture::lookup::{floor_i32, COORD_LIMIT};
 use crate::texture::wrap::remap;
 

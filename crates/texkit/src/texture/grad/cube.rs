@@ -23,8 +23,8 @@ use super::accumulate::{accumulate, forward};
 use super::bilinear::Texels;
 use super::dual::{Dual, Dual2, Param};
 use super::{GradFilter, GradOptions, Level, Levels, Lookup};
-use crate::envmap::cube::{axes, direction, face_of, locate, texel_index};
 use crate::error::{Error, Result};
+use crate::texture::cube_face::{axes, direction, face_of, locate, texel_index};
 
 /// Cube-map lookups: directions (need not be unit), optionally their
 /// derivatives as nvdiffrast's `uv_da` for cubes (dx/dX, dx/dY, dy/dX,

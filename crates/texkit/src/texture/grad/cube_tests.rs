@@ -1,21 +1,17 @@
-//! Cube-map adjoints against the cube map's own lookups, central
-//! differences of the direction and its derivatives, the adjoint identity
-//! and partition of unity (the corner rule included).
-
-use glam::{Vec2, Vec3};
+//! Cube-map adjoints against central differences of the direction and its
+//! derivatives, the adjoint identity and partition of unity (the corner
+//! rule included); `envmap/cube_grad_tests.rs` checks their taps against
+//! the cube map's own lookups.
 
 use super::cube::{cube_forward, cube_grad, CubeLookups};
 use super::pyramid::{build, FloatLevel};
 use super::*;
-use crate::color::Rgba;
-use crate::envmap::{CubeMap, EnvCoord, EnvironmentMap};
-use crate::image::Image;
-use crate::texture::{level_of_detail, LevelBlend, MipFilter};
+use crate::texture::MipFilter;
 
-struct Lcg(u64);
+pub(crate) struct Lcg(pub(crate) u64);
 
 impl Lcg {
-    fn next(&mut self) -> f32 {
+    pub(crate) fn next(&mut self) -> f32 {
         self.0 = self
             .0
             .wrapping_mul(6364136223846793005)
@@ -25,7 +21,7 @@ impl Lcg {
 }
 
 /// Six n x n faces of `c` channels, each face's pyramid, stacked.
-fn cube_levels(n: u32, c: usize, seed: u64) -> (Vec<Vec<f32>>, Vec<FloatLevel>) {
+pub(crate) fn cube_levels(n: u32, c: usize, seed: u64) -> (Vec<Vec<f32>>, Vec<FloatLevel>) {
     let mut r = Lcg(seed);
     let faces: Vec<Vec<f32>> = (0..6)
         .map(|_| {
@@ -51,7 +47,7 @@ fn cube_levels(n: u32, c: usize, seed: u64) -> (Vec<Vec<f32>>, Vec<FloatLevel>) 
     (faces, stacked)
 }
 
-fn as_levels(s: &[FloatLevel], c: usize) -> Levels<'_> {
+pub(crate) fn as_levels(s: &[FloatLevel], c: usize) -> Levels<'_> {
     Levels::cube(
         c,
         s.iter()
@@ -67,7 +63,7 @@ fn as_levels(s: &[FloatLevel], c: usize) -> Levels<'_> {
 
 /// Directions everywhere, many near edges and corners, with derivatives of
 /// 0.3 to 4 texels of an `n` face.
-fn lookups(count: usize, n: u32, seed: u64) -> (Vec<[f32; 3]>, Vec<[f32; 6]>, Vec<f32>) {
+pub(crate) fn lookups(count: usize, n: u32, seed: u64) -> (Vec<[f32; 3]>, Vec<[f32; 6]>, Vec<f32>) {
     let mut r = Lcg(seed);
     let (mut dir, mut da, mut bias) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..count {
@@ -91,69 +87,12 @@ fn lookups(count: usize, n: u32, seed: u64) -> (Vec<[f32; 3]>, Vec<[f32; 6]>, Ve
     (dir, da, bias)
 }
 
-const FILTERS: [GradFilter; 4] = [
+pub(crate) const FILTERS: [GradFilter; 4] = [
     GradFilter::Nearest,
     GradFilter::Bilinear,
     GradFilter::MipNearest,
     GradFilter::MipLinear,
 ];
-
-#[test]
-fn cube_taps_sum_to_the_cube_maps_lookups() {
-    let n = 8;
-    let (faces, stacked) = cube_levels(n, 4, 1);
-    let imgs: [Image<Rgba>; 6] = std::array::from_fn(|f| {
-        Image::from_vec(
-            n,
-            n,
-            faces[f]
-                .chunks(4)
-                .map(|t| Rgba::new(t[0], t[1], t[2], t[3]))
-                .collect(),
-        )
-        .unwrap()
-    });
-    let env = EnvironmentMap::from_cube(CubeMap::from_faces(imgs).unwrap());
-    let cube = env.as_cube().unwrap();
-    let (dir, da, bias) = lookups(600, n, 2);
-    let levels = as_levels(&stacked, 4);
-    for filter in FILTERS {
-        let lk = CubeLookups {
-            dir: &dir,
-            uv_da: Some(&da),
-            bias: Some(&bias),
-        };
-        let got = cube_forward(&levels, &lk, &GradOptions::new(filter)).unwrap();
-        for i in 0..dir.len() {
-            let at = |k: usize| Vec3::new(da[i][k], da[i][k + 2], da[i][k + 4]);
-            let c = EnvCoord {
-                dir: Vec3::from_array(dir[i]),
-                dx: at(0),
-                dy: at(1),
-            };
-            let (face, t) = env.tex_coord(&c).unwrap();
-            let level = (level_of_detail(t.dx, t.dy, Vec2::splat(n as f32), LodRule::Major)
-                + bias[i])
-                .clamp(0.0, 3.0);
-            let want = match filter {
-                GradFilter::Nearest => cube.nearest(face, t.uv),
-                GradFilter::Bilinear => cube.lookup_level(face, t.uv, 0.0, LevelBlend::Linear),
-                GradFilter::MipNearest => cube.lookup_level(face, t.uv, level, LevelBlend::Floor),
-                _ => cube.lookup_level(face, t.uv, level, LevelBlend::Linear),
-            }
-            .to_array();
-            for ch in 0..4 {
-                let g = got[4 * i + ch];
-                assert!(
-                    (g - want[ch]).abs() < 1e-4,
-                    "{filter} lookup {i} {:?}: {g} vs {}",
-                    dir[i],
-                    want[ch]
-                );
-            }
-        }
-    }
-}
 
 #[test]
 fn cube_gradients_match_central_differences_and_the_transpose() {

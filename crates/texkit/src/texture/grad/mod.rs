@@ -398,6 +398,6 @@ pub(crate) fn check(levels: &Levels, lk: &Lookups, opts: &GradOptions) -> Result
 }
 
 #[cfg(test)]
-mod cube_tests;
+pub(crate) mod cube_tests;
 #[cfg(test)]
 mod tests;
