@@ -56,6 +56,56 @@ fn to_array3<'py>(py: Python<'py>, l: FloatLevel, c: usize) -> PyResult<Bound<'p
     )
 }
 
+/// `dy`'s values, checked to be the (n, C) output's gradient.
+fn dy_rows<'a>(dy: &'a PyReadonlyArray2<'_, f32>, n: usize, c: usize) -> PyResult<&'a [f32]> {
+    if dy.shape() != [n, c] {
+        return Err(value_error(format!(
+            "dy has shape {:?}; the lookups' output is ({n}, {c})",
+            dy.shape()
+        )));
+    }
+    dy.as_slice()
+        .map_err(|_| value_error("dy must be C-contiguous float32"))
+}
+
+/// Gradient buffers of `levels` as (H_k, W_k, C) arrays.
+fn level_arrays<'py>(
+    py: Python<'py>,
+    levels: &Levels,
+    grads: Vec<Vec<f32>>,
+) -> PyResult<Vec<Bound<'py, PyArray3<f32>>>> {
+    levels
+        .levels()
+        .iter()
+        .zip(grads)
+        .map(|(l, texels)| {
+            to_array3(
+                py,
+                FloatLevel {
+                    width: l.width,
+                    height: l.height,
+                    texels,
+                },
+                levels.channels(),
+            )
+        })
+        .collect()
+}
+
+/// Per-lookup gradients of K numbers as an (n, K) array.
+fn rows_array<'py, const K: usize>(
+    py: Python<'py>,
+    rows: Option<Vec<[f32; K]>>,
+) -> PyResult<Option<Bound<'py, PyArray2<f32>>>> {
+    rows.map(|v| {
+        let n = v.len();
+        Ok(Array2::from_shape_vec((n, K), v.into_flattened())
+            .map_err(|e| value_error(e.to_string()))?
+            .into_pyarray(py))
+    })
+    .transpose()
+}
+
 fn mip_filter(name: &str) -> PyResult<MipFilter> {
     parse(name)
 }
@@ -191,15 +241,7 @@ pub(crate) fn texture_grad<'py>(
             bias: optional_slice(&bias, "mip_level_bias")?,
         };
         let n = lk.uv.len();
-        if dy.shape() != [n, c] {
-            return Err(value_error(format!(
-                "dy has shape {:?}; the lookups' output is ({n}, {c})",
-                dy.shape()
-            )));
-        }
-        let dys = dy
-            .as_slice()
-            .map_err(|_| value_error("dy must be C-contiguous float32"))?;
+        let dys = dy_rows(&dy, n, c)?;
         let fold = fold.map(mip_filter).transpose()?;
         let g = crate::pool::detach_on(py, threads, || {
             grad(&lv, &lk, dys, &opts).map(|mut g| {
@@ -216,27 +258,12 @@ pub(crate) fn texture_grad<'py>(
             })
         })?
         .map_err(err)?;
-        let mut out = Vec::new();
-        for (l, t) in lv.levels().iter().zip(g.levels) {
-            out.push(to_array3(
-                py,
-                FloatLevel {
-                    width: l.width,
-                    height: l.height,
-                    texels: t,
-                },
-                c,
-            )?);
-        }
-        let a2 = |v: Vec<f32>, k: usize| -> PyResult<Bound<'py, PyArray2<f32>>> {
-            Ok(Array2::from_shape_vec((n, k), v)
-                .map_err(|e| value_error(e.to_string()))?
-                .into_pyarray(py))
-        };
-        let uvg = g.uv.map(|v| a2(v.into_flattened(), 2)).transpose()?;
-        let dag = g.uv_da.map(|v| a2(v.into_flattened(), 4)).transpose()?;
-        let bg = g.bias.map(|v| Array1::from_vec(v).into_pyarray(py));
-        Ok((out, uvg, dag, bg))
+        Ok((
+            level_arrays(py, &lv, g.levels)?,
+            rows_array(py, g.uv)?,
+            rows_array(py, g.uv_da)?,
+            g.bias.map(|v| Array1::from_vec(v).into_pyarray(py)),
+        ))
     })
 }
 
@@ -319,37 +346,14 @@ pub(crate) fn cube_grad<'py>(
             bias: optional_slice(&bias, "mip_level_bias")?,
         };
         let n = lk.dir.len();
-        if dy.shape() != [n, c] {
-            return Err(value_error(format!(
-                "dy has shape {:?}; the lookups' output is ({n}, {c})",
-                dy.shape()
-            )));
-        }
-        let dys = dy
-            .as_slice()
-            .map_err(|_| value_error("dy must be C-contiguous float32"))?;
+        let dys = dy_rows(&dy, n, c)?;
         let g = crate::pool::detach_on(py, threads, || cube_adjoint(&lv, &lk, dys, &opts))?
             .map_err(err)?;
-        let mut out = Vec::new();
-        for (l, t) in lv.levels().iter().zip(g.levels) {
-            out.push(to_array3(
-                py,
-                FloatLevel {
-                    width: l.width,
-                    height: l.height,
-                    texels: t,
-                },
-                c,
-            )?);
-        }
-        let a2 = |v: Vec<f32>, k: usize| -> PyResult<Bound<'py, PyArray2<f32>>> {
-            Ok(Array2::from_shape_vec((n, k), v)
-                .map_err(|e| value_error(e.to_string()))?
-                .into_pyarray(py))
-        };
-        let dg = g.dir.map(|v| a2(v.into_flattened(), 3)).transpose()?;
-        let da = g.uv_da.map(|v| a2(v.into_flattened(), 6)).transpose()?;
-        let bg = g.bias.map(|v| Array1::from_vec(v).into_pyarray(py));
-        Ok((out, dg, da, bg))
+        Ok((
+            level_arrays(py, &lv, g.levels)?,
+            rows_array(py, g.dir)?,
+            rows_array(py, g.uv_da)?,
+            g.bias.map(|v| Array1::from_vec(v).into_pyarray(py)),
+        ))
     })
 }

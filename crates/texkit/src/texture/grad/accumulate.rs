@@ -251,23 +251,8 @@ pub fn texture_grad(
     opts: &GradOptions,
 ) -> Result<Gradients> {
     check(levels, lk, opts)?;
-    let (c, n) = (levels.channels(), lk.uv.len());
-    if dy.len() != n * c {
-        return Err(Error::invalid(
-            "dy",
-            format!(
-                "it holds {} values; {n} lookups of {c} channels are {}",
-                dy.len(),
-                n * c
-            ),
-        ));
-    }
-    if u32::try_from(n).is_err() {
-        return Err(Error::invalid(
-            "uv",
-            format!("{n} lookups; at most {} a call", u32::MAX),
-        ));
-    }
+    let n = lk.uv.len();
+    check_dy(levels, n, dy)?;
     let sizes = sizes(levels, opts);
     let (grads, params) = accumulate(
         levels,
@@ -280,6 +265,22 @@ pub fn texture_grad(
         },
     );
     Ok(parameter_gradients(grads, &params, lk, opts))
+}
+
+/// Checks that `dy` holds a gradient for each of `n` lookups.
+pub(crate) fn check_dy(levels: &Levels, n: usize, dy: &[f32]) -> Result<()> {
+    let c = levels.channels();
+    if dy.len() != n * c {
+        return Err(Error::invalid(
+            "dy",
+            format!(
+                "it holds {} values; {n} lookups of {c} channels are {}",
+                dy.len(),
+                n * c
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The texel gradients (one buffer a level of `levels`) and the per-lookup

@@ -19,7 +19,7 @@
 //! [`Levels::cube`] holds each level's six faces stacked top to bottom in
 //! OpenGL's order (+x, -x, +y, -y, +z, -z): N x 6N texels.
 
-use super::accumulate::{accumulate, forward};
+use super::accumulate::{accumulate, check_dy, forward};
 use super::bilinear::Texels;
 use super::dual::{Dual, Dual2, Param};
 use super::{GradFilter, GradOptions, Level, Levels, Lookup};
@@ -257,17 +257,8 @@ pub fn cube_grad(
     opts: &GradOptions,
 ) -> Result<CubeGradients> {
     let sizes = face_sizes(&check(levels, lk, opts)?);
-    let (c, n) = (levels.channels(), lk.dir.len());
-    if dy.len() != n * c {
-        return Err(Error::invalid(
-            "dy",
-            format!(
-                "it holds {} values; {n} lookups of {c} channels are {}",
-                dy.len(),
-                n * c
-            ),
-        ));
-    }
+    let n = lk.dir.len();
+    check_dy(levels, n, dy)?;
     let bias = |i: usize| lk.bias.map_or(0.0, |b| b[i]);
     let has_da = lk.uv_da.is_some();
     let (grads, params) = accumulate(
@@ -311,19 +302,8 @@ pub(super) fn tap_set(
     lk: &CubeLookups,
     opts: &GradOptions,
 ) -> Vec<(usize, u32, u32)> {
-    struct Set(Vec<(usize, u32, u32)>);
-    impl super::Sink for Set {
-        fn tap(&mut self, level: usize, x: u32, y: u32, w: f32) -> f32 {
-            // A tap of weight zero (a level at the clamp) is not read.
-            if w != 0.0 {
-                self.0.push((level, x, y));
-            }
-            0.0
-        }
-        fn add(&mut self, _: &[f32; super::dual::PARAMS]) {}
-    }
     let sizes = face_sizes(&check(levels, lk, opts).unwrap());
-    let mut set = Set(Vec::new());
+    let mut set = super::tests::TapSet(Vec::new());
     if let Some(p) = project(lk, 0) {
         let l = face_lookup(&p, lk.bias.map_or(0.0, |b| b[0]), lk.uv_da.is_some(), opts);
         super::taps(&sizes, &l, &mut set);

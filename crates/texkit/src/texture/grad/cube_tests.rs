@@ -5,6 +5,7 @@
 
 use super::cube::{cube_forward, cube_grad, CubeLookups};
 use super::pyramid::{build, FloatLevel};
+use super::tests::{dot64, levels_dot};
 use super::*;
 use crate::texture::MipFilter;
 
@@ -113,18 +114,7 @@ fn cube_gradients_match_central_differences_and_the_transpose() {
         // The transpose and partition of unity (a corner's three texels
         // get a third each).
         let out = cube_forward(&levels, &lk, &opts).unwrap();
-        let lhs: f64 = out
-            .iter()
-            .zip(&dy)
-            .map(|(a, b)| f64::from(*a) * f64::from(*b))
-            .sum();
-        let rhs: f64 = g
-            .levels
-            .iter()
-            .zip(&stacked)
-            .flat_map(|(g, l)| g.iter().zip(&l.texels))
-            .map(|(a, b)| f64::from(*a) * f64::from(*b))
-            .sum();
+        let (lhs, rhs) = (dot64(&out, &dy), levels_dot(&g.levels, &stacked));
         assert!(
             (lhs - rhs).abs() < 1e-4 * lhs.abs().max(1.0),
             "{filter}: {lhs} vs {rhs}"

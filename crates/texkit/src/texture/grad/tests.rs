@@ -156,13 +156,26 @@ fn taps_sum_to_the_forward_filters() {
     }
 }
 
+/// sum(a * b) in f64.
+pub(super) fn dot64(a: &[f32], b: &[f32]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| f64::from(*x) * f64::from(*y))
+        .sum()
+}
+
+/// <grads, levels> summed over levels, in f64.
+pub(super) fn levels_dot(grads: &[Vec<f32>], levels: &[FloatLevel]) -> f64 {
+    grads
+        .iter()
+        .zip(levels)
+        .map(|(g, l)| dot64(g, &l.texels))
+        .sum()
+}
+
 /// sum(dy * forward) in f64.
 fn loss(levels: &Levels, lk: &Lookups, dy: &[f32], opts: &GradOptions) -> f64 {
-    let out = texture_forward(levels, lk, opts).unwrap();
-    out.iter()
-        .zip(dy)
-        .map(|(a, b)| f64::from(*a) * f64::from(*b))
-        .sum()
+    dot64(&texture_forward(levels, lk, opts).unwrap(), dy)
 }
 
 /// Central differences of each lookup parameter against the gradient, at
@@ -272,6 +285,20 @@ fn parameter_gradients_match_central_differences() {
     }
 }
 
+/// The texels a lookup reads (level, x, y), in order; a tap of weight zero
+/// (a level at the clamp) is not read.
+pub(super) struct TapSet(pub(super) Vec<(usize, u32, u32)>);
+
+impl Sink for TapSet {
+    fn tap(&mut self, level: usize, x: u32, y: u32, w: f32) -> f32 {
+        if w != 0.0 {
+            self.0.push((level, x, y));
+        }
+        0.0
+    }
+    fn add(&mut self, _: &[f32; dual::PARAMS]) {}
+}
+
 /// The texels a lookup reads (level, x, y), in order.
 fn tap_set(
     levels: &Levels,
@@ -280,17 +307,6 @@ fn tap_set(
     b: f32,
     opts: &GradOptions,
 ) -> Vec<(usize, u32, u32)> {
-    struct Set(Vec<(usize, u32, u32)>);
-    impl Sink for Set {
-        fn tap(&mut self, level: usize, x: u32, y: u32, w: f32) -> f32 {
-            // A tap of weight zero (a level at the clamp) is not read.
-            if w != 0.0 {
-                self.0.push((level, x, y));
-            }
-            0.0
-        }
-        fn add(&mut self, _: &[f32; dual::PARAMS]) {}
-    }
     let sizes: Vec<(u32, u32)> = levels
         .levels()
         .iter()
@@ -301,7 +317,7 @@ fn tap_set(
         uv_da: Some(&[da]),
         bias: Some(&[b]),
     };
-    let mut set = Set(Vec::new());
+    let mut set = TapSet(Vec::new());
     if let Some(l) = lookup(&lk, 0, opts) {
         taps(&sizes, &l, &mut set);
     }
@@ -342,13 +358,7 @@ fn texel_gradients_are_the_transpose() {
             };
             let lhs = loss(&levels, &lk, &dy, &opts);
             let g = texture_grad(&levels, &lk, &dy, &opts).unwrap();
-            let rhs: f64 = g
-                .levels
-                .iter()
-                .zip(&pyr)
-                .flat_map(|(g, l)| g.iter().zip(&l.texels))
-                .map(|(a, b)| f64::from(*a) * f64::from(*b))
-                .sum();
+            let rhs = levels_dot(&g.levels, &pyr);
             assert!(
                 (lhs - rhs).abs() < 1e-4 * lhs.abs().max(1.0),
                 "{filter} {wrap}: {lhs} vs {rhs}"
@@ -387,18 +397,9 @@ fn pyramid_adjoint_is_the_transpose_of_the_build() {
                 .collect();
             // <g, build(base)> summed over levels = <adjoint(g), base> (no
             // clamp at zero is in force on this positive, smooth-ish texture).
-            let lhs: f64 = grads
-                .iter()
-                .zip(&pyr)
-                .flat_map(|(g, l)| g.iter().zip(&l.texels))
-                .map(|(a, b)| f64::from(*a) * f64::from(*b))
-                .sum();
+            let lhs = levels_dot(&grads, &pyr);
             let g0 = adjoint(&levels_of(&pyr, c), grads.clone(), filter, Wrap2::default());
-            let rhs: f64 = g0
-                .iter()
-                .zip(&base)
-                .map(|(a, b)| f64::from(*a) * f64::from(*b))
-                .sum();
+            let rhs = dot64(&g0, &base);
             assert!(
                 (lhs - rhs).abs() < 1e-4 * lhs.abs().max(1.0),
                 "{w}x{h} {filter}: {lhs} vs {rhs}"
