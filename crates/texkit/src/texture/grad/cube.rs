@@ -8,7 +8,7 @@
 //! onto the face its direction points at) and past a corner the mean of the
 //! three texels there (so the corner rule's adjoint gives each a third).
 //!
-//! The projection is written once in [`Dual`]s of the direction and its
+//! The projection is written once in `Dual`s of the direction and its
 //! two derivative vectors (nine numbers), so the 2D gradients with respect
 //! to uv and the face's uv_da become gradients with respect to the
 //! direction (through uv and, for the level of detail, through the face's

@@ -5,7 +5,7 @@
 //! A lookup is a weighted sum of taps, each a texel of some level times a
 //! weight. Its parameters are uv, the four derivatives of `uv_da` (du/dX,
 //! du/dY, dv/dX, dv/dY) and a level-of-detail bias. Each filter's file
-//! lists the taps of one lookup with their weights as [`dual::Dual`]s:
+//! lists the taps of one lookup with their weights as `dual::Dual`s:
 //! every position, level and weight is computed with its derivatives with
 //! respect to those seven parameters. From the taps:
 //!
@@ -40,7 +40,7 @@
 //! an isotropic footprint the major axis' derivative is the mean of the
 //! two axes' (`major_squared`'s square root term is flat there).
 //!
-//! Determinism ([`accumulate`]): the texel gradient is the sum over
+//! Determinism (`accumulate.rs`): the texel gradient is the sum over
 //! lookups in their order, whatever the thread count. The pyramid's
 //! adjoint ([`pyramid`]) carries gradients on level k back to level 0
 //! through the transpose of each build step.
