@@ -101,7 +101,8 @@ fn control_bytes_in_input_are_escaped_in_errors() {
 
 /// A 1 x 40000 texture: every level is written; the packed storage image
 /// (2 x 80000, past the image limits) is skipped with a line saying so,
-/// where it used to panic after writing the levels.
+/// where it used to panic after writing the levels, and an earlier run's
+/// storage.png is removed (it described another image).
 #[test]
 fn mipmap_of_a_tall_texture_skips_the_storage_image() {
     let dir = scratch("tall");
@@ -113,11 +114,22 @@ fn mipmap_of_a_tall_texture_skips_the_storage_image() {
     .save_png(&png, ColorSpace::Srgb)
     .unwrap();
     let out = dir.join("levels");
+    // An earlier run's outputs in the folder: a storage.png and a level
+    // past this pyramid's last (and a file of the user's, kept).
+    std::fs::create_dir_all(&out).unwrap();
+    for name in ["storage.png", "level_16.png", "notes.txt"] {
+        std::fs::write(out.join(name), b"earlier").unwrap();
+    }
     let o = texkit(&["mipmap", s(&png), "--out", s(&out)]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(text.contains("storage.png skipped"), "{text}");
     assert!(out.join("level_15.png").exists() && !out.join("storage.png").exists());
+    assert!(!out.join("level_16.png").exists() && out.join("notes.txt").exists());
+    assert!(
+        text.contains("removed") && text.contains("storage.png (from an earlier run"),
+        "{text}"
+    );
     let left: Vec<_> = std::fs::read_dir(&out)
         .unwrap()
         .filter_map(|e| e.ok())

@@ -120,6 +120,7 @@ pub fn run(a: Args) -> Result<()> {
         std::fs::rename(staging.0.join(name), &to)
             .with_context(|| format!("cannot move {} into place", to.display()))?;
     }
+    remove_stale(&a.out, &written)?;
     eprintln!("wrote {} files to {}", written.len(), a.out.display());
     let (w, h) = mip.size();
     let base = u64::from(w) * u64::from(h);
@@ -129,5 +130,41 @@ pub fn run(a: Args) -> Result<()> {
         mip.level_count() - 1,
         100.0 * mip.memory_overhead()
     );
+    Ok(())
+}
+
+/// Whether `name` is one of the files `mipmap` writes (level_NN.png,
+/// storage.png).
+fn is_output(name: &str) -> bool {
+    name == "storage.png"
+        || name
+            .strip_prefix("level_")
+            .and_then(|r| r.strip_suffix(".png"))
+            .is_some_and(|k| k.len() >= 2 && k.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Removes the files of an earlier run that this run did not write (a
+/// storage.png now skipped, levels past this pyramid's last), saying so, so
+/// that the folder describes one image. Done after the new files are in
+/// place: a failed run leaves the folder as it was.
+fn remove_stale(dir: &std::path::Path, written: &[String]) -> Result<()> {
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
+    let mut stale: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| is_output(n) && !written.contains(n))
+        .collect();
+    stale.sort();
+    for name in stale {
+        let path = dir.join(&name);
+        std::fs::remove_file(&path)
+            .with_context(|| format!("cannot remove the stale {}", path.display()))?;
+        println!(
+            "  removed {} (from an earlier run; not part of this pyramid)",
+            path.display()
+        );
+    }
     Ok(())
 }
