@@ -6,6 +6,7 @@ pub mod borrowed;
 pub mod cache;
 pub mod convolve;
 pub mod coord;
+mod coverage;
 pub(crate) mod cube_face;
 pub(crate) mod downsample;
 pub mod ewa;
