@@ -40,6 +40,8 @@ mod lanes;
 mod nearest;
 #[cfg(target_arch = "x86_64")]
 mod trilinear;
+#[cfg(target_arch = "x86_64")]
+mod wrap8;
 
 use std::fmt;
 use std::sync::OnceLock;
