@@ -37,18 +37,43 @@ pub(super) fn nearest((w, h): (u32, u32), l: &Lookup, sink: &mut impl Sink) {
     }
 }
 
-/// The texels (x, y in the stored level, share) that texel index (i, j)
-/// of a level of size `(w, h)` stands for: one, or none (the border), or
-/// for a cube map three (the corner rule).
+/// The tap of texel index (i, j) of level `k` with weight `w`; returns
+/// <dy, texel>. 2D levels wrap each axis; a cube's taps past an edge read
+/// other faces (one branch a tap, predicted: the lookups of a call are
+/// alike).
 #[inline(always)]
-fn resolve((w, h): (u32, u32), i: i32, j: i32, l: &Lookup) -> Texels {
+fn tap_at(
+    size: (u32, u32),
+    k: usize,
+    i: i32,
+    j: i32,
+    w: f32,
+    l: &Lookup,
+    sink: &mut impl Sink,
+) -> f32 {
+    let wrap = l.opts.wrap;
     match l.face {
-        None => match (remap(i, w, l.opts.wrap.u), remap(j, h, l.opts.wrap.v)) {
-            (Some(x), Some(y)) => Texels::one(x, y),
-            _ => Texels::NONE,
+        None => match (remap(i, size.0, wrap.u), remap(j, size.1, wrap.v)) {
+            (Some(x), Some(y)) => sink.tap(k, x, y, w),
+            _ => 0.0,
         },
-        Some(face) => super::cube::resolve(face, w, i, j),
+        Some(_) => {
+            let t = resolve(size, i, j, l);
+            let mut g = 0.0;
+            for &(x, y, share) in &t.at[..t.len] {
+                g += share * sink.tap(k, x, y, w * share);
+            }
+            g
+        }
     }
+}
+
+/// The texels (x, y in the stored level, share) that texel index (i, j)
+/// of a cube face's level of size `(w, w)` stands for (the neighbouring
+/// face's past an edge, three past a corner).
+#[inline(always)]
+fn resolve((w, _): (u32, u32), i: i32, j: i32, l: &Lookup) -> Texels {
+    super::cube::resolve(l.face.unwrap_or(0), w, i, j)
 }
 
 /// Up to three texels with their shares of one tap.
@@ -59,11 +84,6 @@ pub(super) struct Texels {
 }
 
 impl Texels {
-    pub(super) const NONE: Texels = Texels {
-        at: [(0, 0, 0.0); 3],
-        len: 0,
-    };
-
     #[inline(always)]
     pub(super) fn one(x: u32, y: u32) -> Texels {
         Texels {
@@ -110,14 +130,7 @@ fn taps(
     let (i, j) = (floor_i32(x), floor_i32(y));
     let (fx, fy) = (x - i as f32, y - j as f32);
     let (gx, gy) = (1.0 - fx, 1.0 - fy);
-    let mut at = |i: i32, j: i32, wt: f32| {
-        let t = resolve(size, i, j, l);
-        let mut g = 0.0;
-        for &(x, y, share) in &t.at[..t.len] {
-            g += share * sink.tap(k, x, y, wt * pw * share);
-        }
-        g
-    };
+    let mut at = |i: i32, j: i32, wt: f32| tap_at(size, k, i, j, wt * pw, l, sink);
     let g00 = at(i, j, gx * gy);
     let g10 = at(i + 1, j, fx * gy);
     let g01 = at(i, j + 1, gx * fy);
