@@ -315,9 +315,14 @@ pub(crate) fn accumulate<'o>(
         .collect();
     let mut params = vec![[0f32; PARAMS]; n];
     // The tap lists of a round's chunks, kept from round to round so that
-    // only the first grows them.
-    let mut lists: Vec<Vec<TapList>> =
-        vec![vec![TapList::default(); bands.count]; n.min(ROUND).div_ceil(CHUNK)];
+    // only the first grows them; sized for four taps a lookup spread
+    // evenly over the bands (growing a list copies it).
+    let each = (4 * CHUNK / bands.count).max(8) * 3 / 2;
+    let list = TapList {
+        texels: Vec::with_capacity(each),
+        values: Vec::with_capacity(each * c),
+    };
+    let mut lists: Vec<Vec<TapList>> = vec![vec![list; bands.count]; n.min(ROUND).div_ceil(CHUNK)];
     for start in (0..n).step_by(ROUND) {
         let end = (start + ROUND).min(n);
         // Pass 1: parameter gradients and tap lists, a chunk a task.
