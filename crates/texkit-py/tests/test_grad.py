@@ -202,3 +202,21 @@ def test_cube_maps(mode):
           - loss(dy, tex, d - step, da, kw["mip_level_bias"], None, mode, "cube")) / 2
     got = float((g.uv.astype(np.float64) * step).sum())
     assert abs(got - fd) < 0.05 * abs(fd) + 1e-6, (got, fd)
+
+
+@pytest.mark.parametrize("mode", FILTERS)
+@pytest.mark.parametrize("boundary", ["wrap", "clamp", "zero"])
+def test_the_differentiated_function_is_texture(mode, boundary):
+    # _native.texture_taps sums the adjoint's taps: the function whose
+    # gradient texture_grad gives. It is texkit.texture's forward pass.
+    tex, uv, da, bias, dy = inputs(10)
+    kinds = dict(zip(FILTERS, ["nearest", "bilinear", "mip-nearest", "mip-linear", "aniso", "ewa"]))
+    wraps = {"wrap": "repeat", "clamp": "clamp", "zero": "border"}
+    b = bias if "mipmap" in mode else None
+    levels = texkit._native.build_pyramid(tex[0])
+    cap = len(levels) - 1 if "mipmap" in mode else None
+    got = texkit._native.texture_taps(
+        levels, uv.reshape(-1, 2), da.reshape(-1, 4), None if b is None else b.reshape(-1), kinds[mode], wraps[boundary], cap
+    )
+    want = texkit.texture(tex, uv, da, b, filter_mode=mode, boundary_mode=boundary).reshape(-1, 3)
+    np.testing.assert_allclose(got, want, atol=2e-5)
