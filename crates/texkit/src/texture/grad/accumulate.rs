@@ -78,7 +78,7 @@ fn prefetch(levels: &Levels, sizes: &[(u32, u32)], lk: &Lookups, i: usize, opts:
 /// The texel taps of a chunk's lookups in one band: each tap's texel (its
 /// index in the level) and its gradient, the weight times the lookup's
 /// `dy` (`channels` values), in lookup order.
-#[derive(Clone, Default)]
+#[derive(Default)]
 struct TapList {
     texels: Vec<u32>,
     values: Vec<f32>,
@@ -317,12 +317,18 @@ pub(crate) fn accumulate<'o>(
     // The tap lists of a round's chunks, kept from round to round so that
     // only the first grows them; sized for four taps a lookup spread
     // evenly over the bands (growing a list copies it).
+    // (Made one by one: a clone of an empty Vec drops its capacity.)
     let each = (4 * CHUNK / bands.count).max(8) * 3 / 2;
-    let list = TapList {
-        texels: Vec::with_capacity(each),
-        values: Vec::with_capacity(each * c),
-    };
-    let mut lists: Vec<Vec<TapList>> = vec![vec![list; bands.count]; n.min(ROUND).div_ceil(CHUNK)];
+    let mut lists: Vec<Vec<TapList>> = (0..n.min(ROUND).div_ceil(CHUNK))
+        .map(|_| {
+            (0..bands.count)
+                .map(|_| TapList {
+                    texels: Vec::with_capacity(each),
+                    values: Vec::with_capacity(each * c),
+                })
+                .collect()
+        })
+        .collect();
     for start in (0..n).step_by(ROUND) {
         let end = (start + ROUND).min(n);
         // Pass 1: parameter gradients and tap lists, a chunk a task.
