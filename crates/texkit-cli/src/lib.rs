@@ -7,5 +7,6 @@
 pub mod args;
 pub mod cmd;
 pub mod gallery;
+pub mod outputs;
 pub mod progress;
 pub mod serve;

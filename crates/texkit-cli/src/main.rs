@@ -35,13 +35,17 @@ enum Command {
     Warp(cmd::warp::Args),
 }
 
-/// The version and the lookup path in use (`simd: avx2+fma`, or `simd:
-/// portable (TEXKIT_SIMD=off)`): bug reports need both.
+/// The version, the lookup path in use (`simd: avx2+fma`, or `simd:
+/// portable (TEXKIT_SIMD=off)`) and the memory budget with where it came
+/// from (`TEXKIT_MAX_MEMORY`, the 8 GiB default, or a process limit below
+/// it): bug reports need all three.
 fn version() -> &'static str {
     static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     TEXT.get_or_init(|| {
+        let budget =
+            texkit::limits::budget_in_force().map_or_else(|e| e.to_string(), |b| b.to_string());
         format!(
-            "{} (simd: {})",
+            "{} (simd: {}; memory budget: {budget})",
             env!("CARGO_PKG_VERSION"),
             texkit::texture::simd_path()
         )
@@ -50,7 +54,7 @@ fn version() -> &'static str {
 
 fn main() -> std::process::ExitCode {
     // Before parsing, so that `--version` never names a path it ignored.
-    if let Err(e) = texkit::texture::simd::simd_disabled_by_env() {
+    if let Err(e) = texkit::texture::cpu::simd_disabled_by_env() {
         eprintln!("texkit: error: {e}");
         return std::process::ExitCode::FAILURE;
     }

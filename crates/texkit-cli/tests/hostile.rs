@@ -204,6 +204,43 @@ fn work_over_the_memory_budget_is_refused_before_it_starts() {
     fails_cleanly(&o, "over the memory budget of 256.0 MiB");
 }
 
+/// Under an address-space limit (`ulimit -v`, as in a container) the
+/// budget is three quarters of it: under 4 GiB, a 16384^2 warp (4 GiB, under
+/// the 8 GiB default, which used to start and abort allocating) is refused
+/// before it allocates, in one line, naming the budget.
+#[test]
+fn an_address_space_limit_sets_the_budget() {
+    let dir = scratch("ulimit");
+    let png = dir.join("small.png");
+    Image::new(16, 16, Rgba::WHITE)
+        .unwrap()
+        .save_png(&png, ColorSpace::Srgb)
+        .unwrap();
+    let limited = |args: &str| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v 4194304 && exec {} {args}",
+                env!("CARGO_BIN_EXE_texkit")
+            ))
+            .output()
+            .unwrap()
+    };
+    let v = String::from_utf8(limited("--version").stdout).unwrap();
+    assert!(
+        v.contains("memory budget: 3.0 GiB (the address-space limit (RLIMIT_AS))"),
+        "{v}"
+    );
+    let out = dir.join("out.png");
+    let o = limited(&format!(
+        "warp {} -o {} --matrix '1 0 0; 0 1 0; 0 0 1' --size 16384x16384",
+        s(&png),
+        s(&out)
+    ));
+    fails_cleanly(&o, "over the memory budget of 3.0 GiB");
+    assert!(!out.exists());
+}
+
 /// A usage error is one line with the valid values, status 2; help and
 /// version print as before.
 #[test]

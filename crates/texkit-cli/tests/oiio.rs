@@ -86,7 +86,7 @@ fn a_file_from_openimageio_maketx_reads_back_level_for_level() {
             s(&tx),
         ],
     );
-    let (pyramid, _) = texkit::texture::tiled::read_pyramid(&tx).unwrap();
+    let (pyramid, _) = texkit::texture::maketx::read_pyramid(&tx).unwrap();
     assert_eq!(pyramid.level_count(), 6);
     for k in 0..pyramid.level_count() {
         let level = dir.join(format!("level{k}.exr"));

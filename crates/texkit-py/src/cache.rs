@@ -15,7 +15,13 @@ pub(crate) struct TextureSystem {
 #[pymethods]
 impl TextureSystem {
     #[new]
-    fn new(max_memory_mb: f64, max_open_files: usize, on_missing: &str) -> PyResult<Self> {
+    #[pyo3(signature = (max_memory_mb, max_open_files, on_missing, tx_dir=None))]
+    fn new(
+        max_memory_mb: f64,
+        max_open_files: usize,
+        on_missing: &str,
+        tx_dir: Option<std::path::PathBuf>,
+    ) -> PyResult<Self> {
         guard(|| {
             if !(max_memory_mb.is_finite() && max_memory_mb > 0.0 && max_memory_mb <= 1e9) {
                 return Err(value_error(format!(
@@ -27,13 +33,16 @@ impl TextureSystem {
                 max_open_files,
                 on_missing: parse::<OnMissing>(on_missing)?,
             };
-            Ok(TextureSystem {
-                inner: System::new(options).map_err(err)?,
-            })
+            let inner = System::new(options).map_err(err)?;
+            if let Some(dir) = tx_dir {
+                inner.set_tx_dir(dir);
+            }
+            Ok(TextureSystem { inner })
         })
     }
 
-    /// The texture at `path` (a tiled file), reopened if it changed on disk.
+    /// The texture at `path` (a tiled file, a UDIM set or an untiled image,
+    /// read through a tiled copy), reopened if it changed on disk.
     fn open(&self, py: Python<'_>, path: &str) -> PyResult<Texture> {
         guard(|| {
             let path = std::path::PathBuf::from(path);

@@ -26,18 +26,29 @@ use procedural::{noise, noise_f32, solid};
 use scene::{compare_toml, maketx, render_toml};
 use texture::{nv_levels, sample_texels, SummedAreaTable, Texture};
 
-/// The library's version, the lookup path in use and the worker threads.
+/// The library's version, the lookup path in use, the worker threads and
+/// the memory budget with where it came from.
 #[pyfunction]
 fn build_info() -> PyResult<std::collections::HashMap<&'static str, String>> {
     guard(|| {
-        texkit::texture::simd::simd_disabled_by_env().map_err(err)?;
+        texkit::texture::cpu::simd_disabled_by_env().map_err(err)?;
+        let budget = texkit::limits::budget_in_force().map_err(err)?;
         Ok([
             ("version", env!("CARGO_PKG_VERSION").to_string()),
             ("simd", texkit::simd_path().to_string()),
             ("threads", pool::current_threads()?.to_string()),
+            ("memory_budget", budget.bytes.to_string()),
+            ("memory_budget_source", budget.source.to_string()),
         ]
         .into())
     })
+}
+
+/// Sets this process's memory budget, in bytes (at least 16 MiB): what
+/// `--max-memory` sets for the command line.
+#[pyfunction]
+fn set_memory_budget(bytes: u64) -> PyResult<()> {
+    guard(|| texkit::limits::set_memory_budget(bytes).map_err(err))
 }
 
 #[pymodule]
@@ -70,5 +81,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(env_sample, m)?)?;
     m.add_function(wrap_pyfunction!(build_info, m)?)?;
     m.add_function(wrap_pyfunction!(pool::set_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(set_memory_budget, m)?)?;
     Ok(())
 }

@@ -72,7 +72,8 @@ pub(crate) fn maketx(
     threads: Option<usize>,
 ) -> PyResult<(u32, u32, usize, bool)> {
     guard(|| {
-        use texkit::texture::tiled::{self, TiledOptions};
+        use texkit::texture::maketx;
+        use texkit::texture::tiled::TiledOptions;
         let options = TiledOptions {
             tile,
             format: parse(format)?,
@@ -85,7 +86,7 @@ pub(crate) fn maketx(
         let space = crate::arrays::color_space(!linear);
         let (input, out) = (Path::new(input), Path::new(out));
         let r = crate::pool::detach_on(py, threads, || {
-            tiled::maketx(input, out, space, pair, &options, &mut |_| {})
+            maketx::maketx(input, out, space, pair, &options, &mut |_| {})
         })?
         .map_err(err)?;
         Ok((r.size.0, r.size.1, r.levels, r.streamed))

@@ -30,7 +30,11 @@ def cluster(tmp_path_factory):
         host="127.0.0.1",
         dashboard_address=None,
         memory_limit="1GiB",
-        env={"RAYON_NUM_THREADS": "1", tkd.FAULTS_ENV: str(faults)},
+        env={
+            "RAYON_NUM_THREADS": "1",
+            tkd.FAULTS_ENV: str(faults),
+            "TEXKIT_TX_CACHE": str(tmp_path_factory.mktemp("tx")),
+        },
     )
     client = distributed.Client(cl)
     yield client, faults
@@ -255,6 +259,54 @@ def test_sample_table_reads_tiled_files_through_the_tile_cache(cluster, tmp_path
     got = pd.read_parquet(tmp_path / "out")[list("rgba")].to_numpy()
     want = texkit.TextureSystem().sample(tiled, uv, filter="bilinear")
     assert np.abs(got - want).max() <= 1e-6
+
+
+def test_untiled_images_sample_through_the_cache_under_the_workers_memory_limit(cluster, tmp_path):
+    """An untiled EXR and PNG (and a single-level tiled EXR) through
+    sample_table: each worker reads them through the tile cache, from a
+    tiled copy, its texkit budget the worker's memory_limit (1 GiB)."""
+    client, _ = cluster
+    rng = np.random.default_rng(9)
+    n = 5_000
+    uv = rng.random((n, 2), dtype=np.float32) * 2 - 0.5
+    table = tmp_path / "table.parquet"
+    pd.DataFrame({"u": uv[:, 0], "v": uv[:, 1]}).to_parquet(table, index=False)
+    pixels = rng.random((96, 80, 4), dtype=np.float32)
+    for name in ["t.exr", "t.png"]:
+        path = tmp_path / name
+        texkit.save_image(path, pixels)
+        out = tmp_path / f"out_{name}"
+        rep = tkd.sample_table(path, table, out, filter="bilinear", client=client, progress=False)
+        assert rep.ok, rep.failed
+        got = pd.read_parquet(out)[list("rgba")].to_numpy()
+        want = texkit.Texture.load(path).sample(uv, filter="bilinear")
+        assert np.abs(got - want).max() <= 1e-6, name
+    budgets = client.run(lambda: texkit.build_info()["memory_budget"])
+    assert set(budgets.values()) <= {str(1 << 30)}, budgets
+    assert str(1 << 30) in budgets.values()
+    # Parts of an earlier, longer table in the output folder are removed.
+    out = tmp_path / "out_t.png"
+    (out / "part.000007.parquet").write_bytes(b"earlier")
+    rep = tkd.sample_table(tmp_path / "t.png", table, out, filter="bilinear", client=client, progress=False)
+    assert rep.ok and rep.removed == [str(out / "part.000007.parquet")]
+    assert sorted(os.listdir(out)) == ["part.000000.parquet"]
+
+
+def test_the_texture_system_takes_untiled_images(tmp_path):
+    rng = np.random.default_rng(2)
+    pixels = rng.random((50, 70, 4), dtype=np.float32)
+    ts = texkit.TextureSystem(tx_dir=tmp_path / "tx")
+    uv = rng.random((1000, 2), dtype=np.float32)
+    for name in ["a.exr", "a.png"]:
+        path = tmp_path / name
+        texkit.save_image(path, pixels)
+        want = texkit.Texture.load(path).sample(uv, filter="bilinear")
+        assert np.abs(ts.sample(path, uv, filter="bilinear") - want).max() <= 1e-6
+    s = ts.stats()
+    assert (s["untiled_images"], s["untiled_converted"]) == (2, 2)
+    assert len(os.listdir(tmp_path / "tx")) == 2
+    info = texkit.build_info()
+    assert int(info["memory_budget"]) >= 16 << 20 and info["memory_budget_source"]
 
 
 def test_without_dask_import_texkit_works_and_the_functions_name_the_install(tmp_path):

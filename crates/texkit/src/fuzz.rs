@@ -80,7 +80,7 @@ fn maketx_of(bytes: &[u8], ext: &str) -> Result<()> {
         tile: 8,
         ..Default::default()
     };
-    let made = crate::texture::tiled::maketx(
+    let made = crate::texture::maketx::maketx(
         &input,
         &out,
         ColorSpace::Srgb,
@@ -118,7 +118,7 @@ pub fn tiled(bytes: &[u8]) -> Result<()> {
     static N: AtomicUsize = AtomicUsize::new(0);
     let path = sandbox().join(format!("tiled-{}.exr", N.fetch_add(1, Ordering::Relaxed)));
     std::fs::write(&path, bytes).map_err(|e| crate::error::Error::io(&path, e))?;
-    let whole = crate::texture::tiled::read_pyramid(&path).map(drop);
+    let whole = crate::texture::maketx::read_pyramid(&path).map(drop);
     let cached = cached_lookups(&path);
     let _ = std::fs::remove_file(&path);
     // Level 0 of a tiled file streams into maketx too.

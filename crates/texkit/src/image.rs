@@ -93,10 +93,11 @@ impl<T: Copy> Image<T> {
     /// [`Limits::DEFAULT`] and the memory budget ([`crate::limits`]).
     pub fn new(width: u32, height: u32, fill: T) -> Result<Self> {
         Self::check_new(width, height)?;
+        let n = width as usize * height as usize;
         Ok(Image {
             width,
             height,
-            data: vec![fill; width as usize * height as usize],
+            data: crate::limits::filled(n, fill, format_args!("a {width} x {height} image"))?,
         })
     }
 
@@ -123,7 +124,8 @@ impl<T: Copy> Image<T> {
     /// An image whose texel (x, y) is `f(x, y)`.
     pub fn from_fn(width: u32, height: u32, mut f: impl FnMut(u32, u32) -> T) -> Result<Self> {
         Self::check_new(width, height)?;
-        let mut data = Vec::with_capacity(width as usize * height as usize);
+        let n = width as usize * height as usize;
+        let mut data = crate::limits::with_capacity(n, format_args!("a {width} x {height} image"))?;
         for y in 0..height {
             for x in 0..width {
                 data.push(f(x, y));

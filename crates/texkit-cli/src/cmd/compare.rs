@@ -13,6 +13,7 @@ use texkit::metrics::heat_map;
 use texkit::render::MAX_SPP;
 use texkit::{ColorSpace, Image, Rgba, Scene};
 
+use crate::outputs::Outputs;
 use crate::progress::Tiles;
 
 /// Compare filters on a scene against a supersampled (or given) reference,
@@ -193,16 +194,22 @@ fn write_outputs(
     rows: &[Comparison],
     heat: f32,
 ) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    reference.save(dir.join("reference.png"), ColorSpace::Srgb)?;
-    reference.save_exr(dir.join("reference.exr"))?;
+    // All or nothing (see `outputs`); an earlier run's files are the
+    // images its compare.html shows.
+    let earlier = earlier_images(&dir.join("compare.html"));
+    let mut out = Outputs::new(dir, "compare", move |n| {
+        matches!(n, "reference.png" | "reference.exr" | "compare.html")
+            || earlier.iter().any(|e| e == n)
+    })?;
+    reference.save(out.file("reference.png"), ColorSpace::Srgb)?;
+    reference.save_exr(out.file("reference.exr"))?;
     let mut cells = String::new();
     for r in rows {
         let stem = file_stem(r);
         r.image
-            .save(dir.join(format!("{stem}.png")), ColorSpace::Srgb)?;
+            .save(out.file(&format!("{stem}.png")), ColorSpace::Srgb)?;
         heat_map(&r.image, reference, heat)?
-            .save(dir.join(format!("{stem}_error.png")), ColorSpace::Srgb)?;
+            .save(out.file(&format!("{stem}_error.png")), ColorSpace::Srgb)?;
         let _ = writeln!(
             cells,
             "<tr><td><b>{f}</b><br>RMSE {rmse:.4}<br>PSNR {psnr:.2} dB<br>SSIM {ssim:.4}<br>{ms:.1} ms, {mp:.1} Mpixel/s</td>\
@@ -224,6 +231,20 @@ fn write_outputs(
          <pre>{}</pre></body></html>\n",
         table(rows)
     );
-    write_bytes_atomically(&dir.join("compare.html"), html.as_bytes())?;
+    write_bytes_atomically(&out.file("compare.html"), html.as_bytes())?;
+    out.commit()?;
     Ok(())
+}
+
+/// The image files an earlier compare.html shows (none if it is absent).
+fn earlier_images(html: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(html) else {
+        return Vec::new();
+    };
+    text.split("<img src=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .filter(|n| !n.contains('/') && !n.contains('\\') && n.ends_with(".png"))
+        .map(str::to_string)
+        .collect()
 }

@@ -6,6 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 
 use crate::gallery;
+use crate::outputs::Outputs;
 
 /// Render the figures of the lecture notes "Texturing" (Sikachev & König)
 /// from built-in inputs, each as DIR/figNN_name.png, plus DIR/index.html
@@ -21,8 +22,6 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create the output folder {}", a.out.display()))?;
     let figures: Vec<_> = gallery::FIGURES
         .iter()
         .filter(|f| a.only.as_deref().is_none_or(|o| f.file_name().contains(o)))
@@ -35,12 +34,19 @@ pub fn run(a: Args) -> Result<()> {
             names.join(", ")
         );
     }
+    // All or nothing (see `outputs`). A whole run replaces every figure
+    // file (`figNN_*.png`, so also those of figures since renamed); an
+    // `--only` run replaces its own and lists in index.html every current
+    // figure whose file is there.
+    let whole = a.only.is_none();
+    let mut out = Outputs::new(&a.out, "gallery", move |n| {
+        n == "index.html" || (whole && is_figure_file(n))
+    })?;
     let start = Instant::now();
     for f in &figures {
         let t = Instant::now();
         let img = (f.render)().with_context(|| format!("rendering {}", f.file_name()))?;
-        let path = a.out.join(f.file_name());
-        img.save_png(&path, texkit::ColorSpace::Srgb)?;
+        img.save_png(out.file(&f.file_name()), texkit::ColorSpace::Srgb)?;
         println!(
             "{:<28} {:>4} x {:<4} {:>7.1} ms  {}",
             f.file_name(),
@@ -50,8 +56,19 @@ pub fn run(a: Args) -> Result<()> {
             f.title
         );
     }
-    let index = a.out.join("index.html");
-    texkit::image::write_bytes_atomically(&index, gallery::index_html(&figures).as_bytes())?;
+    let index = out.final_path("index.html");
+    let shown: Vec<_> = gallery::FIGURES
+        .iter()
+        .filter(|f| {
+            figures.iter().any(|g| g.file_name() == f.file_name())
+                || a.out.join(f.file_name()).is_file()
+        })
+        .collect();
+    texkit::image::write_bytes_atomically(
+        &out.file("index.html"),
+        gallery::index_html(&shown).as_bytes(),
+    )?;
+    out.commit()?;
     println!(
         "{} figures in {:.2} s; open {}",
         figures.len(),
@@ -59,4 +76,15 @@ pub fn run(a: Args) -> Result<()> {
         index.display()
     );
     Ok(())
+}
+
+/// Whether `name` is a gallery figure's file: `figNN_name.png`.
+fn is_figure_file(name: &str) -> bool {
+    name.strip_prefix("fig")
+        .and_then(|r| r.strip_suffix(".png"))
+        .is_some_and(|r| {
+            r.len() > 3
+                && r.as_bytes()[..2].iter().all(u8::is_ascii_digit)
+                && r.as_bytes()[2] == b'_'
+        })
 }

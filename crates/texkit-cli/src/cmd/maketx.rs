@@ -5,9 +5,8 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use texkit::texture::tiled::{
-    maketx, read_tiled_info, SampleFormat, TileCompression, TiledOptions,
-};
+use texkit::texture::maketx::maketx;
+use texkit::texture::tiled::{read_tiled_info, SampleFormat, TileCompression, TiledOptions};
 use texkit::Wrap2;
 
 use super::mipmap::Build;

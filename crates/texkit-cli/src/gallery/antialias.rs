@@ -473,7 +473,8 @@ fn udim_tile(u: u32, v: u32) -> texkit::Result<Image<Rgba>> {
 }
 
 fn udim_seams() -> texkit::Result<Image<Rgba>> {
-    use texkit::texture::tiled::{write_tiled, SampleFormat, TiledOptions};
+    use texkit::texture::maketx::write_tiled;
+    use texkit::texture::tiled::{SampleFormat, TiledOptions};
     let dir = std::env::temp_dir().join(format!("texkit-gallery-udim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|source| texkit::Error::Io {
         path: dir.clone(),

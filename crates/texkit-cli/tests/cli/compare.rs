@@ -90,7 +90,33 @@ fn compare_ranks_nearest_worst_and_ewa_best() {
     ] {
         assert!(out.join(f).exists(), "{f}");
     }
-    // The written reference, given back, gives the same table.
+    // The written reference, given back, gives the same table; written to
+    // the same folder, the renders of filters no longer compared go (named
+    // on stdout) and a file of the user's stays.
+    std::fs::write(out.join("notes.png"), b"mine").unwrap();
+    let again = texkit_ok(&[
+        "compare",
+        s(&scene),
+        "--filters",
+        "nearest,ewa",
+        "--reference",
+        s(&out.join("reference.exr")),
+        "--out",
+        s(&out),
+    ]);
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert!(
+        text.contains("removed") && text.contains("bilinear_error.png"),
+        "{text}"
+    );
+    for (f, kept) in [
+        ("ewa.png", true),
+        ("notes.png", true),
+        ("bilinear.png", false),
+        ("sat_error.png", false),
+    ] {
+        assert_eq!(out.join(f).exists(), kept, "{f}");
+    }
     let again = texkit_ok(&[
         "compare",
         s(&scene),

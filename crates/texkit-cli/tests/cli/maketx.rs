@@ -30,7 +30,7 @@ fn maketx_writes_a_tiled_pyramid_that_reads_back() {
         said.contains("40 x 24, 6 levels, 3 x 2 tiles of 16"),
         "{said}"
     );
-    let (pyramid, wrap) = texkit::texture::tiled::read_pyramid(&out).unwrap();
+    let (pyramid, wrap) = texkit::texture::maketx::read_pyramid(&out).unwrap();
     assert_eq!(wrap, texkit::Wrap2::both(texkit::WrapMode::Clamp));
     // The pyramid the library builds in f32 from the same file's texels
     // (maketx builds every level in f32, also from 8-bit inputs).

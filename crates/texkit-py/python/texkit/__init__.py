@@ -40,6 +40,7 @@ __version__ = "0.1.0"
 __all__ = [
     "build_info",
     "set_threads",
+    "set_memory_budget",
     "load_image",
     "save_image",
     "Texture",
@@ -70,6 +71,19 @@ def build_info() -> dict:
     info = dict(_native.build_info())
     info["threads"] = int(info["threads"])
     return info
+
+
+def set_memory_budget(nbytes: int) -> None:
+    """Sets this process's memory budget: work estimated to need more is
+    refused before it starts (what ``texkit --max-memory`` sets). By default
+    it is the least of 8 GiB and what the process may really use (its
+    address-space and cgroup limits, the machine's available memory);
+    :func:`build_info` says which.
+
+    Raises:
+        InvalidArgumentError: ``nbytes`` is below 16 MiB.
+    """
+    _native.set_memory_budget(int(nbytes))
 
 
 def set_threads(n: Optional[int]) -> None:
@@ -241,8 +255,10 @@ class TextureSystem:
 
     Lookups give the same results as an in-memory :class:`Texture` of the
     same texels. A file that changes on disk (size or modification time) is
-    read again. Untiled images (PNG, JPEG) are refused with a message
-    naming ``texkit maketx``.
+    read again. An untiled image (PNG, JPEG, scan-line EXR, ...) is read
+    through a tiled copy made once, in ``tx_dir``: its lookups equal
+    ``Texture.load(path)``'s to 1e-6 (see docs/ARCHITECTURE.md, "The tile
+    cache").
 
     Args:
         max_memory_mb: Budget of decoded tiles, in MB (default 1024). Below
@@ -250,12 +266,21 @@ class TextureSystem:
         max_open_files: File handles kept open (default 100).
         on_missing: "error" (an unreadable tile raises) or "border" (its
             texels read as the border colour, and are counted).
+        tx_dir: Folder of untiled images' tiled copies (default
+            ``$TEXKIT_TX_CACHE``, else ``~/.cache/texkit/tx``).
     """
 
     __slots__ = ("_native",)
 
-    def __init__(self, max_memory_mb: float = 1024, max_open_files: int = 100, on_missing: str = "error"):
-        self._native = _native.TextureSystem(float(max_memory_mb), int(max_open_files), str(on_missing))
+    def __init__(
+        self,
+        max_memory_mb: float = 1024,
+        max_open_files: int = 100,
+        on_missing: str = "error",
+        tx_dir: Optional[Union[str, "os.PathLike[str]"]] = None,
+    ):
+        tx = None if tx_dir is None else os.fspath(tx_dir)
+        self._native = _native.TextureSystem(float(max_memory_mb), int(max_open_files), str(on_missing), tx)
 
     def texture(self, path: Union[str, "os.PathLike[str]"]) -> Texture:
         """The texture at ``path``, read through this cache."""
@@ -282,7 +307,7 @@ class TextureSystem:
         hit_rate, micro_hits, redundant_tiles, redundant_bytes, evictions,
         failed_tiles, cache_bytes, peak_cache_bytes, index_bytes,
         budget_bytes, files, open_files, peak_open_files, file_opens,
-        io_seconds."""
+        io_seconds, untiled_images, untiled_converted."""
         return {k: (v if k in ("hit_rate", "io_seconds") else int(v)) for k, v in self._native.stats()}
 
     def invalidate(self, path: Union[str, "os.PathLike[str]"]) -> None:

@@ -91,12 +91,16 @@ class Report:
         failed: One dict a task that failed after its retries
             (``input``, ``error``: the reason, naming the file).
         tasks: Tasks submitted this run (0 when everything was skipped).
+        removed: Files of an earlier run in the output folder that this run
+            did not write (``sample_table``'s parts past this table's), removed
+            so that the folder holds one table.
     """
 
     done: list = dataclasses.field(default_factory=list)
     skipped: list = dataclasses.field(default_factory=list)
     failed: list = dataclasses.field(default_factory=list)
     tasks: int = 0
+    removed: list = dataclasses.field(default_factory=list)
 
     @property
     def workers(self) -> set:
@@ -223,6 +227,7 @@ def _maketx_task(input: str, output: str, options: dict) -> dict:
     """One file through maketx on a worker (the output renamed into place)."""
     import texkit
 
+    _worker_budget()
     _inject_fault(output)
     started = time.perf_counter()
     st = os.stat(input)
@@ -408,6 +413,7 @@ def _render_task(text: str, base: str, aov: str, window, out: Optional[str], key
     """One render (a frame, or a window of one) on a worker."""
     import texkit
 
+    _worker_budget()
     _inject_fault(key)
     img = _native.render_toml(text, base, aov, None, None, None, window)
     if out is None:
@@ -531,22 +537,46 @@ _TEXTURES: dict = {}
 _SYSTEM = None
 
 
+#: The worker's memory_limit last made this process's budget.
+_BUDGET = None
+
+
+def _worker_budget() -> Optional[int]:
+    """The Dask worker's ``memory_limit`` as this process's texkit budget
+    (set once a process; None outside a worker or without a limit)."""
+    global _BUDGET
+    try:
+        from distributed import get_worker
+
+        limit = int(get_worker().memory_limit or 0)
+    except (ImportError, ValueError, TypeError):
+        return None
+    if limit <= 0:
+        return None
+    if _BUDGET != limit:
+        _native.set_memory_budget(max(limit, 16 << 20))
+        _BUDGET = limit
+    return limit
+
+
 def _texture(path: str, cache_mb: float):
-    """`path` as a texture, once per worker process (a tiled file through
-    one tile cache a process)."""
+    """`path` as a texture, once per worker process, through one tile cache
+    a process (tiled files, and untiled ones through a tiled copy), whose
+    budget is at most half the worker's memory_limit."""
     global _SYSTEM
     import texkit
+
+    limit = _worker_budget()
+    if limit is not None:
+        cache_mb = min(cache_mb, limit / 2 / (1 << 20))
 
     st = os.stat(path)
     key = (path, st.st_size, st.st_mtime_ns)
     tex = _TEXTURES.get(key)
     if tex is None:
-        if _native.is_tiled(path):
-            if _SYSTEM is None:
-                _SYSTEM = texkit.TextureSystem(max_memory_mb=cache_mb)
-            tex = _SYSTEM.texture(path)
-        else:
-            tex = texkit.Texture.load(path)
+        if _SYSTEM is None:
+            _SYSTEM = texkit.TextureSystem(max_memory_mb=cache_mb)
+        tex = _SYSTEM.texture(path)
         _TEXTURES.clear()  # a worker keeps the texture of the table it is on
         _TEXTURES[key] = tex
     return tex
@@ -679,6 +709,13 @@ def sample_table(
             else:
                 report.failed.append({"input": src, "output": name, "error": f"{src}: {error}"})
     _sweep_temporaries(out, [os.path.basename(n) for n in names])
+    # Parts of an earlier, longer table would be read as rows of this one.
+    for stale in sorted(set(glob.glob(os.path.join(glob.escape(out), "part.*.parquet"))) - set(names)):
+        try:
+            os.remove(stale)
+            report.removed.append(stale)
+        except FileNotFoundError:
+            pass
     return report
 
 

@@ -5,7 +5,7 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use super::fragments::Fragment;
+use super::frame::Fragment;
 use crate::material::{Channel, Material, Source, VolumeFilter};
 use crate::procedural::filtered::Space;
 use crate::scene::Scene;

@@ -2,8 +2,8 @@
 //! and samples, indices into the scene's tables, channel sources, the
 //! A-buffer's memory, and environment maps still to be made.
 
+use super::frame::{MAX_SPP, TILE};
 use super::setup::DrawTriangle;
-use super::{MAX_SPP, TILE};
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::Limits;

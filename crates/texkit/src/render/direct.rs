@@ -179,7 +179,7 @@ impl Sink for MaybeUninit<Rgba> {
 fn mask_of(ids: &[u32], t: u32) -> u32 {
     #[cfg(target_arch = "x86_64")]
     if let Ok(run) = <&[u32; RUN]>::try_from(ids) {
-        if crate::texture::simd::avx2_allowed() {
+        if crate::texture::cpu::avx2_allowed() {
             // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
             return unsafe { mask_of_run(run, t) };
         }
@@ -285,7 +285,7 @@ fn direct_material<'a>(scene: &'a Scene, m: &Material) -> Option<DirectMaterial<
             if matches!(texture.filter().filter, Filter::Sat | Filter::Convolve) {
                 return None;
             }
-            let sampler = Box::new(Sampler::new(texture));
+            let sampler = Box::new(texture.sampler());
             let tr = &base.transform;
             let (c0, c1) = (tr.linear(glam::Vec2::X), tr.linear(glam::Vec2::Y));
             Some(DirectMaterial::Texture {

@@ -15,7 +15,7 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::fragments::Hit;
+use super::frame::Hit;
 use super::raytrace::SceneBvh;
 use super::shade::{shade_hits, Shading};
 use crate::color::Rgba;

@@ -5,54 +5,14 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
+use super::frame::{Aov, Fragment, Hit, Rect};
 use super::setup::DrawTriangle;
-use super::tile::Rect;
 use super::visibility::{Visibility, NONE};
-use super::Aov;
-use crate::envmap::EnvCoord;
 use crate::material::{Lighting, Material, Source};
 use crate::raster::interp::with_derivatives;
 use crate::scene::Scene;
 use crate::surface::DetailKind;
 use crate::texture::{Ellipse, TexCoord, Texture2D};
-
-/// One fragment to shade.
-#[derive(Clone, Copy)]
-pub(super) struct Fragment {
-    /// Index in the tile's sub-pixel grid.
-    pub(super) pixel: u32,
-    /// Its share of the sub-pixel (1 unless texture-supersampled).
-    pub(super) weight: f32,
-    pub(super) uv: Vec2,
-    pub(super) dx: Vec2,
-    pub(super) dy: Vec2,
-    pub(super) position: Vec3,
-    /// World-space position derivatives along x and y (procedural textures).
-    pub(super) dpdx: Vec3,
-    pub(super) dpdy: Vec3,
-    pub(super) normal: Vec3,
-    /// Derivatives of the unit normal along x and y (mirror reflections).
-    pub(super) dndx: Vec3,
-    pub(super) dndy: Vec3,
-    /// The mesh's interpolated tangent (xyz, handedness), zero without one.
-    pub(super) tangent: Vec4,
-    pub(super) depth: f32,
-    pub(super) material: u32,
-    pub(super) object: u32,
-}
-
-/// A ray's nearest hit on triangle `triangle` of object `object`, for
-/// shading outside the rasterizer (environment maps made by ray casting).
-pub(super) struct Hit {
-    pub object: usize,
-    pub triangle: usize,
-    /// The ray: origin, direction and the direction's derivatives along the
-    /// image's x and y.
-    pub origin: Vec3,
-    pub ray: EnvCoord,
-    /// Distance along `ray.dir` (not normalised) to the hit.
-    pub t: f32,
-}
 
 /// Whether a channel of `m` reads the surface position (solid and
 /// procedural textures).

@@ -5,9 +5,10 @@
 
 use glam::{Mat4, Vec3};
 
-use super::fragments::{Fragment, Recipe};
-use super::shade::{detail, shade};
-use super::tile::{Frame, Rect};
+use super::fragments::Recipe;
+use super::frame::{Aov, Fragment, Rect};
+use super::setup::DrawTriangle;
+use super::shade::{detail, shade, Shading};
 use crate::color::Rgba;
 use crate::material::{Material, Source};
 use crate::procedural::solid::Solid;
@@ -59,7 +60,9 @@ pub(super) fn is_hole(scene: &Scene, to_object: &[Mat4], eye: Vec3, f: &Fragment
 
 /// What filling a tile's holes reads.
 pub(super) struct Cut<'a> {
-    pub(super) frame: &'a Frame<'a>,
+    pub(super) shading: &'a Shading<'a>,
+    pub(super) triangles: &'a [DrawTriangle],
+    pub(super) aov: Aov,
     pub(super) recipe: &'a Recipe<'a>,
     pub(super) bin: &'a [u32],
     /// The visibility pass's 1/w a sub-pixel.
@@ -78,9 +81,9 @@ impl Cut<'_> {
         colours: &mut [Rgba],
         behind: &dyn Fn(usize) -> Rgba,
     ) {
-        let shading = self.frame.shading;
+        let shading = self.shading;
         let (scene, to_object) = (shading.scene, &shading.to_object[..]);
-        let triangles = self.frame.triangles;
+        let triangles = self.triangles;
         for (f, c) in frags.iter().zip(colours.iter_mut()) {
             if !is_hole(scene, to_object, self.eye, f) {
                 continue;
@@ -108,7 +111,7 @@ impl Cut<'_> {
                 let Some((q, t)) = next else { break };
                 let g = self.recipe.at(k, t, (x, y), f.weight, (1.0 / q) as f32);
                 if !is_hole(scene, to_object, self.eye, &g) {
-                    *c = shade(shading, self.eye, std::slice::from_ref(&g), self.frame.aov)[0];
+                    *c = shade(shading, self.eye, std::slice::from_ref(&g), self.aov)[0];
                     break;
                 }
                 cut = q;

@@ -31,6 +31,7 @@ mod check;
 mod direct;
 pub mod environments;
 mod fragments;
+mod frame;
 mod holes;
 mod layers;
 mod probe;
@@ -42,36 +43,9 @@ mod visibility;
 
 pub use check::{check, MAX_TRANSPARENCY_LAYERS};
 pub use environments::bake_environments;
+use frame::TILE;
+pub use frame::{Aov, MAX_SPP};
 pub use probe::probe;
-
-/// Output pixels on a side of a tile.
-const TILE: u32 = 32;
-/// Largest `spp` (N x N samples a pixel).
-pub const MAX_SPP: u32 = 32;
-
-/// What a render writes into each pixel.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum Aov {
-    /// The shaded colour (linear RGB, alpha 1).
-    #[default]
-    Color,
-    /// R = u, G = v (before wrapping), B = mip level D of the base-colour
-    /// texture (0 without one; clamped to [-32, 32]), A = 1 where a surface
-    /// was hit.
-    Uv,
-    /// R = G = B = distance along the view axis, A = hit.
-    Depth,
-    /// The world-space shading normal, A = hit.
-    Normal,
-    /// The exact derivatives of uv along the image's axes, per pixel:
-    /// R, G, B, A = du/dX, du/dY, dv/dX, dv/dY (nvdiffrast's `uv_da`
-    /// order), zero where nothing was hit (the `uv` AOV's A says where).
-    /// With spp > 1 they are averaged over a pixel's samples like any AOV.
-    UvDa,
-}
-
-names!(Aov, "AOV", { Color => "color", Uv => "uv", Depth => "depth", Normal => "normal", UvDa => "uv_da" });
 
 /// Which shading path a render may take.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

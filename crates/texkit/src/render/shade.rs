@@ -7,9 +7,9 @@ use glam::{Mat4, Vec3, Vec4};
 
 use super::channels;
 use super::direct;
-use super::fragments::{base_lookup, hit_fragment, Fragment, Hit};
+use super::fragments::{base_lookup, hit_fragment};
+use super::frame::{Aov, Fragment, Hit};
 use super::raytrace::SceneBvh;
-use super::Aov;
 use crate::color::Rgba;
 use crate::envmap::EnvCoord;
 use crate::material::shininess;

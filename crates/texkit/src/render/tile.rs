@@ -8,12 +8,12 @@ use std::mem::MaybeUninit;
 use glam::Vec4;
 
 use super::fragments::{Fragments, Recipe};
+use super::frame::{Aov, Rect, TILE};
 use super::holes;
 use super::layers;
 use super::setup::DrawTriangle;
 use super::shade::{shade, Shading};
 use super::visibility::{Visibility, NONE};
-use super::{Aov, TILE};
 use crate::color::Rgba;
 use crate::envmap::{EnvCoord, EnvironmentMap};
 use crate::scene::{opaque, View};
@@ -28,34 +28,6 @@ pub(super) struct Frame<'a> {
     pub(super) inner: u32,
     /// Whether the direct path may shade the materials it handles.
     pub(super) direct: bool,
-}
-
-/// A tile's place: its sub-pixel rectangle in the internal (N x) image and
-/// its size in pixels.
-pub(super) struct Rect {
-    pub(super) sx0: i64,
-    pub(super) sy0: i64,
-    pub(super) sw: i64,
-    pub(super) sh: i64,
-    /// Pixels across and down (the last tiles of a row or column are cut).
-    w: u32,
-    h: u32,
-    /// Sub-pixels a pixel side (spp).
-    n: u32,
-}
-
-impl Rect {
-    /// The sub-pixel (i, j) of the internal image at tile index `k`.
-    pub(super) fn at(&self, k: usize) -> (i64, i64) {
-        let (col, row) = (k as i64 % self.sw, k as i64 / self.sw);
-        (self.sx0 + col, self.sy0 + row)
-    }
-
-    /// The centre of sub-pixel `k`.
-    pub(super) fn centre(&self, k: usize) -> (f64, f64) {
-        let (i, j) = self.at(k);
-        (i as f64 + 0.5, j as f64 + 0.5)
-    }
 }
 
 /// Where a tile's pixels go: row r of the tile starts at `pixels[r * stride]`
@@ -148,7 +120,9 @@ pub(super) fn render_tile(frame: &Frame, bin: &[u32], (x0, y0): (u32, u32), targ
             environment.map_or(background, |e| e.sample(camera_ray(frame.view, &rect, k)))
         };
         let cut = holes::Cut {
-            frame,
+            shading: frame.shading,
+            triangles: frame.triangles,
+            aov: frame.aov,
             recipe: &recipe,
             bin,
             depth: &vis.depth,

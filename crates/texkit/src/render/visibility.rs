@@ -3,10 +3,9 @@
 //! the depth test along each span; mask and blend materials go to the
 //! A-buffer instead (colour renders only).
 
+use super::frame::{Aov, Rect};
 use super::layers::ABuffer;
 use super::setup::DrawTriangle;
-use super::tile::Rect;
-use super::Aov;
 use crate::raster::depth::depth_span;
 use crate::scene::Scene;
 

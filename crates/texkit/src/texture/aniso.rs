@@ -21,6 +21,7 @@ use glam::{Vec2, Vec4};
 use super::filter::MAX_ANISO_LIMIT;
 use super::footprint::texel_ellipse;
 use super::lookup::{bilinear_line, texel_space, trilinear_at, Sampling};
+use super::source::Source;
 use super::texel::Grid;
 
 /// Falloff of the probe weights along the major axis.
@@ -28,8 +29,14 @@ const ALPHA: f32 = 1.0;
 
 /// The anisotropic lookup of `uv` with derivatives `dx`, `dy` (finite, uv
 /// units).
-pub(crate) fn aniso<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Vec4 {
-    let base = &levels[0];
+pub(crate) fn aniso<S: Source + ?Sized>(
+    levels: &S,
+    uv: Vec2,
+    dx: Vec2,
+    dy: Vec2,
+    s: &Sampling,
+) -> Vec4 {
+    let base = &levels.level(0);
     let size = Vec2::new(base.width() as f32, base.height() as f32);
     let Some(e) = texel_ellipse(dx, dy, size, 1.0, s.max_aniso) else {
         return trilinear_at(levels, uv, f32::INFINITY, s);
@@ -43,7 +50,7 @@ pub(crate) fn aniso<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sam
     let axis = e.major_dir * e.major / size;
     let weights = probe_weights(n);
     let on = |k: usize| {
-        let l = &levels[k];
+        let l = &levels.level(k);
         let scale = Vec2::new(l.width() as f32, l.height() as f32);
         // The first probe and the step between probes, in the level's texels.
         let first = uv + axis * (0.5 / n as f32 - 0.5);
@@ -54,7 +61,7 @@ pub(crate) fn aniso<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sam
         );
         bilinear_line(l, (x, y), (step.x, step.y), weights, s)
     };
-    let last = levels.len() - 1;
+    let last = levels.level_count() - 1;
     if d.is_nan() || d <= 0.0 {
         return on(0);
     }

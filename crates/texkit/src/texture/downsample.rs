@@ -17,11 +17,32 @@ use std::collections::HashMap;
 use glam::Vec4;
 use rayon::prelude::*;
 
-use super::mipmap::{level_count, MipFilter};
 use super::texel::Texel;
 use super::wrap::{remap, Wrap2, WrapMode};
 use crate::color::Rgba;
 use crate::image::Image;
+use crate::names::names;
+
+/// The filter that builds each level from the one above it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum MipFilter {
+    /// 2 x 2 box average (Williams).
+    #[default]
+    Box,
+    /// Kaiser-windowed sinc, half-width 3, alpha 4.
+    Kaiser,
+    /// Lanczos, a = 3.
+    Lanczos,
+}
+
+names!(MipFilter, "mip filter", { Box => "box", Kaiser => "kaiser", Lanczos => "lanczos" });
+
+/// The number of levels of a `width` x `height` pyramid.
+#[must_use]
+pub fn level_count(width: u32, height: u32) -> usize {
+    (32 - width.max(height).max(1).leading_zeros()) as usize
+}
 
 impl MipFilter {
     /// The kernel's value at `x` output texels from the centre (not normalised).
@@ -366,7 +387,7 @@ impl Box16 for [u8; 4] {
 /// [`Box16::box_row16`] on the widest SIMD the CPU has.
 fn box_row16<S: Box16>(out: &mut [[u16; 4]], r0: &[S], r1: &[S]) {
     #[cfg(target_arch = "x86_64")]
-    if crate::texture::simd::avx2_allowed() {
+    if crate::texture::cpu::avx2_allowed() {
         // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
         return unsafe { S::box_row16_avx2(out, r0, r1) };
     }
@@ -376,7 +397,7 @@ fn box_row16<S: Box16>(out: &mut [[u16; 4]], r0: &[S], r1: &[S]) {
 /// [`Texel::box_row`] on the widest SIMD the CPU has.
 fn box_row<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
     #[cfg(target_arch = "x86_64")]
-    if crate::texture::simd::avx2_allowed() {
+    if crate::texture::cpu::avx2_allowed() {
         /// `Texel::box_row` compiled with AVX2.
         ///
         /// # Safety

@@ -25,6 +25,7 @@ use glam::{Vec2, Vec4};
 
 use super::footprint::{texel_ellipse, Ellipse};
 use super::lookup::{floor_i32, texel_space, trilinear_at, Sampling};
+use super::source::Source;
 use super::texel::{Grid, Texel};
 use super::wrap::{remap, WrapMode};
 
@@ -67,11 +68,17 @@ pub const WEIGHTS: [f32; TABLE_SIZE] = [
 ];
 
 /// The EWA lookup of `uv` with derivatives `dx`, `dy` (finite, uv units).
-pub(crate) fn ewa<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Vec4 {
+pub(crate) fn ewa<S: Source + ?Sized>(
+    levels: &S,
+    uv: Vec2,
+    dx: Vec2,
+    dy: Vec2,
+    s: &Sampling,
+) -> Vec4 {
     match plan(levels, uv, dx, dy, s) {
         Plan::Done(c) => c,
         Plan::Levels(passes) => passes.iter().flatten().fold(Vec4::ZERO, |acc, p| {
-            acc + ewa_level(&levels[p.level], uv, &p.ellipse, s) * p.share
+            acc + ewa_level(&levels.level(p.level), uv, &p.ellipse, s) * p.share
         }),
     }
 }
@@ -95,13 +102,13 @@ struct Pass {
 
 /// The levels of the lookup of `uv` with derivatives `dx`, `dy` (finite,
 /// uv units), each with the ellipse to walk on it.
-fn plan<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Plan {
-    let base = &levels[0];
+fn plan<S: Source + ?Sized>(levels: &S, uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Plan {
+    let base = &levels.level(0);
     let size = Vec2::new(base.width() as f32, base.height() as f32);
     let Some(e) = texel_ellipse(dx, dy, size, ELLIPSE_SCALE, s.max_aniso) else {
         return Plan::Done(trilinear_at(levels, uv, f32::INFINITY, s));
     };
-    let last = levels.len() - 1;
+    let last = levels.level_count() - 1;
     let d = super::filter::log2(e.minor).max(0.0);
     let mut k = (d as usize).min(last);
     let mut t = if k == last { 0.0 } else { d - k as f32 };
@@ -117,7 +124,7 @@ fn plan<G: Grid>(levels: &[G], uv: Vec2, dx: Vec2, dy: Vec2, s: &Sampling) -> Pl
     let a1 = e.major_dir * e.major;
     let a2 = e.minor_dir() * e.minor;
     let on = |k: usize, share: f32| {
-        let l = &levels[k];
+        let l = &levels.level(k);
         let scale = Vec2::new(l.width() as f32, l.height() as f32) / size;
         Pass {
             level: k,

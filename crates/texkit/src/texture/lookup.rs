@@ -18,6 +18,7 @@
 use glam::{Vec2, Vec4};
 
 use super::filter::{Footprint, LodRule};
+use super::source::Source;
 use super::texel::{Grid, Texel};
 use super::wrap::{remap, Wrap2};
 
@@ -160,20 +161,20 @@ pub(crate) fn bilinear_line<G: Grid>(
 /// Trilinear at a given level of detail `d` (in levels of the pyramid; a
 /// NaN `d`, from an overflowing footprint, reads level 0).
 #[inline]
-pub(crate) fn trilinear_at<G: Grid>(levels: &[G], uv: Vec2, d: f32, s: &Sampling) -> Vec4 {
+pub(crate) fn trilinear_at<S: Source + ?Sized>(levels: &S, uv: Vec2, d: f32, s: &Sampling) -> Vec4 {
     // A zero footprint gives -infinity; overflowing ones (inf - inf) NaN.
     if d.is_nan() || d <= 0.0 {
-        return bilinear(&levels[0], uv, s);
+        return bilinear(&levels.level(0), uv, s);
     }
-    let last = levels.len() - 1;
+    let last = levels.level_count() - 1;
     let d0 = d.floor();
     let k = d0 as usize;
     if k >= last {
-        return bilinear(&levels[last], uv, s);
+        return bilinear(&levels.level(last), uv, s);
     }
     let t = d - d0;
-    let w0 = bilinear(&levels[k], uv, s);
-    let w1 = bilinear(&levels[k + 1], uv, s);
+    let w0 = bilinear(&levels.level(k), uv, s);
+    let w1 = bilinear(&levels.level(k + 1), uv, s);
     w0 * (1.0 - t) + w1 * t
 }
 

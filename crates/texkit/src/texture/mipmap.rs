@@ -24,6 +24,7 @@ use rayon::prelude::*;
 
 use super::cache::CachedPyramid;
 use super::downsample::{build, decode_and_build};
+pub use super::downsample::{level_count, MipFilter};
 use super::sat::SummedAreaTable;
 use super::texel::{srgb8_to_unorm16_table, Texel};
 use super::wrap::Wrap2;
@@ -32,22 +33,6 @@ use super::wrap::WrapMode;
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::{ColorSpace, Image};
-use crate::names::names;
-
-/// The filter that builds each level from the one above it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum MipFilter {
-    /// 2 x 2 box average (Williams).
-    #[default]
-    Box,
-    /// Kaiser-windowed sinc, half-width 3, alpha 4.
-    Kaiser,
-    /// Lanczos, a = 3.
-    Lanczos,
-}
-
-names!(MipFilter, "mip filter", { Box => "box", Kaiser => "kaiser", Lanczos => "lanczos" });
 
 /// The levels, in the texel format the source had.
 #[derive(Clone, Debug)]
@@ -122,12 +107,6 @@ pub struct MipMap {
     filter: MipFilter,
     /// Level 0's summed-area table, built on first use by the `sat` filter.
     pub(crate) sat: OnceLock<std::result::Result<Arc<SummedAreaTable>, String>>,
-}
-
-/// The number of levels of a `width` x `height` pyramid.
-#[must_use]
-pub fn level_count(width: u32, height: u32) -> usize {
-    (32 - width.max(height).max(1).leading_zeros()) as usize
 }
 
 impl MipMap {

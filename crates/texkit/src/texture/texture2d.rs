@@ -9,11 +9,15 @@ use rayon::prelude::*;
 
 use super::cache::with_micro;
 use super::coord::TexCoord;
+use super::cpu::simd_path;
+#[cfg(test)]
+use super::cpu::{PortableReason, SimdPath};
+use super::downsample::MipFilter;
 use super::filter::FilterOptions;
 use super::lookup::{self, Sampling};
-use super::mipmap::{Levels, MipFilter, MipMap};
+use super::mipmap::{Levels, MipMap};
 use super::simd::{Flat, Sampler};
-use super::texel::Grid;
+use super::source::Source;
 use super::wrap::Wrap2;
 use crate::color::Rgba;
 use crate::error::{Error, Result};
@@ -182,7 +186,7 @@ impl Texture2D {
 
     /// The error for a filter a cached texture cannot serve (`sat`).
     fn check_cached(&self) -> Result<()> {
-        if self.options.filter == super::Filter::Sat && self.mip.is_cached() {
+        if self.options.filter == super::filter::Filter::Sat && self.mip.is_cached() {
             self.mip.summed_area_table()?;
         }
         Ok(())
@@ -303,14 +307,14 @@ impl Texture2D {
             ));
         }
         let s = self.sampling();
-        fn go<G: Grid>(
-            levels: &[G],
+        fn go<S: Source + ?Sized>(
+            levels: &S,
             (uvs, lods): (&[Vec2], &[f32]),
             blend: LevelBlend,
             s: &Sampling,
             out: &mut [Rgba],
         ) {
-            let last = levels.len() - 1;
+            let last = levels.level_count() - 1;
             for ((o, &uv), &d) in out.iter_mut().zip(uvs).zip(lods) {
                 *o = match blend {
                     LevelBlend::Linear => lookup::trilinear_at(levels, uv, d, s),
@@ -320,7 +324,7 @@ impl Texture2D {
                         } else {
                             0
                         };
-                        lookup::bilinear(&levels[k], uv, s)
+                        lookup::bilinear(&levels.level(k), uv, s)
                     }
                 }
                 .into();
@@ -329,22 +333,35 @@ impl Texture2D {
         out.par_chunks_mut(CHUNK)
             .zip(uvs.par_chunks(CHUNK).zip(lods.par_chunks(CHUNK)))
             .for_each(|(o, at)| match &self.mip.levels {
-                Levels::Unorm16(l) => go(l, at, blend, &s, o),
-                Levels::Bytes(b) => go(&b.levels16(), at, blend, &s, o),
-                Levels::Float(l) => go(l, at, blend, &s, o),
+                Levels::Unorm16(l) => go(&l[..], at, blend, &s, o),
+                Levels::Bytes(b) => go(&b.levels16()[..], at, blend, &s, o),
+                Levels::Float(l) => go(&l[..], at, blend, &s, o),
                 Levels::Cached(c) => with_micro(|micro| {
-                    let grids = c.grids(micro, self.border);
+                    let view = c.view(micro, self.border);
                     match c.uv_scale() {
-                        None => go(&grids, at, blend, &s, o),
+                        None => go(&view, at, blend, &s, o),
                         Some(k) => {
                             let uvs: Vec<Vec2> = at.0.iter().map(|&uv| uv * k).collect();
-                            go(&grids, (&uvs, at.1), blend, &s, o);
+                            go(&view, (&uvs, at.1), blend, &s, o);
                         }
                     }
                     c.finish(micro);
                 }),
             });
         self.mip.take_error().map_or(Ok(()), Err)
+    }
+
+    /// The texture core's sampler of this texture, on this process's path
+    /// ([`simd_path`](super::cpu::simd_path)).
+    pub(crate) fn sampler(&self) -> Sampler<'_> {
+        Sampler::on(&self.mip, self.options, self.sampling(), simd_path())
+    }
+
+    /// The texture core's sampler of this texture on the portable path.
+    #[cfg(test)]
+    pub(crate) fn portable_sampler(&self) -> Sampler<'_> {
+        let portable = SimdPath::Portable(PortableReason::Disabled);
+        Sampler::on(&self.mip, self.options, self.sampling(), portable)
     }
 
     /// The settings every lookup kernel reads.
@@ -367,7 +384,7 @@ impl Texture2D {
     /// `each(sampler, first, o)` on `out` in parallel chunks, `o` the
     /// chunk of lookups from `first` on.
     fn in_chunks(&self, out: &mut [Rgba], each: impl Fn(&Sampler, usize, &mut [Rgba]) + Sync) {
-        let sampler = Sampler::new(self);
+        let sampler = self.sampler();
         if out.len() <= CHUNK {
             each(&sampler, 0, out);
         } else {

@@ -21,7 +21,11 @@ pub fn inverse(tex: &Texture2D, m: DMat3, width: u32, height: u32) -> Result<Ima
     let (sw, sh) = (f64::from(tex.width()), f64::from(tex.height()));
     let r = inv.transpose(); // rows of M^-1
     let w = width as usize;
-    let mut out = vec![Rgba::TRANSPARENT; w * height as usize];
+    let mut out = crate::limits::filled(
+        w * height as usize,
+        Rgba::TRANSPARENT,
+        format_args!("a {width} x {height} warp"),
+    )?;
     // A band of rows at a time: the footprints of a whole output would take
     // 24 bytes a pixel more than the output itself.
     const BAND: usize = 1 << 16;

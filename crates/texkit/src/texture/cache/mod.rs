@@ -29,8 +29,8 @@
 //! (`texture/lookup.rs` and the technique files) reading texels through
 //! `texel::Grid`: the same results as an in-memory texture of the
 //! same texels on the portable path, bit for bit (the AVX2 forms agree
-//! with those to 1e-6, aniso 1e-4). Untiled files are refused with a
-//! message naming `texkit maketx` (see docs/ARCHITECTURE.md).
+//! with those to 1e-6, aniso 1e-4). An untiled image is read through a
+//! tiled copy made once (`texture/untiled.rs`).
 
 mod file;
 mod pyramid;
@@ -45,6 +45,7 @@ use std::time::Instant;
 use file::{key_file, tile_key, CachedFile, Handles, Stamp};
 pub(crate) use pyramid::{with_micro, CachedPyramid};
 
+use super::wrap::{Wrap2, WrapMode};
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::names::names;
@@ -81,6 +82,25 @@ impl Default for CacheOptions {
             on_missing: OnMissing::Error,
         }
     }
+}
+
+/// The environment variable naming the folder of untiled images' tiled
+/// copies.
+pub const TX_CACHE_ENV: &str = "TEXKIT_TX_CACHE";
+
+/// The folder of untiled images' tiled copies when the cache names none
+/// ([`TextureSystem::set_tx_dir`]; see [`untiled`](super::untiled)).
+#[must_use]
+pub fn default_tx_dir() -> PathBuf {
+    let var = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
+    var(TX_CACHE_ENV)
+        .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("texkit/tx")))
+        .or_else(|| var("HOME").map(|d| d.join(".cache/texkit/tx")))
+        .unwrap_or_else(|| std::env::temp_dir().join("texkit-tx"))
 }
 
 /// Tiles a thread may hold besides the cache's own (its micro-cache and
@@ -141,6 +161,11 @@ pub struct CacheStats {
     pub file_opens: u64,
     /// Seconds spent reading and decoding tiles, summed over threads.
     pub io_seconds: f64,
+    /// Untiled images opened (each read through a tiled copy).
+    pub untiled_images: u64,
+    /// Of those, the ones decoded and written as a tiled copy by this
+    /// cache (the others found their copy made before).
+    pub untiled_converted: u64,
 }
 
 impl CacheStats {
@@ -179,6 +204,8 @@ impl CacheStats {
             ("peak_open_files", self.peak_open_files as f64),
             ("file_opens", self.file_opens as f64),
             ("io_seconds", self.io_seconds),
+            ("untiled_images", self.untiled_images as f64),
+            ("untiled_converted", self.untiled_converted as f64),
         ]
     }
 }
@@ -188,7 +215,7 @@ impl std::fmt::Display for CacheStats {
         let mb = |b: f64| b / f64::from(1 << 20);
         write!(
             f,
-            "texture cache: {} tiles read ({:.1} MB), hit rate {:.2}%, {} redundant ({:.1} MB), {} evicted, {} failed; peak {:.3} of {:.3} MB, index {:.3} MB; {} files, peak {} open, {} opens; {:.3} s in I/O",
+            "texture cache: {} tiles read ({:.1} MB), hit rate {:.2}%, {} redundant ({:.1} MB), {} evicted, {} failed; peak {:.3} of {:.3} MB, index {:.3} MB; {} files ({} untiled, {} converted), peak {} open, {} opens; {:.3} s in I/O",
             self.tiles_read,
             mb(self.bytes_read as f64),
             100.0 * self.hit_rate(),
@@ -200,6 +227,8 @@ impl std::fmt::Display for CacheStats {
             mb(self.budget_bytes as f64),
             mb(self.index_bytes as f64),
             self.files,
+            self.untiled_images,
+            self.untiled_converted,
             self.peak_open_files,
             self.file_opens,
             self.io_seconds
@@ -280,6 +309,8 @@ struct Counters {
     failed: AtomicU64,
     io_nanos: AtomicU64,
     peak: AtomicUsize,
+    untiled: AtomicU64,
+    converted: AtomicU64,
 }
 
 pub(crate) struct Inner {
@@ -292,6 +323,8 @@ pub(crate) struct Inner {
     handles: Handles,
     live: Arc<AtomicUsize>,
     counters: Counters,
+    /// Where untiled images' tiled copies go (`None`: the default folder).
+    tx_dir: Mutex<Option<PathBuf>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -336,6 +369,7 @@ impl TextureSystem {
                 handles: Handles::new(),
                 live: Arc::new(AtomicUsize::new(0)),
                 counters: Counters::default(),
+                tx_dir: Mutex::new(None),
             }),
         };
         ts.set_options(options)?;
@@ -385,35 +419,34 @@ impl TextureSystem {
         }
     }
 
-    /// The texture at `path`, a tiled file or a UDIM set of them (a file
-    /// name with `<UDIM>`, `<UVTILE>`, `<u>`/`<v>` or `<U>`/`<V>`; see
-    /// [`udim`]). Known files are reused unless their size or modification
-    /// time changed, in which case their tiles are dropped and the file is
-    /// opened again. A plain file keeps the wrap modes it was made with; a
-    /// UDIM set reads the border colour outside its tiles.
-    pub fn open(&self, path: &Path) -> Result<super::Texture2D> {
-        let (pyramid, wrap) = if udim::is_udim(path) {
+    /// The pyramid at `path`, a tiled file or a UDIM set of them, and the
+    /// wrap modes it reads with: what [`TextureSystem::open`] makes a
+    /// texture of (`untiled.rs`, above the pyramid). `tiled(p)` is the
+    /// tiled file to read for file `p` (an untiled image's copy).
+    pub(crate) fn open_pyramid(
+        &self,
+        path: &Path,
+        tiled: &dyn Fn(&Path) -> Result<PathBuf>,
+    ) -> Result<(CachedPyramid, Wrap2)> {
+        Ok(if udim::is_udim(path) {
             let (found, cols, rows) = udim::find_tiles(path)?;
             let mut files = vec![None; (cols * rows) as usize];
             for (u, v, p) in found {
-                files[(v * cols + u) as usize] = Some(self.file(&p)?);
+                files[(v * cols + u) as usize] = Some(self.file(&tiled(&p)?)?);
             }
-            let wrap = super::Wrap2::both(super::WrapMode::Border);
+            let wrap = Wrap2::both(WrapMode::Border);
             (
                 CachedPyramid::new(self.clone(), path, files, (cols, rows))?,
                 wrap,
             )
         } else {
-            let file = self.file(path)?;
+            let file = self.file(&tiled(path)?)?;
             let wrap = file.index.info.wrap;
             (
                 CachedPyramid::new(self.clone(), path, vec![Some(file)], (1, 1))?,
                 wrap,
             )
-        };
-        let filter = pyramid.mip_filter();
-        let mip = super::mipmap::MipMap::cached(pyramid, filter);
-        Ok(super::Texture2D::new(mip).with_wrap(wrap))
+        })
     }
 
     fn file(&self, path: &Path) -> Result<Arc<CachedFile>> {
@@ -499,7 +532,31 @@ impl TextureSystem {
             peak_open_files: self.inner.handles.peak_open.load(Relaxed),
             file_opens: self.inner.handles.opened.load(Relaxed),
             io_seconds: c.io_nanos.load(Relaxed) as f64 * 1e-9,
+            untiled_images: c.untiled.load(Relaxed),
+            untiled_converted: c.converted.load(Relaxed),
         }
+    }
+
+    /// Sets the folder where untiled images' tiled copies go (by default
+    /// `TEXKIT_TX_CACHE` or the user's cache folder; see
+    /// [`untiled`](super::untiled)).
+    pub fn set_tx_dir(&self, dir: impl Into<PathBuf>) {
+        *lock(&self.inner.tx_dir) = Some(dir.into());
+    }
+
+    /// The folder of untiled images' tiled copies.
+    #[must_use]
+    pub fn tx_dir(&self) -> PathBuf {
+        lock(&self.inner.tx_dir)
+            .clone()
+            .unwrap_or_else(default_tx_dir)
+    }
+
+    /// Counts an untiled image opened, and whether it was converted now.
+    pub(crate) fn count_untiled(&self, converted: bool) {
+        let c = &self.inner.counters;
+        c.untiled.fetch_add(1, Relaxed);
+        c.converted.fetch_add(u64::from(converted), Relaxed);
     }
 
     /// Drops every tile (the files stay known) and zeroes the statistics.
@@ -524,6 +581,8 @@ impl TextureSystem {
             &c.evictions,
             &c.failed,
             &c.io_nanos,
+            &c.untiled,
+            &c.converted,
         ] {
             a.store(0, Relaxed);
         }

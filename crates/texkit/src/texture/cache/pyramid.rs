@@ -12,8 +12,13 @@ use super::{lock, OnMissing, TextureSystem, Tile};
 use crate::color::Rgba;
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::texture::downsample::MipFilter;
+#[cfg(target_arch = "x86_64")]
+use crate::texture::source::LaneSource;
+use crate::texture::source::Source;
 use crate::texture::texel::Grid;
-use crate::texture::MipFilter;
+#[cfg(target_arch = "x86_64")]
+use crate::texture::texel::Texel;
 
 /// What `Levels::Cached` holds.
 pub(crate) struct CachedPyramid {
@@ -121,12 +126,13 @@ impl CachedPyramid {
             .then(|| glam::Vec2::new(1.0 / self.cols as f32, 1.0 / self.rows as f32))
     }
 
-    /// Every level as a grid for the scalar definitions, reading through
-    /// `micro`.
-    pub(crate) fn grids<'a>(&'a self, micro: &'a Micro, border: Rgba) -> Vec<CachedLevel<'a>> {
-        (0..self.levels.len())
-            .map(|k| self.grid(k, micro, border))
-            .collect()
+    /// The pyramid as this thread's kernels read it, through `micro`.
+    pub(crate) fn view<'a>(&'a self, micro: &'a Micro, border: Rgba) -> CachedView<'a> {
+        CachedView {
+            pyramid: self,
+            micro,
+            border,
+        }
     }
 
     /// Level `k` as a grid reading through `micro` (cheap: no allocation).
@@ -263,7 +269,8 @@ impl Micro {
     }
 }
 
-/// One level of a cached pyramid, as the scalar definitions read it.
+/// One level of a cached pyramid, as the kernels read it.
+#[derive(Clone, Copy)]
 pub(crate) struct CachedLevel<'a> {
     pyramid: &'a CachedPyramid,
     level: usize,
@@ -406,5 +413,121 @@ impl CachedLevel<'_> {
                 self.border
             }
         }
+    }
+}
+
+/// A cached pyramid as one thread's kernels read it: each level through
+/// the thread's micro-cache, the border colour where a tile is missing or
+/// cannot be read. The tile cache's [`Source`].
+#[derive(Clone, Copy)]
+pub(crate) struct CachedView<'a> {
+    pyramid: &'a CachedPyramid,
+    micro: &'a Micro,
+    border: Rgba,
+}
+
+impl Source for CachedView<'_> {
+    type T = Rgba;
+    type Level<'s>
+        = CachedLevel<'s>
+    where
+        Self: 's;
+
+    #[inline(always)]
+    fn level_count(&self) -> usize {
+        self.pyramid.levels.len()
+    }
+
+    #[inline(always)]
+    fn level(&self, k: usize) -> CachedLevel<'_> {
+        self.pyramid.grid(k, self.micro, self.border)
+    }
+}
+
+impl CachedLevel<'_> {
+    /// (x, y) of row-major texel `i`: level widths are mostly powers of
+    /// two, a shift.
+    #[inline(always)]
+    fn position(&self, i: i32) -> (u32, u32) {
+        let (i, w) = (i as u32, self.width);
+        if w.is_power_of_two() {
+            (i & (w - 1), i >> w.trailing_zeros())
+        } else {
+            (i % w, i / w)
+        }
+    }
+}
+
+/// Eight lanes' levels of a cached pyramid: each lane's level, and the
+/// grid of the one a read last found (neighbouring lanes mostly share it).
+pub(crate) struct CachedLanes<'a> {
+    ks: [i32; 8],
+    at: CachedLevel<'a>,
+}
+
+impl<'a> CachedLanes<'a> {
+    /// Lane `lane`'s level as a grid.
+    #[inline(always)]
+    fn level(&mut self, lane: usize) -> &CachedLevel<'a> {
+        let k = self.ks[lane] as usize;
+        if self.at.level != k {
+            self.at = self.at.pyramid.grid(k, self.at.micro, self.at.border);
+        }
+        &self.at
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl LaneSource for CachedView<'_> {
+    type Lanes<'s>
+        = CachedLanes<'s>
+    where
+        Self: 's;
+
+    #[inline(always)]
+    unsafe fn lanes(&self, k: std::arch::x86_64::__m256i) -> CachedLanes<'_> {
+        let mut ks = [0i32; 8];
+        // SAFETY: an unaligned store of eight lanes into eight i32s, with
+        // AVX2 (the caller's contract).
+        unsafe { std::arch::x86_64::_mm256_storeu_si256(ks.as_mut_ptr().cast(), k) };
+        CachedLanes {
+            ks,
+            at: self.level(ks[0] as usize),
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn raw(lanes: &mut CachedLanes<'_>, lane: usize, i: i32) -> std::arch::x86_64::__m128 {
+        let level = lanes.level(lane);
+        let (x, y) = level.position(i);
+        // SAFETY: AVX2 (so SSE4.1) by the caller's contract; a local texel.
+        unsafe { Rgba::raw_sse(&level.texel(x, y)) }
+    }
+
+    /// The four taps found in one tile lookup when they are the 2 x 2
+    /// block of the first (no wrap between them), else one by one.
+    #[inline(always)]
+    unsafe fn raw_taps(
+        lanes: &mut CachedLanes<'_>,
+        lane: usize,
+        i: [i32; 4],
+    ) -> [std::arch::x86_64::__m128; 4] {
+        let level = lanes.level(lane);
+        let w = level.width as i32;
+        let texels = if i[1] == i[0] + 1 && i[2] == i[0] + w && i[3] == i[0] + w + 1 {
+            let (x, y) = level.position(i[0]);
+            level.quad(x, y)
+        } else {
+            i.map(|i| {
+                let (x, y) = level.position(i);
+                level.texel(x, y)
+            })
+        };
+        // SAFETY: AVX2 (so SSE4.1) by the caller's contract; local texels.
+        texels.map(|t| unsafe { Rgba::raw_sse(&t) })
+    }
+
+    fn addresses<'l>(_: &'l CachedLanes<'_>) -> Option<&'l [*const Rgba; 8]> {
+        None
     }
 }

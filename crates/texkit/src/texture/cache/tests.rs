@@ -4,8 +4,8 @@ use glam::Vec2;
 
 use super::*;
 use crate::image::Image;
-use crate::texture::simd::Sampler;
-use crate::texture::tiled::{read_pyramid, write_tiled, SampleFormat, TiledOptions};
+use crate::texture::maketx::{read_pyramid, write_tiled};
+use crate::texture::tiled::{SampleFormat, TiledOptions};
 use crate::texture::{
     Filter, FilterOptions, MipFilter, MipMap, TexCoord, Texture2D, Wrap2, WrapMode,
 };
@@ -84,7 +84,7 @@ fn every_filter_reads_the_same_through_the_cache() {
             // The in-memory texture on the same path (lanes or portable;
             // test.sh runs both): the same texels, the same operations.
             let mut want = vec![Rgba::default(); cs.len()];
-            Sampler::new(&m).sample_with(|i| cs[i], &mut want);
+            m.sampler().sample_with(|i| cs[i], &mut want);
             let mut got = vec![Rgba::default(); cs.len()];
             c.sample_many(&cs, &mut got).unwrap();
             for (i, (g, w)) in got.iter().zip(&want).enumerate() {
@@ -94,10 +94,8 @@ fn every_filter_reads_the_same_through_the_cache() {
                     "{filter} {wrap} lookup {i}: {g:?} against {w:?}"
                 );
             }
-            // Bilinear, trilinear and aniso have lane forms over cached tiles.
-            let lanes = Sampler::new(&m).in_lanes()
-                && matches!(filter, Filter::Bilinear | Filter::Trilinear | Filter::Aniso);
-            assert_eq!(Sampler::new(&c).in_lanes(), lanes, "{filter}");
+            // Every lane form reads cached tiles (a `LaneSource`).
+            assert_eq!(c.sampler().in_lanes(), m.sampler().in_lanes(), "{filter}");
         }
     }
     let s = ts.stats();
@@ -161,14 +159,8 @@ fn budgets_and_files_the_cache_cannot_use_are_refused() {
     })
     .is_err());
     let ts = TextureSystem::default();
-    let png = scratch("flat.png");
-    Image::new(4, 4, Rgba::WHITE)
-        .unwrap()
-        .save(&png, crate::image::ColorSpace::Srgb)
-        .unwrap();
-    let e = ts.open(&png).unwrap_err().to_string();
-    assert!(e.contains("flat.png"), "{e}");
-    assert!(ts.open(&scratch("none.exr")).is_err());
+    let e = ts.open(&scratch("none.exr")).unwrap_err().to_string();
+    assert!(e.contains("none.exr"), "{e}");
 }
 
 #[test]
@@ -283,7 +275,7 @@ fn a_udim_set_filters_across_its_seams_as_one_texture() {
             .iter()
             .map(|c| TexCoord::new(c.uv * half, c.dx * half, c.dy * half))
             .collect();
-        Sampler::new(&m).sample_with(|i| want2[i], &mut want);
+        m.sampler().sample_with(|i| want2[i], &mut want);
         c.sample_many(&udim, &mut got).unwrap();
         for (i, (g, w)) in got.iter().zip(&want).enumerate() {
             let err = (g.to_vec4() - w.to_vec4()).abs().max_element();

@@ -12,11 +12,12 @@ use std::mem::MaybeUninit;
 
 use glam::Vec4;
 
-use super::avx2::{Avx2, Texels};
-use super::bilinear::{accumulate, accumulate_cached, add_border, LevelTaps};
-use super::lanes::{bases, ellipse, finite_mask, reduce, Coords8};
+use super::avx2::Avx2;
+use super::bilinear::{accumulate, add_border, LevelTaps};
+use super::lanes::{ellipse, finite_mask, reduce, Coords8};
 use crate::texture::aniso::probe_weights;
 use crate::texture::filter::MAX_ANISO_LIMIT;
+use crate::texture::source::LaneSource;
 use crate::texture::wrap::WrapMode;
 
 impl Avx2<'_> {
@@ -32,7 +33,13 @@ impl Avx2<'_> {
     /// `avx2_allowed`) before dispatching here.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn aniso(&self, c: &Coords8, max_aniso: f32, out: &mut [Vec4; 8]) {
+    pub(super) unsafe fn aniso<S: LaneSource + ?Sized>(
+        &self,
+        src: &S,
+        c: &Coords8,
+        max_aniso: f32,
+        out: &mut [Vec4; 8],
+    ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
             let (mul, add, sub, div) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps, _mm256_div_ps);
@@ -76,13 +83,7 @@ impl Avx2<'_> {
             let mut first = MaybeUninit::uninit();
             let mut second = MaybeUninit::uninit();
             // Each lane's two levels are the same for all its probes.
-            let none = [[std::ptr::null(); 8]; 2];
-            let (bases16, bases32) = match &self.texels {
-                Texels::Unorm16(l) => ([bases(l, k0), bases(l, k1)], none),
-                Texels::Float(l) => ([[std::ptr::null(); 8]; 2], [bases(l, k0), bases(l, k1)]),
-                Texels::Cached(_) => ([[std::ptr::null(); 8]; 2], none),
-                Texels::Bytes(_) => unreachable!("Avx2::new gives aniso 16-bit levels"),
-            };
+            let mut lanes = [src.lanes(k0), src.lanes(k1)];
             *out = [Vec4::ZERO; 8];
             for i in 0..count {
                 let fi = _mm256_set1_ps(i as f32);
@@ -98,14 +99,7 @@ impl Avx2<'_> {
                     &[a]
                 };
                 let live = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(live_n, fi)) as u32;
-                match &self.texels {
-                    Texels::Unorm16(_) => accumulate(&bases16, taps, live, out),
-                    Texels::Float(_) => accumulate(&bases32, taps, live, out),
-                    Texels::Bytes(_) => unreachable!("Avx2::new gives aniso 16-bit levels"),
-                    Texels::Cached(p) => {
-                        accumulate_cached(p, [k0, k1], taps, live, self.border, out)
-                    }
-                }
+                accumulate::<S>(&mut lanes, taps, live, out);
                 if with_border {
                     add_border(self.border, taps, live, out);
                 }

@@ -1,5 +1,6 @@
 //! The AVX2 + FMA sampler: a texture's levels and settings held for
-//! eight-lane lookups, and the dispatch to each filter's lane form
+//! eight-lane lookups, the one match over where its texels live
+//! ([`LaneSource`]), and the dispatch to each filter's lane form
 //! (`nearest.rs`, `trilinear.rs` for bilinear and trilinear, `aniso.rs`,
 //! `ewa.rs`). Built only when the CPU has AVX2 and FMA (checked by
 //! [`super::Sampler`], which also honours `TEXKIT_SIMD=off`).
@@ -12,13 +13,13 @@ use super::lanes::{reduce, Coords8};
 use super::RowPlanes;
 use crate::color::Rgba;
 use crate::image::Image;
-use crate::texture::cache::CachedPyramid;
+use crate::texture::cache::{with_micro, CachedPyramid};
 use crate::texture::coord::TexCoord;
-use crate::texture::filter::{Filter, LodRule};
+use crate::texture::filter::{Filter, FilterOptions, LodRule};
 use crate::texture::lookup::Sampling;
-use crate::texture::mipmap::Levels;
+use crate::texture::mipmap::{Levels, MipMap};
+use crate::texture::source::LaneSource;
 use crate::texture::texel::Texel;
-use crate::texture::texture2d::Texture2D;
 use crate::texture::wrap::Wrap2;
 
 /// The most levels a pyramid has (sides below 2^32).
@@ -26,13 +27,11 @@ const MAX_LEVELS: usize = 33;
 
 /// A texture prepared for [`Avx2::sample`].
 pub(crate) struct Avx2<'a> {
-    pub(super) texels: Texels<'a>,
-    /// The pyramid and settings, for the filters run a lookup at a time.
-    pub(super) levels: &'a Levels,
-    /// A linear 8-bit pyramid's levels in 16 bits, for the filters that
-    /// read several levels (empty otherwise).
-    pub(super) wide: Vec<&'a Image<[u16; 4]>>,
+    /// Where the levels' texels live.
+    pub(super) store: Store<'a>,
     pub(super) sampling: Sampling,
+    /// What the stored texels are multiplied by to give linear light.
+    pub(super) scale: f32,
     /// Level 0's size; level k is max(1, size >> k) on each axis.
     pub(super) width: i32,
     pub(super) height: i32,
@@ -59,16 +58,30 @@ pub(super) enum LaneFilter {
     Nearest,
 }
 
+/// Where a pyramid's texels live, as the lane forms read them: each
+/// variant becomes a [`LaneSource`] once a call, in [`Avx2::sample`], and
+/// every filter's lane form is written once, generic over it.
+pub(super) enum Store<'a> {
+    Unorm16(&'a [Image<[u16; 4]>]),
+    /// Level 0 of a linear 8-bit pyramid, for nearest and bilinear.
+    Bytes(&'a Image<[u8; 4]>),
+    /// A linear 8-bit pyramid's levels in 16 bits, for the filters that
+    /// read several levels.
+    Wide(Vec<&'a Image<[u16; 4]>>),
+    Float(&'a [Image<Rgba>]),
+    /// The tile cache's tiles (f32), through each thread's micro-cache.
+    Cached(&'a CachedPyramid),
+}
+
 impl<'a> Avx2<'a> {
-    /// `tex` prepared for lane lookups, when its filter is nearest,
-    /// bilinear, trilinear, aniso or EWA, its levels halve (level k is
-    /// max(1, size >> k)) and the CPU has AVX2 and FMA.
-    pub(crate) fn new(tex: &'a Texture2D) -> Option<Self> {
+    /// `mip` with `options` and `sampling` prepared for lane lookups, when
+    /// its filter is nearest, bilinear, trilinear, aniso or EWA, its levels
+    /// halve (level k is max(1, size >> k)) and the CPU has AVX2 and FMA.
+    pub(crate) fn new(mip: &'a MipMap, options: FilterOptions, sampling: Sampling) -> Option<Self> {
         if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
             return None;
         }
         // Sat and convolve have no lane form.
-        let options = tex.filter();
         let filter = match options.filter {
             Filter::Bilinear => LaneFilter::Bilinear,
             Filter::Trilinear => LaneFilter::Trilinear,
@@ -79,7 +92,6 @@ impl<'a> Avx2<'a> {
             Filter::Nearest => LaneFilter::Nearest,
             _ => return None,
         };
-        let mip = tex.mipmap();
         let sizes: Vec<(u32, u32)> = (0..mip.level_count()).map(|k| mip.level_size(k)).collect();
         let (width, height) = sizes[0];
         let halved = sizes
@@ -89,46 +101,35 @@ impl<'a> Avx2<'a> {
         if !halved || sizes.len() > MAX_LEVELS {
             return None;
         }
-        let mut wide = Vec::new();
-        let texels = match &mip.levels {
-            Levels::Unorm16(l) => Texels::Unorm16(l.iter().map(|l| l.texels()).collect()),
+        let (store, scale) = match &mip.levels {
+            Levels::Unorm16(l) => (Store::Unorm16(l), <[u16; 4] as Texel>::SCALE),
             Levels::Bytes(b) => match filter {
-                LaneFilter::Nearest | LaneFilter::Bilinear => Texels::Bytes(b.base.texels()),
-                _ => {
-                    wide = b.levels16();
-                    Texels::Unorm16(wide.iter().map(|l| l.texels()).collect())
+                LaneFilter::Nearest | LaneFilter::Bilinear => {
+                    (Store::Bytes(&b.base), <[u8; 4] as Texel>::SCALE)
                 }
+                _ => (Store::Wide(b.levels16()), <[u16; 4] as Texel>::SCALE),
             },
-            Levels::Float(l) => Texels::Float(l.iter().map(|l| l.texels()).collect()),
-            // The taps of bilinear, trilinear and aniso read a cached level
-            // through the tile cache; nearest and EWA index levels directly
-            // and stay on the portable path.
-            Levels::Cached(c) => match filter {
-                LaneFilter::Bilinear | LaneFilter::Trilinear | LaneFilter::Aniso { .. } => {
-                    Texels::Cached(c)
-                }
-                LaneFilter::Nearest | LaneFilter::Ewa => return None,
-            },
+            Levels::Float(l) => (Store::Float(l), <Rgba as Texel>::SCALE),
+            Levels::Cached(c) => (Store::Cached(c), <Rgba as Texel>::SCALE),
         };
         Some(Avx2 {
-            texels,
-            levels: &mip.levels,
-            wide,
-            sampling: tex.sampling(),
+            store,
+            sampling,
+            scale,
             width: i32::try_from(width).ok()?,
             height: i32::try_from(height).ok()?,
             last: sizes.len() as i32 - 1,
             size: (width as f32, height as f32),
-            wrap: tex.wrap(),
-            border: tex.border().to_vec4(),
+            wrap: sampling.wrap,
+            border: sampling.border,
             lod: options.lod,
             filter,
         })
     }
 
     /// `N` blocks of eight lookups into `out`, in linear light; non-finite
-    /// uv gives the border colour. Each step runs over all blocks before
-    /// the next, so the blocks' long dependency chains overlap.
+    /// uv gives the border colour. The one match over where the texels
+    /// live, then the filter's lane form on that source.
     ///
     /// # Safety
     /// The CPU must support AVX2 and FMA (checked by [`Avx2::new`]).
@@ -137,28 +138,58 @@ impl<'a> Avx2<'a> {
     pub(crate) unsafe fn sample<const N: usize>(&self, c: &[Coords8; N], out: &mut [[Vec4; 8]; N]) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
+            match &self.store {
+                Store::Unorm16(l) => self.sample_in(*l, c, out),
+                Store::Bytes(b) => self.sample_in(std::slice::from_ref(*b), c, out),
+                Store::Wide(l) => self.sample_in(&l[..], c, out),
+                Store::Float(l) => self.sample_in(*l, c, out),
+                Store::Cached(p) => {
+                    // This thread's micro-cache, taken out of its closure: a
+                    // closure is not compiled with this function's AVX2 and
+                    // FMA, and its intrinsics would become calls.
+                    let micro = with_micro(std::ptr::from_ref);
+                    // SAFETY: a thread-local lives until its thread exits,
+                    // which this call on the thread outlasts.
+                    let view = p.view(&*micro, Rgba::from(self.border));
+                    self.sample_in(&view, c, out);
+                }
+            }
+        }
+    }
+
+    /// [`Avx2::sample`] on the source `src`. Each step runs over all blocks
+    /// before the next, so the blocks' long dependency chains overlap.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn sample_in<S: LaneSource + ?Sized, const N: usize>(
+        &self,
+        src: &S,
+        c: &[Coords8; N],
+        out: &mut [[Vec4; 8]; N],
+    ) {
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
             match self.filter {
                 LaneFilter::Aniso { max_aniso } => {
                     for (c, out) in c.iter().zip(out.iter_mut()) {
-                        self.aniso(c, max_aniso, out);
+                        self.aniso(src, c, max_aniso, out);
                     }
-                    return;
                 }
                 LaneFilter::Nearest => {
                     for (c, out) in c.iter().zip(out.iter_mut()) {
-                        self.nearest(c, out);
+                        self.nearest(src, c, out);
                     }
-                    return;
                 }
                 LaneFilter::Ewa => {
                     for (c, out) in c.iter().zip(out.iter_mut()) {
-                        self.ewa(c, out);
+                        self.ewa(src, c, out);
                     }
-                    return;
                 }
-                LaneFilter::Bilinear | LaneFilter::Trilinear => {}
+                LaneFilter::Bilinear | LaneFilter::Trilinear => self.blocks(src, c, out),
             }
-            self.blocks(c, out);
         }
     }
 }
@@ -312,12 +343,13 @@ impl Avx2<'_> {
     unsafe fn prefetch_level0(&self, c: &[Coords8; 4]) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
-            let (base, bytes) = match &self.texels {
-                Texels::Unorm16(l) => (l[0].as_ptr().cast::<i8>(), 8),
-                Texels::Bytes(l) => (l.as_ptr().cast::<i8>(), 4),
-                Texels::Float(l) => (l[0].as_ptr().cast::<i8>(), 16),
+            let (base, bytes) = match &self.store {
+                Store::Unorm16(l) => (l[0].texels().as_ptr().cast::<i8>(), 8),
+                Store::Wide(l) => (l[0].texels().as_ptr().cast::<i8>(), 8),
+                Store::Bytes(l) => (l.texels().as_ptr().cast::<i8>(), 4),
+                Store::Float(l) => (l[0].texels().as_ptr().cast::<i8>(), 16),
                 // Tiles are not at addresses known ahead.
-                Texels::Cached(_) => return,
+                Store::Cached(_) => return,
             };
             let zero = _mm256_setzero_si256();
             let (last_x, last_y) = (
@@ -399,26 +431,6 @@ impl Avx2<'_> {
                     _mm256_mul_ps(_mm256_sub_ps(set(p.v[2]), _mm256_mul_ps(v, set(p.q[2]))), r);
             }
             self.sample(&coords, out);
-        }
-    }
-}
-
-/// The levels' texels, in the format the source had, or the tile cache's
-/// pyramid (f32 tiles).
-pub(super) enum Texels<'a> {
-    Unorm16(Vec<&'a [[u16; 4]]>),
-    /// Level 0 of a linear 8-bit pyramid, for nearest and bilinear.
-    Bytes(&'a [[u8; 4]]),
-    Float(Vec<&'a [Rgba]>),
-    Cached(&'a CachedPyramid),
-}
-
-impl Texels<'_> {
-    pub(super) fn scale(&self) -> f32 {
-        match self {
-            Texels::Unorm16(_) => <[u16; 4] as Texel>::SCALE,
-            Texels::Bytes(_) => <[u8; 4] as Texel>::SCALE,
-            Texels::Float(_) | Texels::Cached(_) => <Rgba as Texel>::SCALE,
         }
     }
 }

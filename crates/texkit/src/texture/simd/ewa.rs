@@ -28,13 +28,13 @@ use std::arch::x86_64::*;
 
 use glam::{Vec2, Vec4};
 
-use super::avx2::{Avx2, Texels};
+use super::avx2::Avx2;
 use super::lanes::{ellipse, finite_mask, inside, log2, reduce, wrap, Coords8};
 use crate::texture::coord::TexCoord;
 use crate::texture::ewa::{level_result, ELLIPSE_SCALE, MAX_TEXELS, TABLE_SIZE, WEIGHTS};
 use crate::texture::lookup::COORD_LIMIT;
-use crate::texture::mipmap::Levels;
-use crate::texture::texel::{Grid, Texel};
+use crate::texture::source::LaneSource;
+use crate::texture::texel::Texel;
 use crate::texture::wrap::{Wrap2, WrapMode};
 
 /// Eight footprint ellipses in level-0 texels (already scaled by
@@ -116,8 +116,8 @@ pub(super) struct Sums {
 /// level must be max(1, size >> k) on each axis.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn walk<T: Texel>(
-    texels: &[&[T]],
+pub(super) unsafe fn walk<S: LaneSource + ?Sized>(
+    src: &S,
     (width, height): (i32, i32),
     f: &Footprints,
     k: __m256i,
@@ -167,12 +167,14 @@ pub(super) unsafe fn walk<T: Texel>(
             _mm256_blendv_epi8(h, w, rows),
             _mm256_blendv_epi8(w, h, rows),
         );
-        let mut ks = [0i32; 8];
-        _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
-        let bases: [*const T; 8] = ks.map(|k| texels.get_unchecked(k as usize).as_ptr());
-        // 16-bit texels (8 bytes) are read eight lanes at once by two 64-bit
-        // gathers, at byte offsets from lane 0's level.
-        let gathered = TypeId::of::<T>() == TypeId::of::<[u16; 4]>();
+        let mut lanes = src.lanes(k);
+        // 16-bit texels (8 bytes) in memory are read eight lanes at once by
+        // two 64-bit gathers, at byte offsets from lane 0's level.
+        let bases = S::addresses(&lanes)
+            .filter(|_| TypeId::of::<S::T>() == TypeId::of::<[u16; 4]>())
+            .copied();
+        let gathered = bases.is_some();
+        let bases = bases.unwrap_or([std::ptr::null(); 8]);
         let origin = bases[0].cast::<i64>();
         // Addresses, not pointer offsets: the levels are separate allocations.
         let offsets: [i64; 8] = bases.map(|b| (b as usize).wrapping_sub(origin as usize) as i64);
@@ -285,7 +287,7 @@ pub(super) unsafe fn walk<T: Texel>(
                     let l = reads.trailing_zeros() as usize;
                     reads &= reads - 1;
                     // Wrapped into the lane's level: in bounds.
-                    let texel = T::raw_sse(bases[l].add(ats[l] as usize));
+                    let texel = S::raw(&mut lanes, l, ats[l]);
                     let acc: __m128 = sums.raw[l].into();
                     sums.raw[l] = _mm_fmadd_ps(texel, _mm_set1_ps(wts[l]), acc).into();
                 }
@@ -424,30 +426,9 @@ impl Avx2<'_> {
     /// `avx2_allowed`) before dispatching here.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn ewa(&self, c: &Coords8, out: &mut [Vec4; 8]) {
-        // SAFETY: the caller upholds the contract in `# Safety`.
-        unsafe {
-            match (&self.levels, &self.texels) {
-                (Levels::Unorm16(l), Texels::Unorm16(t)) => self.ewa_in(l, t, c, out),
-                (Levels::Bytes(_), Texels::Unorm16(t)) => self.ewa_in(&self.wide, t, c, out),
-                (Levels::Float(l), Texels::Float(t)) => self.ewa_in(l, t, c, out),
-                _ => unreachable!("texels are made from the levels"),
-            }
-        }
-    }
-
-    /// `ewa` on the pyramid's texels of type `T`.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support AVX2 and FMA; callers check it (`simd_path`,
-    /// `avx2_allowed`) before dispatching here.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn ewa_in<T: Texel, G: Grid<T = T>>(
+    pub(super) unsafe fn ewa<S: LaneSource + ?Sized>(
         &self,
-        levels: &[G],
-        texels: &[&[T]],
+        src: &S,
         c: &Coords8,
         out: &mut [Vec4; 8],
     ) {
@@ -506,7 +487,7 @@ impl Avx2<'_> {
                 if bits == 0 {
                     continue;
                 }
-                let sums = walk(texels, size, &f, level, active, s.wrap);
+                let sums = walk(src, size, &f, level, active, s.wrap);
                 for l in (0..8).filter(|l| bits & (1 << l) != 0) {
                     let k = ks[l] as usize + pass;
                     let share = match (pass, two_bits & (1 << l) != 0) {
@@ -514,9 +495,10 @@ impl Avx2<'_> {
                         (0, true) => 1.0 - tl[l],
                         _ => tl[l],
                     };
-                    let sum = sums.raw[l] * T::SCALE;
+                    let sum = sums.raw[l] * <S::T as Texel>::SCALE;
                     let uv = Vec2::new(u[l], v[l]);
-                    let r = level_result(&levels[k], uv, sum, sums.total[l], sums.border[l], s);
+                    let level = src.level(k);
+                    let r = level_result(&level, uv, sum, sums.total[l], sums.border[l], s);
                     out[l] += r * share;
                 }
             }
@@ -531,7 +513,7 @@ impl Avx2<'_> {
                 );
                 out[l] = if c.uv.is_finite() {
                     let (dx, dy) = c.finite_derivatives();
-                    crate::texture::ewa::ewa(levels, s.wrap.reduce(c.uv), dx, dy, s)
+                    crate::texture::ewa::ewa(src, s.wrap.reduce(c.uv), dx, dy, s)
                 } else {
                     self.border
                 };

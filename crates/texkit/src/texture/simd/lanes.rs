@@ -188,28 +188,6 @@ pub(super) unsafe fn ellipse(
     }
 }
 
-/// Each lane's level `k`: where its texels start.
-///
-/// # Safety
-///
-/// Only for functions compiled with AVX2, into which it is inlined; the CPU
-/// must support AVX2. Every lane of `k` must index `levels`.
-#[inline(always)]
-pub(super) unsafe fn bases<T>(levels: &[&[T]], k: __m256i) -> [*const T; 8] {
-    // SAFETY: the caller upholds the contract in `# Safety`.
-    unsafe {
-        let first = _mm256_cvtsi256_si32(k);
-        // The levels come from `levels()`: in range.
-        if _mm256_movemask_epi8(_mm256_cmpeq_epi32(k, _mm256_set1_epi32(first))) == -1 {
-            // Neighbouring pixels mostly share their level: one lookup.
-            return [levels.get_unchecked(first as usize).as_ptr(); 8];
-        }
-        let mut ks = [0i32; 8];
-        _mm256_storeu_si256(ks.as_mut_ptr().cast(), k);
-        ks.map(|k| levels.get_unchecked(k as usize).as_ptr())
-    }
-}
-
 /// All ones in lanes that are finite.
 ///
 /// # Safety

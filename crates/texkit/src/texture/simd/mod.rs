@@ -43,121 +43,20 @@ mod trilinear;
 #[cfg(target_arch = "x86_64")]
 mod wrap8;
 
-use std::fmt;
-use std::sync::OnceLock;
-
 use glam::{Vec2, Vec4};
 
 use super::cache::with_micro;
 use super::coord::TexCoord;
-use super::filter::{level_of_detail, Filter};
+#[cfg(doc)]
+use super::cpu::simd_path;
+use super::cpu::SimdPath;
+use super::filter::{level_of_detail, Filter, FilterOptions};
 use super::lookup::{self, Sampling};
-use super::mipmap::Levels;
+use super::mipmap::{Levels, MipMap};
 use super::sat::{self, SummedAreaTable};
+use super::source::Source;
 use super::texel::Grid;
-use super::texture2d::Texture2D;
 use crate::color::Rgba;
-use crate::error::{Error, Result};
-
-/// The environment variable that chooses the path: `auto` (the default:
-/// the widest form the CPU has) or `off` (the portable path).
-pub const SIMD_ENV: &str = "TEXKIT_SIMD";
-
-/// Which form of the lookup filters runs in this process.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum SimdPath {
-    /// The eight-lane forms, on x86-64 with AVX2 and FMA.
-    Avx2Fma,
-    /// The scalar definitions, one lookup at a time.
-    Portable(PortableReason),
-}
-
-/// Why the portable path runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum PortableReason {
-    /// `TEXKIT_SIMD=off`.
-    Disabled,
-    /// An x86-64 CPU without AVX2 and FMA.
-    NoAvx2Fma,
-    /// Not x86-64 (no lane form yet: NEON may follow).
-    OtherArch,
-}
-
-impl fmt::Display for SimdPath {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            SimdPath::Avx2Fma => "avx2+fma",
-            SimdPath::Portable(PortableReason::Disabled) => "portable (TEXKIT_SIMD=off)",
-            SimdPath::Portable(PortableReason::NoAvx2Fma) => "portable (CPU without AVX2 and FMA)",
-            SimdPath::Portable(PortableReason::OtherArch) => "portable (no SIMD form for this CPU)",
-        })
-    }
-}
-
-/// Whether `TEXKIT_SIMD` asks for the portable path: `Ok(true)` for `off`,
-/// `Ok(false)` for `auto`, unset or empty, an error naming the valid values
-/// otherwise.
-pub fn simd_disabled_by_env() -> Result<bool> {
-    match std::env::var_os(SIMD_ENV) {
-        None => Ok(false),
-        Some(v) => match v.to_str().map(str::trim) {
-            Some("" | "auto") => Ok(false),
-            Some("off") => Ok(true),
-            _ => Err(Error::invalid(
-                "setting",
-                format!(
-                    "{SIMD_ENV}={} is not understood; expected one of: auto, off",
-                    crate::error::printable(&v.to_string_lossy())
-                ),
-            )),
-        },
-    }
-}
-
-/// The path lookups take in this process, decided once: `TEXKIT_SIMD`
-/// (an unknown value counts as `auto`; the CLI refuses it), then the CPU.
-#[must_use]
-pub fn simd_path() -> SimdPath {
-    static PATH: OnceLock<SimdPath> = OnceLock::new();
-    *PATH.get_or_init(|| {
-        if simd_disabled_by_env().unwrap_or(false) {
-            return SimdPath::Portable(PortableReason::Disabled);
-        }
-        detected()
-    })
-}
-
-/// Whether AVX2 code may run: the CPU has it and `TEXKIT_SIMD` is not
-/// `off`. Every AVX2 form in the crate (noise, the depth test, the box
-/// pyramid, the renderer's run masks) asks this, so `TEXKIT_SIMD=off`
-/// runs every scalar reference.
-#[cfg(target_arch = "x86_64")]
-#[must_use]
-pub(crate) fn avx2_allowed() -> bool {
-    static ALLOWED: OnceLock<bool> = OnceLock::new();
-    *ALLOWED.get_or_init(|| {
-        simd_path() != SimdPath::Portable(PortableReason::Disabled)
-            && is_x86_feature_detected!("avx2")
-    })
-}
-
-/// The widest path the CPU has.
-fn detected() -> SimdPath {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
-            SimdPath::Avx2Fma
-        } else {
-            SimdPath::Portable(PortableReason::NoAvx2Fma)
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        SimdPath::Portable(PortableReason::OtherArch)
-    }
-}
 
 /// A triangle's 1/w, u and v planes along a row of sub-pixels, each as
 /// (value at the first sub-pixel, d/dx, d/dy): what the renderer's direct
@@ -241,7 +140,7 @@ impl<'a> Flat<'a> {
 
 /// A texture ready for lookups on the path of this process.
 pub(crate) struct Sampler<'a> {
-    tex: &'a Texture2D,
+    mip: &'a MipMap,
     sampling: Sampling,
     filter: Filter,
     /// The table for `sat`, when it could be built (trilinear otherwise).
@@ -251,32 +150,28 @@ pub(crate) struct Sampler<'a> {
 }
 
 impl<'a> Sampler<'a> {
-    /// `tex` on this process's path ([`simd_path`]).
-    pub(crate) fn new(tex: &'a Texture2D) -> Self {
-        Sampler::on(tex, simd_path())
-    }
-
-    /// `tex` on the portable path.
-    #[cfg(test)]
-    pub(crate) fn portable(tex: &'a Texture2D) -> Self {
-        Sampler::on(tex, SimdPath::Portable(PortableReason::Disabled))
-    }
-
-    fn on(tex: &'a Texture2D, path: SimdPath) -> Self {
-        let filter = tex.filter().filter;
+    /// The pyramid `mip` with `options` and `sampling`, on the `path` given
+    /// (`Texture2D::sampler` gives this process's path, [`simd_path`]).
+    pub(crate) fn on(
+        mip: &'a MipMap,
+        options: FilterOptions,
+        sampling: Sampling,
+        path: SimdPath,
+    ) -> Self {
+        let filter = options.filter;
         let sat = (filter == Filter::Sat)
-            .then(|| tex.mipmap().summed_area_table().ok())
+            .then(|| mip.summed_area_table().ok())
             .flatten();
         #[cfg(not(target_arch = "x86_64"))]
         let _ = path;
         Sampler {
-            tex,
-            sampling: tex.sampling(),
+            mip,
+            sampling,
             filter,
             sat,
             #[cfg(target_arch = "x86_64")]
             lanes: (path == SimdPath::Avx2Fma)
-                .then(|| avx2::Avx2::new(tex))
+                .then(|| avx2::Avx2::new(mip, options, sampling))
                 .flatten(),
         }
     }
@@ -297,7 +192,7 @@ impl<'a> Sampler<'a> {
         if let Some(lanes) = &self.lanes {
             // SAFETY: `Avx2::new` succeeded, so the CPU has AVX2 and FMA.
             unsafe {
-                match &self.tex.mipmap().levels {
+                match &self.mip.levels {
                     Levels::Cached(c) => {
                         match c.uv_scale() {
                             None => lanes.sample_with(get, out),
@@ -316,10 +211,7 @@ impl<'a> Sampler<'a> {
     /// [`Sampler::sample_with`] of flat arrays (`out.len()` lookups).
     pub(crate) fn sample_flat(&self, f: Flat<'_>, out: &mut [Rgba]) {
         #[cfg(target_arch = "x86_64")]
-        if let (Some(lanes), false) = (
-            &self.lanes,
-            matches!(self.tex.mipmap().levels, Levels::Cached(_)),
-        ) {
+        if let (Some(lanes), false) = (&self.lanes, matches!(self.mip.levels, Levels::Cached(_))) {
             // SAFETY: `Avx2::new` succeeded, so the CPU has AVX2 and FMA.
             unsafe { lanes.sample_flat(f, out) };
             return;
@@ -337,7 +229,7 @@ impl<'a> Sampler<'a> {
     ) {
         #[cfg(target_arch = "x86_64")]
         if let Some(lanes) = &self.lanes {
-            match &self.tex.mipmap().levels {
+            match &self.mip.levels {
                 Levels::Cached(c) => {
                     let scaled = c.uv_scale().map(|k| planes.scaled(k));
                     // SAFETY: as in `sample_with`.
@@ -355,9 +247,9 @@ impl<'a> Sampler<'a> {
     /// `out[i]` = the scalar definition's lookup of `get(i)`, whatever
     /// holds the levels (a UDIM set's uv scaled into its mosaic).
     fn definitions<O: From<Vec4>>(&self, get: impl Fn(usize) -> TexCoord, out: &mut [O]) {
-        fn each<G: Grid, O: From<Vec4>>(
+        fn each<S: Source + ?Sized, O: From<Vec4>>(
             s: &Sampler<'_>,
-            l: &[G],
+            l: &S,
             get: impl Fn(usize) -> TexCoord,
             out: &mut [O],
         ) {
@@ -365,21 +257,21 @@ impl<'a> Sampler<'a> {
                 *o = s.definition(l, &get(i)).into();
             }
         }
-        match &self.tex.mipmap().levels {
-            Levels::Unorm16(l) => each(self, l, get, out),
+        match &self.mip.levels {
+            Levels::Unorm16(l) => each(self, &l[..], get, out),
             // Level-0 filters read the bytes, the others 16 bits.
             Levels::Bytes(b) => match self.filter {
                 Filter::Nearest | Filter::Bilinear | Filter::Convolve => {
                     each(self, std::slice::from_ref(&b.base), get, out);
                 }
-                _ => each(self, &b.levels16(), get, out),
+                _ => each(self, &b.levels16()[..], get, out),
             },
-            Levels::Float(l) => each(self, l, get, out),
+            Levels::Float(l) => each(self, &l[..], get, out),
             Levels::Cached(c) => with_micro(|micro| {
-                let grids = c.grids(micro, self.tex.border());
+                let view = c.view(micro, Rgba::from(self.sampling.border));
                 match c.uv_scale() {
-                    None => each(self, &grids, get, out),
-                    Some(k) => each(self, &grids, |i| scaled(get(i), k), out),
+                    None => each(self, &view, get, out),
+                    Some(k) => each(self, &view, |i| scaled(get(i), k), out),
                 }
                 c.finish(micro);
             }),
@@ -390,14 +282,14 @@ impl<'a> Sampler<'a> {
     /// uv gives the border colour, non-finite derivatives count as zero.
     /// The portable path's one match over the filters.
     #[inline]
-    fn definition<G: Grid>(&self, levels: &[G], c: &TexCoord) -> Vec4 {
+    fn definition<S: Source + ?Sized>(&self, levels: &S, c: &TexCoord) -> Vec4 {
         let s = &self.sampling;
         if !c.uv.is_finite() {
             return s.border;
         }
         let (dx, dy) = c.finite_derivatives();
         let uv = s.wrap.reduce(c.uv);
-        let base = &levels[0];
+        let base = &levels.level(0);
         let trilinear = || {
             let size = Vec2::new(base.width() as f32, base.height() as f32);
             lookup::trilinear_at(levels, uv, level_of_detail(dx, dy, size, s.lod), s)

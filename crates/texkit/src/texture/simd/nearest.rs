@@ -7,10 +7,10 @@ use std::arch::x86_64::*;
 
 use glam::Vec4;
 
-use super::avx2::{Avx2, Texels};
+use super::avx2::Avx2;
 use super::lanes::{finite_mask, inside, wrap, Coords8};
 use crate::texture::lookup::COORD_LIMIT;
-use crate::texture::texel::Texel;
+use crate::texture::source::LaneSource;
 use crate::texture::wrap::WrapMode;
 
 impl Avx2<'_> {
@@ -24,7 +24,12 @@ impl Avx2<'_> {
     /// `avx2_allowed`) before dispatching here.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn nearest(&self, c: &Coords8, out: &mut [Vec4; 8]) {
+    pub(super) unsafe fn nearest<S: LaneSource + ?Sized>(
+        &self,
+        src: &S,
+        c: &Coords8,
+        out: &mut [Vec4; 8],
+    ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
             let ok = _mm256_and_ps(finite_mask(c.u), finite_mask(c.v));
@@ -35,33 +40,35 @@ impl Avx2<'_> {
             let hit = _mm256_movemask_ps(_mm256_castsi256_ps(hit));
             let mut at = [0i32; 8];
             _mm256_storeu_si256(at.as_mut_ptr().cast(), idx);
-            match &self.texels {
-                Texels::Unorm16(l) => read(l[0], &at, hit, self.border, out),
-                Texels::Bytes(l) => read(l, &at, hit, self.border, out),
-                Texels::Float(l) => read(l[0], &at, hit, self.border, out),
-                Texels::Cached(_) => unreachable!("Avx2::new keeps cached nearest scalar"),
-            }
+            read(src, &at, hit, self.scale, self.border, out);
         }
     }
 }
 
-/// Level-0 texels `at` of the `hit` lanes, in linear light; the border
-/// elsewhere.
+/// Level-0 texels `at` of the `hit` lanes of `src`, in linear light (the
+/// stored numbers times `scale`); the border elsewhere.
 ///
 /// # Safety
 ///
 /// Only for functions compiled with AVX2, into which it is inlined; the CPU
-/// must support AVX2. Every `hit` lane's index in `at` must be inside `texels`.
+/// must support AVX2. Every `hit` lane's index in `at` must be inside level 0.
 #[inline(always)]
-unsafe fn read<T: Texel>(texels: &[T], at: &[i32; 8], hit: i32, border: Vec4, out: &mut [Vec4; 8]) {
+unsafe fn read<S: LaneSource + ?Sized>(
+    src: &S,
+    at: &[i32; 8],
+    hit: i32,
+    scale: f32,
+    border: Vec4,
+    out: &mut [Vec4; 8],
+) {
     // SAFETY: the caller upholds the contract in `# Safety`.
     unsafe {
-        let scale = _mm_set1_ps(T::SCALE);
+        let mut level0 = src.lanes(_mm256_setzero_si256());
+        let scale = _mm_set1_ps(scale);
         for (lane, o) in out.iter_mut().enumerate() {
             *o = if hit & (1 << lane) != 0 {
                 // The indices are wrapped into level 0: in bounds.
-                let texel = T::raw_sse(texels.as_ptr().add(at[lane] as usize));
-                Vec4::from(_mm_mul_ps(texel, scale))
+                Vec4::from(_mm_mul_ps(S::raw(&mut level0, lane, at[lane]), scale))
             } else {
                 border
             };

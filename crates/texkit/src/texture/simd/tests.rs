@@ -8,7 +8,8 @@ use glam::{Vec2, Vec4};
 use super::*;
 use crate::image::ColorSpace;
 use crate::image::Image;
-use crate::texture::{FilterOptions, LodRule, MipFilter, MipMap, Wrap2, WrapMode};
+use crate::texture::cpu::{simd_disabled_by_env, simd_path, SIMD_ENV};
+use crate::texture::{FilterOptions, LodRule, MipFilter, MipMap, Texture2D, Wrap2, WrapMode};
 
 /// xorshift64: reproducible test inputs in [0, 1).
 pub(crate) struct Rng(pub u64);
@@ -109,7 +110,7 @@ fn both_paths_agree_on_every_filter_wrap_and_lod_rule() {
                             .with_wrap(Wrap2 { u, v });
                         // 203: four-block groups, single blocks and a partial one.
                         let c = coords(&mut rng, 203);
-                        let (fast, portable) = (Sampler::new(&tex), Sampler::portable(&tex));
+                        let (fast, portable) = (tex.sampler(), tex.portable_sampler());
                         lane_runs += usize::from(fast.in_lanes());
                         let mut got = vec![Rgba::TRANSPARENT; c.len()];
                         let mut want = got.clone();
@@ -152,8 +153,8 @@ fn bytes_read_as_their_16_bit_values() {
             let (a, b) = (tex(&bytes), tex(&wide));
             let c = coords(&mut rng, 203);
             for (sa, sb) in [
-                (Sampler::new(&a), Sampler::new(&b)),
-                (Sampler::portable(&a), Sampler::portable(&b)),
+                (a.sampler(), b.sampler()),
+                (a.portable_sampler(), b.portable_sampler()),
             ] {
                 let mut got = vec![Rgba::TRANSPARENT; c.len()];
                 let mut want = got.clone();
@@ -190,7 +191,7 @@ fn rows_equal_their_lookups_on_both_paths() {
     ] {
         let tex = Texture2D::new(mip.clone()).with_filter(filter);
         let c: Vec<TexCoord> = (0..32).map(|k| planes.at(5.0 + k as f32)).collect();
-        for s in [Sampler::new(&tex), Sampler::portable(&tex)] {
+        for s in [tex.sampler(), tex.portable_sampler()] {
             let mut row = [[Vec4::ZERO; 8]; 4];
             s.sample_row(&planes, 5, &mut row);
             let mut one = vec![Rgba::TRANSPARENT; 32];
@@ -211,7 +212,7 @@ fn empty_batches_are_empty() {
     let [mip, ..] = pyramids();
     for filter in Filter::ALL {
         let tex = Texture2D::new(mip.clone()).with_filter(filter);
-        for s in [Sampler::new(&tex), Sampler::portable(&tex)] {
+        for s in [tex.sampler(), tex.portable_sampler()] {
             s.sample_with(|_| unreachable!("no lookup to load"), &mut []);
         }
         tex.sample_many(&[], &mut []).unwrap();
@@ -267,7 +268,7 @@ fn flat_arrays_read_as_their_lookups() {
         let flat = |f: fn(&TexCoord) -> Vec2| c.iter().flat_map(|c| f(c).to_array()).collect();
         let (uv, dx, dy): (Vec<f32>, Vec<f32>, Vec<f32>) =
             (flat(|c| c.uv), flat(|c| c.dx), flat(|c| c.dy));
-        for s in [Sampler::new(&tex), Sampler::portable(&tex)] {
+        for s in [tex.sampler(), tex.portable_sampler()] {
             for derivatives in [true, false] {
                 let f = Flat {
                     uv: &uv,

@@ -18,9 +18,10 @@ use std::mem::MaybeUninit;
 
 use glam::Vec4;
 
-use super::avx2::{Avx2, LaneFilter, Texels};
-use super::bilinear::{accumulate, accumulate_cached, add_border, LevelTaps};
-use super::lanes::{bases, finite_mask, Coords8};
+use super::avx2::{Avx2, LaneFilter};
+use super::bilinear::{accumulate, add_border, LevelTaps};
+use super::lanes::{finite_mask, Coords8};
+use crate::texture::source::LaneSource;
 use crate::texture::wrap::WrapMode;
 
 impl Avx2<'_> {
@@ -30,7 +31,12 @@ impl Avx2<'_> {
     /// The CPU must support AVX2 and FMA.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn blocks<const N: usize>(&self, c: &[Coords8; N], out: &mut [[Vec4; 8]; N]) {
+    pub(super) unsafe fn blocks<S: LaneSource + ?Sized, const N: usize>(
+        &self,
+        src: &S,
+        c: &[Coords8; N],
+        out: &mut [[Vec4; 8]; N],
+    ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
             let zero = _mm256_setzero_ps();
@@ -75,22 +81,8 @@ impl Avx2<'_> {
                 };
                 out[b] = [Vec4::ZERO; 8];
                 let (k0, k1, _) = sel[b];
-                match &self.texels {
-                    Texels::Unorm16(l) => {
-                        accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
-                    }
-                    Texels::Float(l) => {
-                        accumulate(&[bases(l, k0), bases(l, k1)], taps, 0xff, &mut out[b]);
-                    }
-                    // Bilinear only: level 0.
-                    Texels::Bytes(l) => {
-                        let l = [*l];
-                        accumulate(&[bases(&l, k0), bases(&l, k1)], taps, 0xff, &mut out[b]);
-                    }
-                    Texels::Cached(p) => {
-                        accumulate_cached(p, [k0, k1], taps, 0xff, self.border, &mut out[b]);
-                    }
-                }
+                let mut lanes = [src.lanes(k0), src.lanes(k1)];
+                accumulate::<S>(&mut lanes, taps, 0xff, &mut out[b]);
                 if with_border {
                     add_border(self.border, taps, 0xff, &mut out[b]);
                 }

@@ -1,7 +1,7 @@
 //! Tiled, mip-mapped texture files: OpenEXR with every level of the
 //! pyramid stored in square tiles, the layout of OpenImageIO's `maketx`,
-//! written from a [`MipMap`] and read back one level, or some tiles of one
-//! level, at a time (the block reader of the `exr` crate reads only the
+//! written from a pyramid ([`super::maketx`]) and read back one level, or
+//! some tiles of one level, at a time (the block reader of the `exr` crate reads only the
 //! chunks asked for).
 //!
 //! - Channels R, G, B, A in linear light, `half` (default) or `float`.
@@ -26,7 +26,6 @@ use exr::math::RoundingMode;
 use exr::meta::attribute::{AttributeValue, LevelMode, Text};
 use exr::prelude::*;
 
-use super::mipmap::MipMap;
 use super::wrap::{Wrap2, WrapMode};
 use crate::color::Rgba;
 use crate::error::{Error as TkError, Result as TkResult};
@@ -35,11 +34,10 @@ use crate::names::names;
 
 mod chunks;
 mod source;
-mod write;
 
 pub(crate) use chunks::{BlockRows, ChunkIndex};
 
-pub use write::{maketx, write_tiled, write_tiled_with_progress, MaketxReport};
+pub(crate) use source::{open_rows, RowSource};
 
 /// How tiles store a channel.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -69,7 +67,7 @@ pub enum TileCompression {
 
 names!(TileCompression, "compression", { Zip => "zip", Piz => "piz", None => "none" });
 
-/// Options of [`write_tiled`].
+/// Options of [`write_tiled`](super::maketx::write_tiled).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TiledOptions {
     /// Tile side in texels (a power of two, 8 to 4096).
@@ -121,7 +119,7 @@ impl TiledInfo {
     }
 }
 
-fn oiio_wrap(m: WrapMode) -> &'static str {
+pub(crate) fn oiio_wrap(m: WrapMode) -> &'static str {
     match m {
         WrapMode::Repeat => "periodic",
         WrapMode::Mirror => "mirror",
@@ -360,25 +358,11 @@ pub fn read_level(info: &TiledInfo, level: usize) -> TkResult<Image<Rgba>> {
     Ok(img)
 }
 
-/// Every level of a tiled file as a pyramid (f32 texels), with the wrap
-/// modes it was made for.
-pub fn read_pyramid(path: &Path) -> TkResult<(MipMap, Wrap2)> {
-    let info = read_tiled_info(path)?;
-    let levels = (0..info.levels.len())
-        .map(|k| read_level(&info, k))
-        .collect::<TkResult<Vec<_>>>()?;
-    let filter = info
-        .mip_filter
-        .as_deref()
-        .and_then(|f| f.parse().ok())
-        .unwrap_or_default();
-    Ok((MipMap::from_levels(levels, filter)?, info.wrap))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::texture::mipmap::MipFilter;
+    use crate::texture::maketx::{read_pyramid, write_tiled};
+    use crate::texture::mipmap::{MipFilter, MipMap};
 
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("texkit-tiled-{}", std::process::id()));

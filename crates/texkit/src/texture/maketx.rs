@@ -1,10 +1,11 @@
-//! Writing tiled files, a band of tile rows at a time: the one writer of
-//! [`write_tiled`] (a pyramid already in memory) and [`maketx`] (a file,
-//! streamed).
+//! Tiled files from and to whole pyramids, above both the file format
+//! ([`super::tiled`]) and the pyramid ([`MipMap`]): [`read_pyramid`], and
+//! the one writer of [`write_tiled`] (a pyramid already in memory) and
+//! [`maketx`] (a file, streamed), a band of tile rows at a time.
 //!
-//! `maketx` reads level 0 a band of `tile` rows at a time
-//! ([`super::source`]), writes the band's tiles and feeds it to the
-//! level step ([`crate::texture::downsample::Stream`]), which keeps only
+//! `maketx` reads level 0 a band of `tile` rows at a time (the tiled
+//! module's row sources), writes the band's tiles and feeds it to the
+//! level step (`downsample::Stream`), which keeps only
 //! the rows its filter still needs and builds level 1 whole. Levels 1 and
 //! up (a third of level 0's texels, in f32) are then built and written one
 //! at a time. So it holds a band of the source plus the coarser levels:
@@ -31,14 +32,16 @@ use exr::meta::{BlockDescription, MetaData};
 use exr::prelude::*;
 use rayon::prelude::*;
 
-use super::source::{open_rows, RowSource};
-use super::{oiio_wrap, SampleFormat, TileCompression, TiledOptions};
+use super::downsample::{level_count, MipFilter, Step, Stream};
+use super::mipmap::{Levels, MipMap};
+use super::tiled::{
+    oiio_wrap, open_rows, read_level, read_tiled_info, RowSource, SampleFormat, TileCompression,
+    TiledOptions,
+};
+use super::wrap::Wrap2;
 use crate::color::Rgba;
 use crate::error::{Error as TkError, Result as TkResult};
 use crate::image::{ColorSpace, Image};
-use crate::texture::downsample::{Step, Stream};
-use crate::texture::mipmap::{level_count, Levels, MipFilter, MipMap};
-use crate::texture::wrap::Wrap2;
 
 /// The `oiio:SHA-1` value until level 0 is written (40 characters, as a
 /// digest in hex).
@@ -453,9 +456,23 @@ impl<'a, W: Write + Seek> Tiles<'a, W> {
     }
 }
 
+/// Every level of a tiled file as a pyramid (f32 texels), with the wrap
+/// modes it was made for.
+pub fn read_pyramid(path: &Path) -> TkResult<(MipMap, Wrap2)> {
+    let info = read_tiled_info(path)?;
+    let levels = (0..info.levels.len())
+        .map(|k| read_level(&info, k))
+        .collect::<TkResult<Vec<_>>>()?;
+    let filter = info
+        .mip_filter
+        .as_deref()
+        .and_then(|f| f.parse().ok())
+        .unwrap_or_default();
+    Ok((MipMap::from_levels(levels, filter)?, info.wrap))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::{read_pyramid, read_tiled_info};
     use super::*;
     use crate::texture::wrap::WrapMode;
 

@@ -12,8 +12,11 @@
 //!   frame, a table of lookups, a model's instanced triangles) is checked
 //!   against the memory budget before it is allocated, and commands that
 //!   hold several at once check their sum ([`check_memory`]). The budget is
-//!   [`DEFAULT_MEMORY_BUDGET`] (8 GiB); `TEXKIT_MAX_MEMORY` or the CLI's
-//!   `--max-memory` sets it ([`set_memory_budget`]).
+//!   `TEXKIT_MAX_MEMORY` or the CLI's `--max-memory` when given
+//!   ([`set_memory_budget`]), else the least of [`DEFAULT_MEMORY_BUDGET`]
+//!   (8 GiB) and what the process may really use (its address-space limit,
+//!   its cgroup's limit, the machine's available memory, each with a
+//!   headroom: [`system`]). [`budget_in_force`] says which.
 //! - glTF node graphs: at most [`MAX_NODE_VISITS`] node visits and
 //!   [`MAX_TRIANGLES`] instanced triangles a model.
 //! - A panic inside a third-party parser (`gltf`, `tobj`) on malformed
@@ -25,6 +28,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 use crate::error::{bytes_in_words, Error, Result};
+
+pub mod system;
+pub use system::Bound;
 
 /// The largest input file read whole: 4 GiB.
 pub const MAX_INPUT_BYTES: u64 = 4 << 30;
@@ -93,18 +99,30 @@ pub fn set_memory_budget(bytes: u64) -> Result<()> {
 }
 
 /// The memory budget: as set, else `TEXKIT_MAX_MEMORY` (read once), else
-/// 8 GiB. An unreadable `TEXKIT_MAX_MEMORY` is an error, not silently the
-/// default.
+/// the least of 8 GiB and the process's real limits (read once). An
+/// unreadable `TEXKIT_MAX_MEMORY` is an error, not silently the default.
 pub fn memory_budget() -> Result<u64> {
-    static FROM_ENV: OnceLock<std::result::Result<u64, String>> = OnceLock::new();
+    budget_in_force().map(|b| b.bytes)
+}
+
+/// The memory budget and what set it: `--max-memory`, `TEXKIT_MAX_MEMORY`,
+/// the 8 GiB default, or the process limit that is below it.
+pub fn budget_in_force() -> Result<Bound> {
+    static FROM_ENV: OnceLock<std::result::Result<Bound, String>> = OnceLock::new();
     let set = BUDGET.load(Ordering::Relaxed);
     if set != 0 {
-        return Ok(set);
+        return Ok(Bound {
+            bytes: set,
+            source: "set: --max-memory or set_memory_budget",
+        });
     }
     FROM_ENV
         .get_or_init(|| match std::env::var(MEMORY_ENV) {
             Ok(v) if !v.trim().is_empty() => match parse_bytes(&v) {
-                Ok(n) if n >= MIN_MEMORY_BUDGET => Ok(n),
+                Ok(n) if n >= MIN_MEMORY_BUDGET => Ok(Bound {
+                    bytes: n,
+                    source: "TEXKIT_MAX_MEMORY",
+                }),
                 Ok(_) => Err(format!(
                     "{MEMORY_ENV}={}; expected at least {}",
                     crate::error::printable(&v),
@@ -112,10 +130,57 @@ pub fn memory_budget() -> Result<u64> {
                 )),
                 Err(e) => Err(format!("{MEMORY_ENV}: {e}")),
             },
-            _ => Ok(DEFAULT_MEMORY_BUDGET),
+            _ => Ok(default_budget(&system::bounds())),
         })
         .clone()
         .map_err(|m| Error::invalid("setting", m))
+}
+
+/// The least of 8 GiB and `bounds` (never below [`MIN_MEMORY_BUDGET`]).
+fn default_budget(bounds: &[Bound]) -> Bound {
+    let cap = Bound {
+        bytes: DEFAULT_MEMORY_BUDGET,
+        source: "the default",
+    };
+    let least = bounds
+        .iter()
+        .copied()
+        .fold(cap, |a, b| if b.bytes < a.bytes { b } else { a });
+    Bound {
+        bytes: least.bytes.max(MIN_MEMORY_BUDGET),
+        ..least
+    }
+}
+
+impl std::fmt::Display for Bound {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({})", bytes_in_words(self.bytes), self.source)
+    }
+}
+
+/// `n` copies of `fill`, or an error naming `what` when the system refuses
+/// the memory (`try_reserve`): a size from a file that the budget's
+/// estimate let through never aborts the process.
+pub fn filled<T: Clone>(n: usize, fill: T, what: impl std::fmt::Display) -> Result<Vec<T>> {
+    let mut v = with_capacity(n, what)?;
+    v.resize(n, fill);
+    Ok(v)
+}
+
+/// An empty vector with room for `n` values, or an error naming `what`
+/// when the system refuses the memory (see [`filled`]).
+pub fn with_capacity<T>(n: usize, what: impl std::fmt::Display) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| {
+        Error::invalid(
+            "memory",
+            format!(
+                "{what}: the system refused {} (out of memory for this process); lower the work, or the budget with --max-memory or TEXKIT_MAX_MEMORY",
+                bytes_in_words(bytes_of::<T>(n as u64))
+            ),
+        )
+    })?;
+    Ok(v)
 }
 
 /// Refuses work that needs about `bytes` of memory when that is over the
@@ -305,6 +370,33 @@ pub(crate) fn guard<T>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_allocation_the_system_refuses_is_an_error() {
+        let e = with_capacity::<[u8; 1 << 20]>(1 << 40, "a huge thing").unwrap_err();
+        assert!(
+            e.to_string().contains("a huge thing: the system refused"),
+            "{e}"
+        );
+        assert_eq!(filled(3, 7u8, "three").unwrap(), [7, 7, 7]);
+    }
+
+    #[test]
+    fn the_default_budget_is_the_least_bound_and_names_it() {
+        let b = |bytes, source| Bound { bytes, source };
+        assert_eq!(default_budget(&[]), b(8 << 30, "the default"));
+        let got = default_budget(&[
+            b(20 << 30, "free"),
+            b(3 << 30, "rlimit"),
+            b(5 << 30, "cgroup"),
+        ]);
+        assert_eq!(got, b(3 << 30, "rlimit"));
+        assert_eq!(
+            default_budget(&[b(1 << 20, "tiny")]).bytes,
+            MIN_MEMORY_BUDGET
+        );
+        assert_eq!(b(3 << 30, "rlimit").to_string(), "3.0 GiB (rlimit)");
+    }
 
     #[test]
     fn special_files_and_directories_are_refused_by_name() {
