@@ -47,9 +47,9 @@ def test_bad_budgets_files_and_filters_raise_texkit_errors(tiled, tmp_path):
         texkit.TextureSystem(max_memory_mb=0.001)
     with pytest.raises(texkit.TexkitError):
         texkit.TextureSystem(on_missing="maybe")
-    ts = texkit.TextureSystem()
+    ts = texkit.TextureSystem(tx_dir=tmp_path / "tx")
     png = tmp_path / "flat.png"
-    texkit.save_image(png, np.ones((4, 4, 4), np.float32))
+    png.write_bytes(b"\x89PNG\r\n\x1a\n truncated")
     with pytest.raises(texkit.TexkitError, match="flat.png"):
         ts.texture(png)
     with pytest.raises(texkit.TexkitError, match="ewa"):

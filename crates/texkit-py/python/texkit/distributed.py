@@ -548,7 +548,10 @@ def _worker_budget() -> Optional[int]:
     try:
         from distributed import get_worker
 
-        limit = int(get_worker().memory_limit or 0)
+        worker = get_worker()
+        # `memory_manager.memory_limit` (older releases: `memory_limit`).
+        limit = getattr(getattr(worker, "memory_manager", None), "memory_limit", None)
+        limit = int(limit if limit is not None else getattr(worker, "memory_limit", 0) or 0)
     except (ImportError, ValueError, TypeError):
         return None
     if limit <= 0:
