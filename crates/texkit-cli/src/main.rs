@@ -62,6 +62,7 @@ fn main() -> std::process::ExitCode {
         Ok(c) => c,
         Err(e) => return usage_error(e),
     };
+    texkit_cli::progress::install();
     let budget = match &cli.max_memory {
         Some(m) => texkit::limits::parse_bytes(m).and_then(texkit::limits::set_memory_budget),
         None => texkit::limits::memory_budget().map(drop),

@@ -38,6 +38,7 @@ pub mod material;
 pub mod metrics;
 mod names;
 pub mod procedural;
+pub mod progress;
 pub mod raster;
 pub mod render;
 pub mod scene;

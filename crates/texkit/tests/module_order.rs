@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// only where listed in `SAME_LAYER`, and modules of lower layers freely.
 const LAYERS: &[&[&str]] = &[
     &["error"],
-    &["limits", "names", "color"],
+    &["limits", "names", "color", "progress"],
     &["image", "metrics"],
     &["texture"],
     &["table", "procedural", "envmap"],

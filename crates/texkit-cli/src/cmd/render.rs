@@ -62,7 +62,12 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let mut scene = Scene::load(&a.scene)?;
-    texkit::render::bake_environments(&mut scene)?;
+    for name in texkit::render::bake_environments_for(&mut scene, a.aov)? {
+        eprintln!(
+            "note: environment '{name}' is not made: no object's material, the background or the {} AOV reads it",
+            a.aov
+        );
+    }
     if let Some(i) = a.interp {
         scene.output.interp = i;
     }

@@ -103,3 +103,46 @@ fn render_errors_leave_the_output_alone() {
     assert!(e.contains(s(&nowhere)) && !e.contains(".tmp-"), "{e}");
     assert_eq!(e.matches("os error").count(), 1, "{e}");
 }
+
+/// A generated environment nothing reads is not made (a 8192 cylinder
+/// would cast 8192 x 8192 rays), with a note naming it; one that a
+/// material reads is made, and with `--aov uv` nothing reads either.
+#[test]
+fn environments_nothing_reads_are_not_made() {
+    let dir = scratch("unread_env");
+    let scene = dir.join("s.toml");
+    let text = |reader: &str| {
+        format!(
+            "[output]\nwidth = 24\nheight = 16\n[camera]\nposition = [0, 1, 3]\nlook_at = [0, 0, 0]\n\
+             [[environments]]\nname = \"huge\"\ngenerate = {{ kind = \"cylinder\", center = [0, 0.5, 0], size = 8192 }}\n\
+             [[environments]]\nname = \"small\"\ngenerate = {{ kind = \"cube\", center = [0, 0.5, 0], size = 8 }}\n\
+             [[materials]]\nname = \"m\"\nbase_color = [0.5, 0.5, 0.5]\n{reader}\n\
+             [[materials]]\nname = \"floor\"\nbase_color = [0.2, 0.3, 0.4]\n\
+             [[objects]]\ntype = \"sphere\"\nmaterial = \"m\"\n\
+             [[objects]]\ntype = \"quad\"\nmaterial = \"floor\"\npositions = [[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]]\n"
+        )
+    };
+    std::fs::write(
+        &scene,
+        text("reflect = { envmap = \"small\", reflectivity = 0.5 }"),
+    )
+    .unwrap();
+    let out = dir.join("o.png");
+    let o = texkit_ok(&["render", s(&scene), "-o", s(&out)]);
+    let err = stderr(&o);
+    assert!(err.contains("environment 'huge' is not made"), "{err}");
+    assert!(!err.contains("'small'"), "{err}");
+    let o = texkit_ok(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.join("uv.exr")),
+        "--aov",
+        "uv",
+    ]);
+    let err = stderr(&o);
+    assert!(
+        err.contains("'huge'") && err.contains("'small' is not made"),
+        "{err}"
+    );
+}

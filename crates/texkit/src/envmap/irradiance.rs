@@ -114,6 +114,7 @@ pub fn exact_irradiance(env: &EnvironmentMap, normals: &[Vec3]) -> Vec<Vec3> {
     let q = env.quadrature();
     let dirs: Vec<Vec3> = q.iter().map(|t| t.0).collect();
     let power: Vec<Vec3> = q.iter().map(|t| t.2 * t.1).collect();
+    let work = crate::progress::Work::new("irradiance", normals.len() as u64);
     normals
         .par_iter()
         .map(|n| {
@@ -121,6 +122,7 @@ pub fn exact_irradiance(env: &EnvironmentMap, normals: &[Vec3]) -> Vec<Vec3> {
             for (d, p) in dirs.iter().zip(&power) {
                 e += *p * n.dot(*d).max(0.0);
             }
+            work.add(1);
             e
         })
         .collect()

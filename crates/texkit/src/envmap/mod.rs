@@ -399,13 +399,18 @@ impl EnvironmentMap {
                 }
             }
             Data::Cube(cube) => {
-                out.par_iter_mut()
-                    .zip(coords.par_iter())
+                const CHUNK: usize = 4096;
+                let work = crate::progress::Work::new("lookups", out.len() as u64);
+                out.par_chunks_mut(CHUNK)
+                    .zip(coords.par_chunks(CHUNK))
                     .for_each(|(o, c)| {
-                        *o = match self.tex_coord(c) {
-                            Some((face, t)) => cube.lookup(face, t.uv, t.dx, t.dy).into(),
-                            None => FALLBACK,
-                        };
+                        for (o, c) in o.iter_mut().zip(c) {
+                            *o = match self.tex_coord(c) {
+                                Some((face, t)) => cube.lookup(face, t.uv, t.dx, t.dy).into(),
+                                None => FALLBACK,
+                            };
+                        }
+                        work.add(o.len() as u64);
                     });
             }
         }

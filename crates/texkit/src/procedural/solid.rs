@@ -73,7 +73,11 @@ impl Solid {
             ));
         }
         let s = Vec3::new(size[0] as f32, size[1] as f32, size[2] as f32);
+        let work = crate::progress::Work::new("bake", u64::from(size[2]));
         Volume::from_fn(size, |i, j, k| {
+            if i == 0 && j == 0 {
+                work.add(1);
+            }
             let t = (Vec3::new(i as f32, j as f32, k as f32) + 0.5) / s;
             self.eval_rgba(min + (max - min) * t).into()
         })

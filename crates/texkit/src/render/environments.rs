@@ -27,14 +27,30 @@ use crate::scene::{opaque, Camera, PendingEnvironment, Scene};
 use crate::texture::FilterOptions;
 
 /// Makes the environment maps `scene` asks to be made from itself
-/// (`generate = { ... }` in a scene file), in index order, each seeing the
-/// scene with the maps before it. `Scene::load` only parses; `texkit
-/// render`, Python and the playground call this before the first frame.
-/// On an error the maps before the failing one are made.
-pub fn bake_environments(scene: &mut Scene) -> Result<()> {
+/// (`generate = { ... }` in a scene file) that a colour render reads, in
+/// index order, each seeing the scene with the maps before it; see
+/// [`bake_environments_for`]. `Scene::load` only parses; `texkit render`,
+/// Python and the playground call this before the first frame.
+pub fn bake_environments(scene: &mut Scene) -> Result<Vec<String>> {
+    bake_environments_for(scene, render::Aov::Color)
+}
+
+/// [`bake_environments`] for renders of `aov`: a map to make that nothing
+/// reads (no object's material, not the background, or an AOV other than
+/// colour, which reads no environment) is not made. It keeps its index
+/// with a one-texel transparent map in its place, and its name is returned
+/// for the caller to say so. On an error the maps before the failing one
+/// are made.
+pub fn bake_environments_for(scene: &mut Scene, aov: render::Aov) -> Result<Vec<String>> {
+    let mut skipped = Vec::new();
     while !scene.pending_environments.is_empty() {
+        let k = scene.environments.len();
         let map = match scene.pending_environments.remove(0) {
             PendingEnvironment::Loaded(map) => map,
+            PendingEnvironment::Generate { name, .. } if !is_read(scene, k, aov) => {
+                skipped.push(name);
+                EnvironmentMap::from_fn(EnvKind::LatLong, 1, |_| Rgba::TRANSPARENT)?
+            }
             PendingEnvironment::Generate {
                 name,
                 generate: g,
@@ -44,7 +60,18 @@ pub fn bake_environments(scene: &mut Scene) -> Result<()> {
         };
         scene.environments.push(map);
     }
-    Ok(())
+    Ok(skipped)
+}
+
+/// Whether a render of `aov` reads environment `k`: the background, or the
+/// material of some object (which a later map's making may also see).
+fn is_read(scene: &Scene, k: usize, aov: render::Aov) -> bool {
+    aov == render::Aov::Color
+        && (scene.output.environment == Some(k)
+            || scene
+                .objects
+                .iter()
+                .any(|o| scene.materials[o.material].environments().any(|e| e == k)))
 }
 
 /// The next environment, made from `scene` as it stands: materials and the
@@ -112,6 +139,7 @@ pub fn readers(scene: &Scene, e: usize) -> Vec<usize> {
 fn cube_map(scene: &Scene, g: Generate) -> Result<EnvironmentMap> {
     let n = g.size;
     let mut faces = Vec::with_capacity(6);
+    let work = crate::progress::Work::new("environment faces", 6);
     for f in 0..6 {
         let at = |u: f32, v: f32| cube::direction(f, Vec2::new(u, v));
         let forward = at(0.5, 0.5);
@@ -126,6 +154,7 @@ fn cube_map(scene: &Scene, g: Generate) -> Result<EnvironmentMap> {
         s.output.width = n;
         s.output.height = n;
         let img = render::render(&s, render::Aov::Color, &|_, _| {})?;
+        work.add(1);
         // The camera's right is forward x up; OpenGL's faces are mirrored
         // relative to it, as seen from inside.
         let mirrored = forward.cross(up).dot(right) < 0.0;
@@ -151,9 +180,11 @@ fn cast(scene: &Scene, center: Vec3, dirs: &Image<Vec3>) -> Result<Vec<Rgba>> {
     };
     let bvh = SceneBvh::of(scene);
     let shading = Shading::new(scene);
+    let work = crate::progress::Work::new("environment rays", u64::from(h));
     let rows: Vec<Vec<Rgba>> = (0..h)
         .into_par_iter()
         .map(|y| {
+            work.add(1);
             let mut hits = Vec::new();
             let mut row = vec![Rgba::TRANSPARENT; w as usize];
             let mut missed = Vec::new();

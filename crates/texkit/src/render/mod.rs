@@ -42,7 +42,7 @@ mod tile;
 mod visibility;
 
 pub use check::{check, MAX_TRANSPARENCY_LAYERS};
-pub use environments::bake_environments;
+pub use environments::{bake_environments, bake_environments_for};
 use frame::TILE;
 pub use frame::{Aov, MAX_SPP};
 pub use probe::probe;

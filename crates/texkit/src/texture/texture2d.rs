@@ -388,9 +388,11 @@ impl Texture2D {
         if out.len() <= CHUNK {
             each(&sampler, 0, out);
         } else {
-            out.par_chunks_mut(CHUNK)
-                .enumerate()
-                .for_each(|(c, o)| each(&sampler, c * CHUNK, o));
+            let work = crate::progress::Work::new("lookups", out.len() as u64);
+            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+                each(&sampler, c * CHUNK, o);
+                work.add(o.len() as u64);
+            });
         }
     }
 }

@@ -30,9 +30,11 @@ pub fn inverse(tex: &Texture2D, m: DMat3, width: u32, height: u32) -> Result<Ima
     // 24 bytes a pixel more than the output itself.
     const BAND: usize = 1 << 16;
     let rows = (BAND / w).max(1);
+    let work = crate::progress::Work::new("warp", out.len() as u64);
     out.par_chunks_mut(rows * w)
         .enumerate()
         .try_for_each(|(band, out)| {
+            work.add(out.len() as u64);
             let coords: Vec<TexCoord> = (0..out.len())
                 .map(|i| {
                     let k = band * rows * w + i;

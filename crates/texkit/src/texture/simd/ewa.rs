@@ -108,13 +108,23 @@ pub(super) struct Sums {
     pub border: [f32; 8],
 }
 
+/// [`walk`], called through a pointer the optimiser cannot see through:
+/// inlined into both passes of `Avx2::ewa` (as the compiler does despite
+/// `#[inline(never)]`) it cost 2.3% more instructions a W1 frame.
+type Walk<S> = unsafe fn(&S, (i32, i32), &Footprints, __m256i, __m256i, Wrap2) -> Sums;
+
+#[inline(always)]
+fn walk_of<S: LaneSource + ?Sized>() -> Walk<S> {
+    std::hint::black_box(walk::<S> as Walk<S>)
+}
+
 /// Walks the ellipses of the `active` lanes of `f` on their levels `k`,
 /// the pyramid's levels being `texels`, level 0 `width` x `height`.
 ///
 /// # Safety
 /// The CPU must support AVX2 and FMA; `k` must index `texels`, and each
 /// level must be max(1, size >> k) on each axis.
-#[inline]
+#[inline(never)]
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn walk<S: LaneSource + ?Sized>(
     src: &S,
@@ -487,7 +497,7 @@ impl Avx2<'_> {
                 if bits == 0 {
                     continue;
                 }
-                let sums = walk(src, size, &f, level, active, s.wrap);
+                let sums = walk_of::<S>()(src, size, &f, level, active, s.wrap);
                 for l in (0..8).filter(|l| bits & (1 << l) != 0) {
                     let k = ks[l] as usize + pass;
                     let share = match (pass, two_bits & (1 << l) != 0) {
