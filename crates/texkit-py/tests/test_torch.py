@@ -55,7 +55,7 @@ def kink_free_inputs(dtype=torch.float32):
 def test_gradcheck():
     # texkit computes in float32: gradcheck in float32 with a step of 1e-3
     # and tolerances of 1e-2 (the float32 tolerance documented in
-    # docs/ARCHITECTURE.md, "Gradients").
+    # docs/ARCHITECTURE.md, "texture/grad/: gradients").
     torch.manual_seed(1)
     tex, uv, da, bias = kink_free_inputs()
     kw = dict(eps=1e-3, atol=1e-2, rtol=1e-2, nondet_tol=0.0)

@@ -115,7 +115,11 @@ pub fn run(a: Args) -> Result<()> {
         [w, h] => {
             // The slice halfway along z, row 0 at the box's high y.
             let z = 0.5 * (min.z + max.z);
+            let work = texkit::progress::Work::new("bake", u64::from(h));
             let img = Image::from_fn(w, h, |i, j| {
+                if i == 0 {
+                    work.add(1);
+                }
                 let t = Vec3::new(
                     (i as f32 + 0.5) / w as f32,
                     1.0 - (j as f32 + 0.5) / h as f32,

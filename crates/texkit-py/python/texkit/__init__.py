@@ -257,8 +257,8 @@ class TextureSystem:
     same texels. A file that changes on disk (size or modification time) is
     read again. An untiled image (PNG, JPEG, scan-line EXR, ...) is read
     through a tiled copy made once, in ``tx_dir``: its lookups equal
-    ``Texture.load(path)``'s to 1e-6 (see docs/ARCHITECTURE.md, "The tile
-    cache").
+    ``Texture.load(path)``'s to 1e-6 (see docs/ARCHITECTURE.md, the tile
+    cache's section).
 
     Args:
         max_memory_mb: Budget of decoded tiles, in MB (default 1024). Below

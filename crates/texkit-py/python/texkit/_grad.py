@@ -27,7 +27,7 @@ right/below, at an integer level the blend toward the next level, zero
 where a clamp is in force. EWA's texel weights are the forward pass's
 table; their derivative is the analytic w'(r2) of exp(-2 r2) - exp(-2).
 NaN or infinite uv gives zero gradients there (the forward pass reads
-the border). Details: docs/ARCHITECTURE.md, "Gradients".
+the border). Details: docs/ARCHITECTURE.md, "texture/grad/: gradients".
 """
 
 from __future__ import annotations

@@ -31,7 +31,7 @@ use super::downsample::MipFilter;
 use super::maketx::{maketx, write_tiled};
 use super::mipmap::MipMap;
 use super::texture2d::Texture2D;
-use super::tiled::{read_tiled_info, SampleFormat, TiledOptions};
+use super::tiled::{is_pyramid, read_tiled_info, SampleFormat, TiledOptions};
 use super::wrap::{Wrap2, WrapMode};
 use crate::error::{Error, Result};
 use crate::image::ColorSpace;
@@ -55,10 +55,10 @@ impl TextureSystem {
         Ok(Texture2D::new(MipMap::cached(pyramid, filter)).with_wrap(wrap))
     }
 
-    /// `path` if it is a tiled, mip-mapped file, else its tiled copy (made
-    /// now if it has none yet).
+    /// `path` if it is a tiled, mip-mapped file (whose faults the cache
+    /// then reports), else its tiled copy (made now if it has none yet).
     fn tiled_path(&self, path: &Path) -> Result<PathBuf> {
-        if read_tiled_info(path).is_ok() {
+        if is_pyramid(path) {
             return Ok(path.to_path_buf());
         }
         crate::limits::check_input(path)?;

@@ -150,16 +150,33 @@ fn parse_error(path: &Path, message: impl std::fmt::Display) -> TkError {
 /// damaged past its headers, is then an error of the tile cache's.
 #[must_use]
 pub fn is_tiled(path: &Path) -> bool {
+    header_says(path, |h| h.blocks.has_tiles())
+}
+
+/// Whether `path`'s header says it is a tiled, mip-mapped OpenEXR file
+/// (levels rounded down, as `maketx` writes): the files the tile cache
+/// reads as they are (others go through a tiled copy).
+pub(crate) fn is_pyramid(path: &Path) -> bool {
+    header_says(path, |h| match h.blocks {
+        exr::meta::BlockDescription::Tiles(t) => {
+            t.level_mode == LevelMode::MipMap && t.rounding_mode == RoundingMode::Down
+        }
+        exr::meta::BlockDescription::ScanLines => false,
+    })
+}
+
+/// Whether some header of the regular file `path` satisfies `test`.
+fn header_says(path: &Path, test: impl Fn(&exr::meta::header::Header) -> bool) -> bool {
     let Ok(file) = std::fs::File::open(path) else {
         return false;
     };
     if !file.metadata().is_ok_and(|m| m.is_file()) {
         return false;
     }
-    std::panic::catch_unwind(|| {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         exr::meta::MetaData::read_from_buffered(std::io::BufReader::new(file), false)
-            .is_ok_and(|m| m.headers.iter().any(|h| h.blocks.has_tiles()))
-    })
+            .is_ok_and(|m| m.headers.iter().any(&test))
+    }))
     .unwrap_or(false)
 }
 
