@@ -262,9 +262,10 @@ def test_sample_table_reads_tiled_files_through_the_tile_cache(cluster, tmp_path
 
 
 def test_untiled_images_sample_through_the_cache_under_the_workers_memory_limit(cluster, tmp_path):
-    """An untiled EXR and PNG (and a single-level tiled EXR) through
-    sample_table: each worker reads them through the tile cache, from a
-    tiled copy, its texkit budget the worker's memory_limit (1 GiB)."""
+    """A single-level tiled EXR (what save_image writes; the cache once
+    refused it) and a PNG through sample_table: the EXR through each
+    worker's tile cache, from a tiled copy, the PNG in memory; the workers'
+    texkit budget is their memory_limit (1 GiB)."""
     client, _ = cluster
     rng = np.random.default_rng(9)
     n = 5_000

@@ -563,9 +563,9 @@ def _worker_budget() -> Optional[int]:
 
 
 def _texture(path: str, cache_mb: float):
-    """`path` as a texture, once per worker process, through one tile cache
-    a process (tiled files, and untiled ones through a tiled copy), whose
-    budget is at most half the worker's memory_limit."""
+    """`path` as a texture, once per worker process: a tiled file through
+    one tile cache a process, whose budget is at most half the worker's
+    memory_limit."""
     global _SYSTEM
     import texkit
 
@@ -577,9 +577,16 @@ def _texture(path: str, cache_mb: float):
     key = (path, st.st_size, st.st_mtime_ns)
     tex = _TEXTURES.get(key)
     if tex is None:
-        if _SYSTEM is None:
-            _SYSTEM = texkit.TextureSystem(max_memory_mb=cache_mb)
-        tex = _SYSTEM.texture(path)
+        if _native.is_tiled(path):
+            # Tiled files (single-level ones too, through a tiled copy)
+            # through the tile cache; untiled images in memory, where
+            # lookups are fastest and the decode is checked against the
+            # worker's budget.
+            if _SYSTEM is None:
+                _SYSTEM = texkit.TextureSystem(max_memory_mb=cache_mb)
+            tex = _SYSTEM.texture(path)
+        else:
+            tex = texkit.Texture.load(path)
         _TEXTURES.clear()  # a worker keeps the texture of the table it is on
         _TEXTURES[key] = tex
     return tex
