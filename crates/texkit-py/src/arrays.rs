@@ -18,6 +18,14 @@ pub(crate) fn as_rgba(out: &mut [f32]) -> &mut [Rgba] {
     unsafe { std::slice::from_raw_parts_mut(out.as_mut_ptr().cast::<Rgba>(), out.len() / 4) }
 }
 
+/// `out`'s bytes as RGBA8 texels (a multiple of four long).
+pub(crate) fn as_rgba8(out: &mut [u8]) -> &mut [[u8; 4]] {
+    assert_eq!(out.len() % 4, 0);
+    // SAFETY: `[u8; 4]` has u8's alignment and no padding; the length is a
+    // multiple of four, and the borrow of `out` moves to the result.
+    unsafe { std::slice::from_raw_parts_mut(out.as_mut_ptr().cast::<[u8; 4]>(), out.len() / 4) }
+}
+
 /// A new (n, 4) f32 array filled by `fill` with the GIL released.
 pub(crate) fn rgba_array<'py>(
     py: Python<'py>,

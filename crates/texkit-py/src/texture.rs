@@ -25,6 +25,27 @@ impl Texture {
     pub(crate) fn wrap(inner: Texture2D) -> Texture {
         Texture { inner }
     }
+
+    /// This texture with a call's filter options, wrap modes (None: the
+    /// texture's own, a tiled file's from its metadata) and border colour.
+    fn configured(
+        &self,
+        filter: &str,
+        wrap: Option<&str>,
+        border: [f32; 4],
+    ) -> PyResult<Texture2D> {
+        let options: FilterOptions = parse(filter)?;
+        let wrap = match wrap {
+            Some(w) => Wrap2::both(parse::<WrapMode>(w)?),
+            None => self.inner.wrap(),
+        };
+        Ok(self
+            .inner
+            .clone()
+            .with_filter(options)
+            .with_wrap(wrap)
+            .with_border(Rgba::new(border[0], border[1], border[2], border[3])))
+    }
 }
 
 #[pymethods]
@@ -138,23 +159,12 @@ impl Texture {
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         guard(|| {
-            let options: FilterOptions = parse(filter)?;
-            // None: the texture's own wrap (a tiled file's, from its metadata).
-            let wrap = match wrap {
-                Some(w) => Wrap2::both(parse::<WrapMode>(w)?),
-                None => self.inner.wrap(),
-            };
+            let tex = self.configured(filter, wrap, border)?;
             let uvs = rows::<f32, 2>(&uv)?;
             let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
             let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;
             let das = da.as_ref().map(rows::<f32, 4>).transpose()?;
             let n = uvs.len() / 2;
-            let tex = self
-                .inner
-                .clone()
-                .with_filter(options)
-                .with_wrap(wrap)
-                .with_border(Rgba::new(border[0], border[1], border[2], border[3]));
             let run = move |o: &mut [Rgba]| match das {
                 Some(j) => tex.sample_jacobians(uvs, j, o),
                 None => tex.sample_arrays(uvs, dxs, dys, o),
@@ -174,6 +184,47 @@ impl Texture {
                     .as_slice_mut()
                     .map_err(|_| value_error("out must be C-contiguous float32"))?;
                 crate::pool::detach_on(py, threads, || run(as_rgba(o)))?.map_err(err)?;
+            }
+            Ok(out)
+        })
+    }
+
+    /// `sample` with 8-bit results into `out` (n, 4) uint8: the float
+    /// filter rounded in the texture's own encoding.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (uv, dx, dy, filter, wrap, border, out, threads=None))]
+    fn sample_u8<'py>(
+        &self,
+        py: Python<'py>,
+        uv: PyReadonlyArray2<'py, f32>,
+        dx: Option<PyReadonlyArray2<'py, f32>>,
+        dy: Option<PyReadonlyArray2<'py, f32>>,
+        filter: &str,
+        wrap: Option<&str>,
+        border: [f32; 4],
+        out: Bound<'py, PyArray2<u8>>,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        guard(|| {
+            let tex = self.configured(filter, wrap, border)?;
+            let uvs = rows::<f32, 2>(&uv)?;
+            let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
+            let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;
+            let n = uvs.len() / 2;
+            {
+                let mut view = out.readwrite();
+                if view.shape() != [n, 4] {
+                    return Err(value_error(format!(
+                        "out must have shape ({n}, 4) for {n} lookups; got {:?}",
+                        view.shape()
+                    )));
+                }
+                let o = view
+                    .as_slice_mut()
+                    .map_err(|_| value_error("out must be C-contiguous uint8"))?;
+                let o = crate::arrays::as_rgba8(o);
+                crate::pool::detach_on(py, threads, || tex.sample_arrays_u8(uvs, dxs, dys, o))?
+                    .map_err(err)?;
             }
             Ok(out)
         })

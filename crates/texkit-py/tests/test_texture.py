@@ -179,6 +179,36 @@ def test_sample_writes_into_out_and_checks_it():
     assert tex.sample(np.zeros((0, 2), np.float32), filter="bilinear").shape == (0, 4)
 
 
+def test_eight_bit_results_are_the_float_results_rounded_in_the_texture_encoding():
+    rng = np.random.default_rng(8)
+    pixels = rng.integers(0, 256, (32, 48, 4), dtype=np.uint8)
+    uv = rng.random((3000, 2), dtype=np.float32) * 1.5 - 0.25
+    d = (rng.random((3000, 2), dtype=np.float32) * 0.05).astype(np.float32)
+    for srgb in (False, True):
+        tex = texkit.Texture.from_array(pixels, srgb=srgb)
+        for filt in ("nearest", "bilinear", "trilinear", "ewa"):
+            f = tex.sample(uv, d, d[::-1].copy(), filter=filt)
+            got = tex.sample(uv, d, d[::-1].copy(), filter=filt, dtype="uint8")
+            assert got.dtype == np.uint8 and got.shape == (3000, 4)
+            out = np.zeros((3000, 4), np.uint8)
+            assert tex.sample(uv, d, d[::-1].copy(), filter=filt, out=out) is out
+            np.testing.assert_array_equal(out, got)
+            colour = f[:, :3]
+            if srgb:
+                colour = np.where(colour <= 0.0031308, 12.92 * colour, 1.055 * np.power(colour, 1 / 2.4) - 0.055)
+            want = np.rint(np.clip(np.concatenate([colour, f[:, 3:]], 1), 0, 1) * 255).astype(np.int32)
+            diff = np.abs(got.astype(np.int32) - want)
+            assert diff.max() <= 1 and (diff == 0).mean() > 0.999, (srgb, filt)
+    # Nearest on a linear texture gives back the texels themselves.
+    tex = texkit.Texture.from_array(pixels, srgb=False)
+    centres = np.stack(np.meshgrid((np.arange(48) + 0.5) / 48, (np.arange(32) + 0.5) / 32), -1).astype(np.float32)
+    np.testing.assert_array_equal(tex.sample(centres, filter="nearest", dtype="uint8"), pixels)
+    with pytest.raises(errors.InvalidArgumentError, match="expected one of: float32, uint8"):
+        tex.sample(uv, dtype="int16")
+    with pytest.raises(errors.ShapeError, match="give one of them"):
+        tex.sample(uv, dtype="uint8", out=np.zeros((3000, 4), np.float32))
+
+
 def test_build_info_names_the_lookup_path():
     info = texkit.build_info()
     assert info["version"] == texkit.__version__

@@ -296,3 +296,77 @@ fn filters_without_derivatives_stay_smooth_under_magnification() {
         );
     }
 }
+
+/// 8-bit results are the float filter's rounded in the texture's own
+/// encoding: sRGB colour for an sRGB texture, linear otherwise, alpha
+/// linear, every value exact (0 LSB), for every filter with a lane form.
+#[test]
+fn eight_bit_results_are_the_float_results_rounded_in_the_texture_encoding() {
+    use texkit::texture::MipFilter;
+    use texkit::ColorSpace;
+    let bytes: Vec<[u8; 4]> = (0..64 * 48)
+        .map(|i: u32| {
+            [
+                (i * 7 % 256) as u8,
+                (i * 13 % 256) as u8,
+                (i % 251) as u8,
+                (i * 3 % 256) as u8,
+            ]
+        })
+        .collect();
+    let img = Image::from_vec(64, 48, bytes).unwrap();
+    let n = 9000;
+    let uv: Vec<f32> = (0..2 * n)
+        .map(|i| ((i as f32) * 0.618_034).fract() * 1.6 - 0.3)
+        .collect();
+    let d: Vec<f32> = (0..2 * n).map(|i| 0.01 * ((i % 9) as f32 + 1.0)).collect();
+    for space in [ColorSpace::Srgb, ColorSpace::Linear] {
+        let mip = texkit::MipMap::from_rgba8(&img, space, MipFilter::Box, Wrap2::default());
+        assert_eq!(mip.encoding(), space);
+        for filter in [
+            Filter::Nearest,
+            Filter::Bilinear,
+            Filter::Trilinear,
+            Filter::Aniso,
+            Filter::Ewa,
+        ] {
+            let tex = Texture2D::new(mip.clone())
+                .with_filter(filter)
+                .with_wrap(WrapMode::Repeat);
+            let dy: Vec<f32> = d.iter().rev().copied().collect();
+            let mut float = vec![Rgba::default(); n];
+            tex.sample_arrays(&uv, Some(&d), Some(&dy), &mut float)
+                .unwrap();
+            let mut eight = vec![[0u8; 4]; n];
+            tex.sample_arrays_u8(&uv, Some(&d), Some(&dy), &mut eight)
+                .unwrap();
+            let colour = |v: f32| match space {
+                ColorSpace::Srgb => texkit::color::linear_to_srgb8(v),
+                _ => texkit::color::unorm8(v),
+            };
+            for (f, e) in float.iter().zip(&eight) {
+                let want = [
+                    colour(f.r),
+                    colour(f.g),
+                    colour(f.b),
+                    texkit::color::unorm8(f.a),
+                ];
+                assert_eq!(*e, want, "{space:?} {filter}");
+            }
+        }
+    }
+    // A float texture's results are linear; bad lengths name the array.
+    let tex = with(
+        Image::new(4, 4, Rgba::new(0.5, 0.25, 1.0, 1.0)).unwrap(),
+        Filter::Bilinear,
+    );
+    let mut out = [[0u8; 4]; 2];
+    tex.sample_arrays_u8(&[0.5, 0.5, 0.1, 0.9], None, None, &mut out)
+        .unwrap();
+    assert_eq!(out, [[128, 64, 255, 255]; 2]);
+    let e = tex
+        .sample_arrays_u8(&[0.5], None, None, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("uv"), "{e}");
+}

@@ -199,6 +199,7 @@ class Texture:
         border: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
         out: Optional[np.ndarray] = None,
         threads: Optional[int] = None,
+        dtype: Optional[str] = None,
     ) -> np.ndarray:
         """Filtered lookups, in one parallel batch with the GIL released.
 
@@ -220,28 +221,45 @@ class Texture:
             max_aniso: Largest axis ratio aniso and ewa follow (1 to 64).
             border: The border colour (linear RGBA) for wrap="border" and
                 non-finite uv.
-            out: A C-contiguous float32 array of shape (..., 4) to write the
-                results into (numpy's convention: it spares a new array, and
-                its page faults, on every call). It is returned.
+            out: A C-contiguous float32 or uint8 array of shape (..., 4) to
+                write the results into (numpy's convention: it spares a new
+                array, and its page faults, on every call). It is returned.
             threads: Worker threads for this call (default: :func:`set_threads`'s).
+            dtype: "float32" (the default) or "uint8", when no ``out`` is
+                given. 8-bit results, as ``cv2.remap`` returns them, are the
+                float filter's rounded in the texture's own encoding: an
+                8-bit sRGB texture's colour is encoded back to sRGB, alpha
+                and linear textures stay linear (every value the exact
+                result rounded).
 
         Returns:
-            Linear RGBA, shape (..., 4), float32.
+            RGBA, shape (..., 4): float32 in linear light, or uint8 in the
+            texture's encoding.
         """
         uv2, lead = rows(uv, 2, np.float32, "uv")
         dx = optional_rows(duv_dx, 2, np.float32, "duv_dx", lead)
         dy = optional_rows(duv_dy, 2, np.float32, "duv_dy", lead)
         options = f"{filter},lod={lod},max_aniso={int(max_aniso)}"
         colours = [float(c) for c in border]
+        want = tuple(lead) + (4,)
+        if dtype is not None:
+            if dtype not in ("float32", "uint8"):
+                raise InvalidArgumentError(f"dtype '{dtype}' is not known; expected one of: float32, uint8")
+            if out is not None and out.dtype != np.dtype(dtype):
+                raise ShapeError(f"out is {out.dtype} but dtype is {dtype}; give one of them")
+        if out is None and dtype == "uint8":
+            out = np.empty(want, np.uint8)
         if out is None:
             res = self._native.sample(uv2, dx, dy, options, wrap, colours, None, None, _threads(threads))
-            return res.reshape(tuple(lead) + (4,))
-        want = tuple(lead) + (4,)
-        if not isinstance(out, np.ndarray) or out.dtype != np.float32 or out.shape != want \
+            return res.reshape(want)
+        if not isinstance(out, np.ndarray) or out.dtype not in (np.float32, np.uint8) or out.shape != want \
                 or not out.flags.c_contiguous or not out.flags.writeable:
             got = f"{out.dtype} {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
-            raise ShapeError(f"out must be a writeable C-contiguous float32 array of shape {want}; got {got}")
-        self._native.sample(uv2, dx, dy, options, wrap, colours, out.reshape(-1, 4), None, _threads(threads))
+            raise ShapeError(f"out must be a writeable C-contiguous float32 or uint8 array of shape {want}; got {got}")
+        if out.dtype == np.uint8:
+            self._native.sample_u8(uv2, dx, dy, options, wrap, colours, out.reshape(-1, 4), _threads(threads))
+        else:
+            self._native.sample(uv2, dx, dy, options, wrap, colours, out.reshape(-1, 4), None, _threads(threads))
         return out
 
     def __repr__(self) -> str:

@@ -37,6 +37,17 @@ class Texture:
         out: Optional[F32] = None,
         da: Optional[F32] = None,
     ) -> F32: ...
+    def sample_u8(
+        self,
+        uv: F32,
+        dx: Optional[F32],
+        dy: Optional[F32],
+        filter: str,
+        wrap: Optional[str],
+        border: list,
+        out: npt.NDArray[np.uint8],
+        threads: Optional[int] = None,
+    ) -> npt.NDArray[np.uint8]: ...
     def sample_at_levels(self, uv: F32, levels: F32, blend: str, wrap: str, border: list) -> F32: ...
 
 class CubeTexture:

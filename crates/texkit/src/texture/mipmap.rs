@@ -95,6 +95,7 @@ impl MipMap {
         MipMap {
             levels: Levels::Unorm16(b.levels16().into_iter().cloned().collect()),
             filter: self.filter,
+            encoding: self.encoding,
             sat: OnceLock::new(),
         }
     }
@@ -105,6 +106,9 @@ impl MipMap {
 pub struct MipMap {
     pub(crate) levels: Levels,
     filter: MipFilter,
+    /// How the source's 8-bit values encoded light (linear for float
+    /// sources): what 8-bit results are encoded back to.
+    encoding: ColorSpace,
     /// Level 0's summed-area table, built on first use by the `sat` filter.
     pub(crate) sat: OnceLock<std::result::Result<Arc<SummedAreaTable>, String>>,
 }
@@ -126,6 +130,7 @@ impl MipMap {
         Ok(MipMap {
             levels: Levels::Float(build(base, filter, wrap)),
             filter,
+            encoding: ColorSpace::Linear,
             sat: OnceLock::new(),
         })
     }
@@ -215,6 +220,7 @@ impl MipMap {
         Ok(MipMap {
             levels,
             filter,
+            encoding: space,
             sat: OnceLock::new(),
         })
     }
@@ -261,8 +267,16 @@ impl MipMap {
         Ok(MipMap {
             levels: Levels::Float(levels),
             filter,
+            encoding: ColorSpace::Linear,
             sat: OnceLock::new(),
         })
+    }
+
+    /// How the source's 8-bit values encoded light: sRGB for 8-bit sRGB
+    /// sources, linear for linear 8-bit and float ones.
+    #[must_use]
+    pub fn encoding(&self) -> ColorSpace {
+        self.encoding
     }
 
     /// The build filter used.
@@ -343,6 +357,7 @@ impl MipMap {
         MipMap {
             levels: Levels::Cached(Arc::new(pyramid)),
             filter,
+            encoding: ColorSpace::Linear,
             sat: OnceLock::new(),
         }
     }

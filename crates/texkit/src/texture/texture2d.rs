@@ -262,6 +262,53 @@ impl Texture2D {
         self.checked(|| self.in_chunks(out, |s, first, o| s.sample_flat(f.from(first), o)))
     }
 
+    /// [`sample_arrays`](Self::sample_arrays) with 8-bit results, as
+    /// `cv2.remap` returns them: each result of the float filter rounded to
+    /// 8 bits in the texture's own encoding ([`MipMap::encoding`]: an sRGB
+    /// texture's colour encoded back to sRGB, alpha and linear textures
+    /// linear), so every value is the exact filter rounded. The float
+    /// results of a chunk of lookups stay in a buffer of the thread's.
+    pub fn sample_arrays_u8(
+        &self,
+        uv: &[f32],
+        dx: Option<&[f32]>,
+        dy: Option<&[f32]>,
+        out: &mut [[u8; 4]],
+    ) -> Result<()> {
+        let n = out.len();
+        check_lengths(
+            n,
+            &[
+                ("uv", 2, Some(uv.len())),
+                ("dx", 2, dx.map(<[f32]>::len)),
+                ("dy", 2, dy.map(<[f32]>::len)),
+            ],
+        )?;
+        let f = Flat { uv, dx, dy };
+        let colour: fn(f32) -> u8 = match self.mip.encoding() {
+            ColorSpace::Srgb => crate::color::linear_to_srgb8,
+            ColorSpace::Linear => crate::color::unorm8,
+        };
+        self.checked(|| {
+            let sampler = self.sampler();
+            let work = crate::progress::Work::new("lookups", n as u64);
+            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+                let mut buf = [Rgba::TRANSPARENT; CHUNK];
+                let buf = &mut buf[..o.len()];
+                sampler.sample_flat(f.from(c * CHUNK), buf);
+                for (o, v) in o.iter_mut().zip(buf.iter()) {
+                    *o = [
+                        colour(v.r),
+                        colour(v.g),
+                        colour(v.b),
+                        crate::color::unorm8(v.a),
+                    ];
+                }
+                work.add(o.len() as u64);
+            });
+        })
+    }
+
     /// [`sample_arrays`](Self::sample_arrays) with each lookup's Jacobian
     /// in one array, as nvdiffrast's `uv_da` holds it: (du/dx, du/dy,
     /// dv/dx, dv/dy) for each lookup.
