@@ -142,3 +142,24 @@ fn a_corrupt_tiled_texture_fails_the_render_or_reads_as_the_border() {
     assert!(!stderr(&o).contains(" 0 failed"), "{}", stderr(&o));
     assert!(out.exists());
 }
+
+/// A scene texture in a single-level tiled EXR (what `texkit bake` and
+/// `save_image` write, not a maketx pyramid) loads into memory like any
+/// untiled image: it renders, and the tile cache opens no file.
+#[test]
+fn a_single_level_tiled_exr_in_a_scene_loads_into_memory() {
+    let dir = scratch("single-level");
+    let exr = dir.join("t.exr");
+    texkit_ok(&["bake", "checker", "--size", "64", "-o", s(&exr)]);
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[output]\nwidth = 32\nheight = 32\n[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n\
+         [[textures]]\nname = \"t\"\nfile = \"t.exr\"\n[[materials]]\nname = \"m\"\nbase_color = \"t\"\n\
+         [[objects]]\ntype = \"quad\"\nmaterial = \"m\"\npositions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]\n",
+    )
+    .unwrap();
+    let o = texkit_ok(&["render", s(&scene), "-o", s(&dir.join("o.png")), "--stats"]);
+    let stats = stderr(&o);
+    assert!(stats.contains("0 files"), "{stats}");
+}

@@ -407,7 +407,8 @@ pub(super) fn texture(t: &FileTexture, dir: &Files, cache: &TextureSystem) -> Re
     let tex = match (&t.file, &t.pattern) {
         (Some(file), None) => {
             let path = dir.path(file)?;
-            if crate::texture::cache::udim::is_udim(&path) || crate::texture::tiled::is_tiled(&path)
+            if crate::texture::cache::udim::is_udim(&path)
+                || crate::texture::tiled::is_pyramid(&path)
             {
                 // Made by `maketx`: read through the tile cache, with the
                 // file's own wrap modes unless the scene names one.
