@@ -198,7 +198,9 @@ def test_eight_bit_results_are_the_float_results_rounded_in_the_texture_encoding
                 colour = np.where(colour <= 0.0031308, 12.92 * colour, 1.055 * np.power(colour, 1 / 2.4) - 0.055)
             want = np.rint(np.clip(np.concatenate([colour, f[:, 3:]], 1), 0, 1) * 255).astype(np.int32)
             diff = np.abs(got.astype(np.int32) - want)
-            assert diff.max() <= 1 and (diff == 0).mean() > 0.999, (srgb, filt)
+            # Bilinear on linear 8-bit texels runs in fixed point: within 1 LSB.
+            fixed = not srgb and filt == "bilinear"
+            assert diff.max() <= 1 and (fixed or (diff == 0).mean() > 0.999), (srgb, filt)
     # Nearest on a linear texture gives back the texels themselves.
     tex = texkit.Texture.from_array(pixels, srgb=False)
     centres = np.stack(np.meshgrid((np.arange(48) + 0.5) / 48, (np.arange(32) + 0.5) / 32), -1).astype(np.float32)

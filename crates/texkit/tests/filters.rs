@@ -299,7 +299,8 @@ fn filters_without_derivatives_stay_smooth_under_magnification() {
 
 /// 8-bit results are the float filter's rounded in the texture's own
 /// encoding: sRGB colour for an sRGB texture, linear otherwise, alpha
-/// linear, every value exact (0 LSB), for every filter with a lane form.
+/// linear, every value exact (0 LSB), for every filter with a lane form;
+/// bilinear on a linear 8-bit texture runs in fixed point, within 1 LSB.
 #[test]
 fn eight_bit_results_are_the_float_results_rounded_in_the_texture_encoding() {
     use texkit::texture::MipFilter;
@@ -351,7 +352,13 @@ fn eight_bit_results_are_the_float_results_rounded_in_the_texture_encoding() {
                     colour(f.b),
                     texkit::color::unorm8(f.a),
                 ];
-                assert_eq!(*e, want, "{space:?} {filter}");
+                if space == ColorSpace::Linear && filter == Filter::Bilinear {
+                    for c in 0..4 {
+                        assert!(e[c].abs_diff(want[c]) <= 1, "{filter}: {e:?} {want:?}");
+                    }
+                } else {
+                    assert_eq!(*e, want, "{space:?} {filter}");
+                }
             }
         }
     }

@@ -2,6 +2,7 @@
 //! footprints, filters, and the mip pyramid.
 
 pub mod aniso;
+mod bilinear8;
 pub mod borrowed;
 pub mod cache;
 pub mod convolve;

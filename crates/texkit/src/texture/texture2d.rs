@@ -7,13 +7,14 @@ use std::sync::Arc;
 use glam::Vec2;
 use rayon::prelude::*;
 
+use super::bilinear8::bilinear8;
 use super::cache::with_micro;
 use super::coord::TexCoord;
-use super::cpu::simd_path;
 #[cfg(test)]
-use super::cpu::{PortableReason, SimdPath};
+use super::cpu::PortableReason;
+use super::cpu::{simd_path, SimdPath};
 use super::downsample::MipFilter;
-use super::filter::FilterOptions;
+use super::filter::{Filter, FilterOptions};
 use super::lookup::{self, Sampling};
 use super::mipmap::{Levels, MipMap};
 use super::simd::{Flat, Sampler};
@@ -186,7 +187,7 @@ impl Texture2D {
 
     /// The error for a filter a cached texture cannot serve (`sat`).
     fn check_cached(&self) -> Result<()> {
-        if self.options.filter == super::filter::Filter::Sat && self.mip.is_cached() {
+        if self.options.filter == Filter::Sat && self.mip.is_cached() {
             self.mip.summed_area_table()?;
         }
         Ok(())
@@ -268,6 +269,9 @@ impl Texture2D {
     /// texture's colour encoded back to sRGB, alpha and linear textures
     /// linear), so every value is the exact filter rounded. The float
     /// results of a chunk of lookups stay in a buffer of the thread's.
+    /// Bilinear on a linear 8-bit texture runs in fixed point instead
+    /// (llvmpipe's 8-bit path; `bilinear8.rs`): within 1 LSB of the float
+    /// filter rounded, the same bits on every CPU.
     pub fn sample_arrays_u8(
         &self,
         uv: &[f32],
@@ -284,6 +288,30 @@ impl Texture2D {
                 ("dy", 2, dy.map(<[f32]>::len)),
             ],
         )?;
+        if let (Filter::Bilinear, Levels::Bytes(b)) = (self.options.filter, &self.mip.levels) {
+            // Linear 8-bit texels: the fixed-point filter (`bilinear8.rs`).
+            let b8 = self.border.to_array().map(crate::color::unorm8);
+            let level = &b.base;
+            let work = crate::progress::Work::new("lookups", n as u64);
+            let fast = simd_path() == SimdPath::Avx2Fma;
+            out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+                let uv = &uv[2 * c * CHUNK..2 * (c * CHUNK + o.len())];
+                #[cfg(target_arch = "x86_64")]
+                if fast {
+                    // SAFETY: this process's path is AVX2 and FMA; `uv`
+                    // holds 2 `o.len()` floats.
+                    unsafe { super::simd::bilinear8::bilinear8_avx2(level, uv, self.wrap, b8, o) };
+                    work.add(o.len() as u64);
+                    return;
+                }
+                let _ = fast;
+                for (i, o) in o.iter_mut().enumerate() {
+                    *o = bilinear8(level, uv[2 * i], uv[2 * i + 1], self.wrap, b8);
+                }
+                work.add(o.len() as u64);
+            });
+            return Ok(());
+        }
         let f = Flat { uv, dx, dy };
         let colour: fn(f32) -> u8 = match self.mip.encoding() {
             ColorSpace::Srgb => crate::color::linear_to_srgb8,

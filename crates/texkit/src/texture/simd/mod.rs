@@ -33,6 +33,8 @@ mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod bilinear;
 #[cfg(target_arch = "x86_64")]
+pub(crate) mod bilinear8;
+#[cfg(target_arch = "x86_64")]
 mod ewa;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
