@@ -172,19 +172,9 @@ impl Texture {
             let Some(out) = out else {
                 return rgba_array_on(py, threads, n, run);
             };
-            {
-                let mut view = out.readwrite();
-                if view.shape() != [n, 4] {
-                    return Err(value_error(format!(
-                        "out must have shape ({n}, 4) for {n} lookups; got {:?}",
-                        view.shape()
-                    )));
-                }
-                let o = view
-                    .as_slice_mut()
-                    .map_err(|_| value_error("out must be C-contiguous float32"))?;
-                crate::pool::detach_on(py, threads, || run(as_rgba(o)))?.map_err(err)?;
-            }
+            into_out(&out, n, "float32", |o| {
+                crate::pool::detach_on(py, threads, || run(as_rgba(o)))?.map_err(err)
+            })?;
             Ok(out)
         })
     }
@@ -211,21 +201,11 @@ impl Texture {
             let dxs = dx.as_ref().map(rows::<f32, 2>).transpose()?;
             let dys = dy.as_ref().map(rows::<f32, 2>).transpose()?;
             let n = uvs.len() / 2;
-            {
-                let mut view = out.readwrite();
-                if view.shape() != [n, 4] {
-                    return Err(value_error(format!(
-                        "out must have shape ({n}, 4) for {n} lookups; got {:?}",
-                        view.shape()
-                    )));
-                }
-                let o = view
-                    .as_slice_mut()
-                    .map_err(|_| value_error("out must be C-contiguous uint8"))?;
+            into_out(&out, n, "uint8", |o| {
                 let o = crate::arrays::as_rgba8(o);
                 crate::pool::detach_on(py, threads, || tex.sample_arrays_u8(uvs, dxs, dys, o))?
-                    .map_err(err)?;
-            }
+                    .map_err(err)
+            })?;
             Ok(out)
         })
     }
@@ -269,6 +249,27 @@ impl Texture {
             })
         })
     }
+}
+
+/// `write(values)` into `out`, which must be C-contiguous (`dtype` names
+/// its element type in the error) and (n, 4).
+fn into_out<T: numpy::Element>(
+    out: &Bound<'_, PyArray2<T>>,
+    n: usize,
+    dtype: &str,
+    write: impl FnOnce(&mut [T]) -> PyResult<()>,
+) -> PyResult<()> {
+    let mut view = out.readwrite();
+    if view.shape() != [n, 4] {
+        return Err(value_error(format!(
+            "out must have shape ({n}, 4) for {n} lookups; got {:?}",
+            view.shape()
+        )));
+    }
+    let o = view
+        .as_slice_mut()
+        .map_err(|_| value_error(format!("out must be C-contiguous {dtype}")))?;
+    write(o)
 }
 
 /// A summed-area table (Crow 1984) of an (H, W, 4) float image.

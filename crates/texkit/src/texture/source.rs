@@ -17,6 +17,7 @@
 use std::arch::x86_64::*;
 
 use super::texel::{Grid, Texel};
+#[cfg(target_arch = "x86_64")]
 use crate::image::Image;
 
 /// A pyramid's levels, as the scalar definitions read them.
@@ -71,12 +72,15 @@ pub(crate) trait LaneSource: Source {
     fn addresses<'l>(lanes: &'l Self::Lanes<'_>) -> Option<&'l [*const Self::T; 8]>;
 }
 
-/// A level held whole in memory, row-major.
+/// A level held whole in memory, row-major (what the lane forms read by
+/// address).
+#[cfg(target_arch = "x86_64")]
 pub(crate) trait Resident: Grid {
     /// Its texels, row by row.
     fn texels(&self) -> &[Self::T];
 }
 
+#[cfg(target_arch = "x86_64")]
 impl<T: Texel> Resident for Image<T> {
     #[inline(always)]
     fn texels(&self) -> &[T] {
@@ -84,6 +88,7 @@ impl<T: Texel> Resident for Image<T> {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 impl<G: Resident> Resident for &G {
     #[inline(always)]
     fn texels(&self) -> &[G::T] {

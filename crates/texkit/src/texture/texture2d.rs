@@ -251,14 +251,7 @@ impl Texture2D {
         out: &mut [Rgba],
     ) -> Result<()> {
         let n = out.len();
-        check_lengths(
-            n,
-            &[
-                ("uv", 2, Some(uv.len())),
-                ("dx", 2, dx.map(<[f32]>::len)),
-                ("dy", 2, dy.map(<[f32]>::len)),
-            ],
-        )?;
+        check_flat(n, uv, dx, dy)?;
         let f = Flat { uv, dx, dy };
         self.checked(|| self.in_chunks(out, |s, first, o| s.sample_flat(f.from(first), o)))
     }
@@ -280,20 +273,15 @@ impl Texture2D {
         out: &mut [[u8; 4]],
     ) -> Result<()> {
         let n = out.len();
-        check_lengths(
-            n,
-            &[
-                ("uv", 2, Some(uv.len())),
-                ("dx", 2, dx.map(<[f32]>::len)),
-                ("dy", 2, dy.map(<[f32]>::len)),
-            ],
-        )?;
+        check_flat(n, uv, dx, dy)?;
         if let (Filter::Bilinear, Levels::Bytes(b)) = (self.options.filter, &self.mip.levels) {
             // Linear 8-bit texels: the fixed-point filter (`bilinear8.rs`).
             let b8 = self.border.to_array().map(crate::color::unorm8);
             let level = &b.base;
             let work = crate::progress::Work::new("lookups", n as u64);
             let fast = simd_path() == SimdPath::Avx2Fma;
+            #[cfg(not(target_arch = "x86_64"))]
+            let _ = fast;
             out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
                 let uv = &uv[2 * c * CHUNK..2 * (c * CHUNK + o.len())];
                 #[cfg(target_arch = "x86_64")]
@@ -304,7 +292,6 @@ impl Texture2D {
                     work.add(o.len() as u64);
                     return;
                 }
-                let _ = fast;
                 for (i, o) in o.iter_mut().enumerate() {
                     *o = bilinear8(level, uv[2 * i], uv[2 * i + 1], self.wrap, b8);
                 }
@@ -476,6 +463,18 @@ impl Texture2D {
 #[must_use]
 pub fn texel_centre(i: u32, j: u32, w: u32, h: u32) -> Vec2 {
     Vec2::new((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32)
+}
+
+/// That flat (u, v) pairs and optional derivative pairs fit `n` lookups.
+fn check_flat(n: usize, uv: &[f32], dx: Option<&[f32]>, dy: Option<&[f32]>) -> Result<()> {
+    check_lengths(
+        n,
+        &[
+            ("uv", 2, Some(uv.len())),
+            ("dx", 2, dx.map(<[f32]>::len)),
+            ("dy", 2, dy.map(<[f32]>::len)),
+        ],
+    )
 }
 
 /// That each flat array (name, values a lookup, length) fits `n` lookups.

@@ -444,6 +444,7 @@ impl Source for CachedView<'_> {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 impl CachedLevel<'_> {
     /// (x, y) of row-major texel `i`: level widths are mostly powers of
     /// two, a shift.
@@ -460,11 +461,13 @@ impl CachedLevel<'_> {
 
 /// Eight lanes' levels of a cached pyramid: each lane's level, and the
 /// grid of the one a read last found (neighbouring lanes mostly share it).
+#[cfg(target_arch = "x86_64")]
 pub(crate) struct CachedLanes<'a> {
     ks: [i32; 8],
     at: CachedLevel<'a>,
 }
 
+#[cfg(target_arch = "x86_64")]
 impl<'a> CachedLanes<'a> {
     /// Lane `lane`'s level as a grid.
     #[inline(always)]

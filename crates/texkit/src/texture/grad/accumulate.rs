@@ -36,6 +36,9 @@ const PREFETCH: usize = 8;
 /// latency by taking eight lookups at once in SIMD lanes.
 #[inline(always)]
 fn prefetch(levels: &Levels, sizes: &[(u32, u32)], lk: &Lookups, i: usize, opts: &GradOptions) {
+    // Only x86-64 has the prefetch hint here; elsewhere this does nothing.
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (levels, sizes, lk, i, opts);
     #[cfg(target_arch = "x86_64")]
     if let Some(&[u, v]) = lk.uv.get(i) {
         use super::GradFilter as F;

@@ -9,7 +9,7 @@ use std::arch::x86_64::*;
 
 use glam::Vec4;
 
-use super::lanes::{reduce, Coords8};
+use super::lanes::{load_pairs, reduce, Coords8};
 use super::RowPlanes;
 use crate::color::Rgba;
 use crate::image::Image;
@@ -254,18 +254,7 @@ impl Avx2<'_> {
         let pairs = |a: Option<&[f32]>, at: usize| match a {
             // SAFETY: AVX2 is enabled here; `at` + 8 <= n (the caller's
             // whole groups), and `a` holds 2 n floats (asserted above).
-            Some(a) => unsafe {
-                let p = a.as_ptr().add(2 * at);
-                let (lo, hi) = (_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)));
-                // Within each half: u0 u1 u4 u5 | u2 u3 u6 u7; then in order.
-                let order = |x: __m256| {
-                    _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_castps_pd(x)))
-                };
-                (
-                    order(_mm256_shuffle_ps::<0b10_00_10_00>(lo, hi)),
-                    order(_mm256_shuffle_ps::<0b11_01_11_01>(lo, hi)),
-                )
-            },
+            Some(a) => unsafe { load_pairs(a.as_ptr().add(2 * at)) },
             None => (_mm256_setzero_ps(), _mm256_setzero_ps()),
         };
         let block = |at: usize| {

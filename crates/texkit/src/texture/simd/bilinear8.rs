@@ -8,6 +8,7 @@
 
 use std::arch::x86_64::*;
 
+use super::lanes::{finite_mask, load_pairs};
 use super::wrap8::axis;
 use crate::image::Image;
 use crate::texture::bilinear8::bilinear8;
@@ -38,19 +39,8 @@ pub(crate) unsafe fn bilinear8_avx2(
         let byte = _mm256_set1_epi32(0xff);
         let blocks = out.len() / 8;
         for b in 0..blocks {
-            let p = uv.as_ptr().add(16 * b);
-            let (lo, hi) = (_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)));
-            // Within each half u0 u1 u4 u5 | u2 u3 u6 u7; then in order.
-            let order = |x: __m256| {
-                _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_castps_pd(x)))
-            };
-            let u = order(_mm256_shuffle_ps::<0b10_00_10_00>(lo, hi));
-            let v = order(_mm256_shuffle_ps::<0b11_01_11_01>(lo, hi));
-            let finite = |x: __m256| {
-                let inf = _mm256_set1_ps(f32::INFINITY);
-                _mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_andnot_ps(_mm256_set1_ps(-0.0), x), inf)
-            };
-            let ok = _mm256_castps_si256(_mm256_and_ps(finite(u), finite(v)));
+            let (u, v) = load_pairs(uv.as_ptr().add(16 * b));
+            let ok = _mm256_castps_si256(_mm256_and_ps(finite_mask(u), finite_mask(v)));
             let (u, v) = (
                 _mm256_and_ps(u, _mm256_castsi256_ps(ok)),
                 _mm256_and_ps(v, _mm256_castsi256_ps(ok)),

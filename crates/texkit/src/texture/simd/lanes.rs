@@ -188,6 +188,29 @@ pub(super) unsafe fn ellipse(
     }
 }
 
+/// The (first, second) values of the eight pairs at `p` (16 floats, as
+/// numpy holds (u, v) rows), each in lane order.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2. `p` points at 16 readable floats.
+#[inline(always)]
+pub(super) unsafe fn load_pairs(p: *const f32) -> (__m256, __m256) {
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let (lo, hi) = (_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)));
+        // Within each half: u0 u1 u4 u5 | u2 u3 u6 u7; then in order.
+        let order = |x: __m256| {
+            _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_castps_pd(x)))
+        };
+        (
+            order(_mm256_shuffle_ps::<0b10_00_10_00>(lo, hi)),
+            order(_mm256_shuffle_ps::<0b11_01_11_01>(lo, hi)),
+        )
+    }
+}
+
 /// All ones in lanes that are finite.
 ///
 /// # Safety
