@@ -13,8 +13,8 @@ times() { "$bench" --bench "$1" 2>&1 | grep -E "time:" | grep -v "%"; }
 for run in 1 2; do
   echo "== run $run"
   (cd "$bench_dir" && LP_NUM_THREADS=2 "$peers_dir/venv/bin/python" llvmpipe_plane.py trilinear 30 | tail -1)
-  times 'w1_1024/(nearest|bilinear|trilinear)$'
+  times 'w1_1024/(nearest|bilinear|trilinear)(_quad)?$'
   (cd "$peers_dir" && ./oiio_plane w1.tx aniso 2 /tmp/oiio_aniso.raw | tail -1)
-  times 'w1_1024/(aniso|ewa|sat)$'
+  times 'w1_1024/(aniso|ewa|sat)(_quad)?$'
   (cd "$peers_dir" && ./oiio_plane w1.tx trilinear 2 /tmp/oiio_tri.raw | tail -1)
 done

@@ -15,7 +15,7 @@ use crate::errors::{err, guard, parse};
 /// x1, y1) renders only those pixels, each as the whole frame has it.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (text, base, aov, width, height, spp, window=None, threads=None))]
+#[pyo3(signature = (text, base, aov, width, height, spp, window=None, threads=None, derivatives=None))]
 pub(crate) fn render_toml<'py>(
     py: Python<'py>,
     text: &str,
@@ -26,9 +26,11 @@ pub(crate) fn render_toml<'py>(
     spp: Option<u32>,
     window: Option<(u32, u32, u32, u32)>,
     threads: Option<usize>,
+    derivatives: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     guard(|| {
         let aov: Aov = parse(aov)?;
+        let derivatives: Option<texkit::Derivatives> = derivatives.map(parse).transpose()?;
         let (text, base) = (text.to_owned(), base.to_owned());
         let img = crate::pool::detach_on(py, threads, || {
             let mut s = Scene::from_toml(&text, Path::new(&base))?;
@@ -41,6 +43,9 @@ pub(crate) fn render_toml<'py>(
             }
             if let Some(n) = spp {
                 s.output.spp = n;
+            }
+            if let Some(d) = derivatives {
+                s.output.derivatives = d;
             }
             let mut options = texkit::RenderOptions::new(aov);
             if let Some((x0, y0, x1, y1)) = window {

@@ -35,6 +35,25 @@ def test_render_a_dict_and_a_file(tmp_path):
         texkit.render(SCENE, aov="albedo")
 
 
+def test_render_with_quad_derivatives():
+    # A ground plane filling the view: derivatives change across every quad.
+    ground = [[-50, 0, 5], [50, 0, 5], [50, 0, -100], [-50, 0, -100]]
+    tilted = dict(
+        SCENE,
+        camera={"position": [0, 1, 0], "look_at": [0, 0, -1.5]},
+        objects=[{"type": "quad", "material": "m", "positions": ground}],
+    )
+    exact = texkit.render(tilted, aov="uv_da", width=16, height=16)
+    quad = texkit.render(tilted, aov="uv_da", width=16, height=16, derivatives="quad")
+    # One pair for each 2 x 2 quad: the four pixels hold the same values.
+    blocks = quad.reshape(8, 2, 8, 2, 4)
+    np.testing.assert_array_equal(blocks, np.broadcast_to(blocks[:, :1, :, :1], blocks.shape))
+    assert np.abs(exact - quad).max() > 1e-4
+    np.testing.assert_array_equal(texkit.render(tilted, aov="uv_da", width=16, height=16, derivatives="exact"), exact)
+    with pytest.raises(errors.UnknownValueError, match="exact, quad"):
+        texkit.render(tilted, derivatives="fine")
+
+
 def test_compare_rows():
     rows = texkit.compare(SCENE, filters=["nearest", "ewa"], reference_spp=2)
     assert [r["filter"] for r in rows] == ["nearest", "ewa"]

@@ -1,11 +1,13 @@
 //! Workload W1 (shared ANCHORS.md): `scenes/w1.toml`, 1024 x 1024, every
 //! real-time filter, both threads. Run: `cargo bench -p texkit --bench render`
-//! (one filter: `cargo bench -p texkit --bench render -- w1_1024/ewa`).
+//! (one filter: `cargo bench -p texkit --bench render -- w1_1024/ewa`);
+//! `w1_1024/<filter>_quad` with the quad's derivatives
+//! (`derivatives = "quad"`).
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use texkit::{render, Aov, Filter, Scene};
+use texkit::{render, Aov, Derivatives, Filter, Scene};
 
 fn w1(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/w1.toml");
@@ -21,13 +23,20 @@ fn w1(c: &mut Criterion) {
         Filter::Ewa,
         Filter::Sat,
     ] {
-        let mut s = scene.clone();
-        for t in &mut s.textures {
-            *t = t.clone().with_filter(filter);
+        for derivatives in [Derivatives::Exact, Derivatives::Quad] {
+            let mut s = scene.clone();
+            s.output.derivatives = derivatives;
+            for t in &mut s.textures {
+                *t = t.clone().with_filter(filter);
+            }
+            let name = match derivatives {
+                Derivatives::Exact => filter.name().to_string(),
+                _ => format!("{}_{derivatives}", filter.name()),
+            };
+            g.bench_function(name, |b| {
+                b.iter(|| render(black_box(&s), Aov::Color, &|_, _| {}).unwrap())
+            });
         }
-        g.bench_function(filter.name(), |b| {
-            b.iter(|| render(black_box(&s), Aov::Color, &|_, _| {}).unwrap())
-        });
     }
     g.finish();
 }

@@ -4,12 +4,14 @@
 //! criterion bench (`benches/render.rs`) gives the documented medians.
 //!
 //! `cargo run --release -p texkit --example w1_frames -- trilinear 40`
-//! (any filter name; default 40 frames). `scripts/w1_instructions.sh` counts its instructions a frame.
+//! (any filter name; default 40 frames), then optionally the derivatives,
+//! `exact` (default) or `quad`. `scripts/w1_instructions.sh` counts its
+//! instructions a frame.
 
 use std::process::ExitCode;
 use std::time::Instant;
 
-use texkit::{render, Aov, Filter, Scene};
+use texkit::{render, Aov, Derivatives, Filter, Scene};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -29,6 +31,13 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let derivatives: Derivatives = match args.get(3).map_or(Ok(Derivatives::Exact), |s| s.parse()) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+    };
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/w1.toml");
     let mut scene = match Scene::load(path) {
         Ok(s) => s,
@@ -37,6 +46,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    scene.output.derivatives = derivatives;
     for t in &mut scene.textures {
         *t = t.clone().with_filter(filter);
     }
@@ -49,7 +59,7 @@ fn main() -> ExitCode {
     let mut ms: Vec<f64> = (0..frames).map(|_| frame()).collect();
     ms.sort_by(f64::total_cmp);
     println!(
-        "w1 {name}: {:.2} ms min, {:.2} ms median of {frames}",
+        "w1 {name} ({derivatives} derivatives): {:.2} ms min, {:.2} ms median of {frames}",
         ms[0],
         ms[frames / 2]
     );

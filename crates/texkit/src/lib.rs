@@ -53,7 +53,7 @@ pub use crate::geometry::{Mesh, Transform, Vertex};
 pub use crate::image::{ColorSpace, Image, Limits};
 pub use crate::material::{Lighting, Material};
 pub use crate::procedural::noise::Noise;
-pub use crate::raster::Interp;
+pub use crate::raster::{Derivatives, Interp};
 pub use crate::render::{
     bake_environments, render, render_reference, render_until, render_with, Aov, RenderOptions,
     RenderPath, Window,

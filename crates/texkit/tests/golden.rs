@@ -52,6 +52,48 @@ fn check(name: &str, img: &Image<Rgba>) {
     );
 }
 
+/// Linear-light RMSE of the colour channels of `a` against `b`.
+fn rmse(a: &Image<Rgba>, b: &Image<Rgba>) -> f64 {
+    let sum: f64 = a
+        .texels()
+        .iter()
+        .zip(b.texels())
+        .map(|(x, y)| f64::from((x.to_vec4() - y.to_vec4()).truncate().length_squared()))
+        .sum();
+    (sum / (3.0 * a.texels().len() as f64)).sqrt()
+}
+
+/// W1 (`scenes/w1.toml`) at 96 x 96, trilinear, with the derivatives asked for.
+fn w1_small(derivatives: texkit::Derivatives) -> Image<Rgba> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/w1.toml");
+    let mut s = Scene::load(path).unwrap();
+    (s.output.width, s.output.height) = (96, 96);
+    s.output.derivatives = derivatives;
+    render(&s, Aov::Color, &|_, _| {}).unwrap()
+}
+
+/// The quad-derivative render of W1 has a golden of its own, in float
+/// (quad and exact differ by about 0.002 RMSE, under what an 8-bit golden
+/// resolves), and its tolerance tells the two modes apart.
+#[test]
+fn w1_with_quad_derivatives_matches_its_golden() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/w1_trilinear_quad.exr");
+    let quad = w1_small(texkit::Derivatives::Quad);
+    if std::env::var_os("TEXKIT_BLESS").is_some() {
+        quad.save(&path, ColorSpace::Linear).unwrap();
+        return;
+    }
+    let want = Image::load(&path, ColorSpace::Linear)
+        .unwrap_or_else(|e| panic!("{e}; run with TEXKIT_BLESS=1 to create it"));
+    let e = rmse(&quad, &want);
+    assert!(e < 1e-4, "RMSE {e} against {}", path.display());
+    let exact = rmse(&w1_small(texkit::Derivatives::Exact), &want);
+    assert!(
+        exact > 1e-3,
+        "exact derivatives are {exact} from the quad golden"
+    );
+}
+
 fn with_filter(mut s: Scene, f: Filter) -> Scene {
     for t in &mut s.textures {
         *t = t.clone().with_filter(f);
@@ -122,11 +164,5 @@ fn gallery_scenes_match_their_golden_images() {
 fn the_tolerance_tells_affine_from_perspective() {
     let a = Image::load(golden("fig18_affine"), ColorSpace::Srgb).unwrap();
     let p = Image::load(golden("fig18_perspective"), ColorSpace::Srgb).unwrap();
-    let sum: f64 = a
-        .texels()
-        .iter()
-        .zip(p.texels())
-        .map(|(x, y)| f64::from((x.to_vec4() - y.to_vec4()).truncate().length_squared()))
-        .sum();
-    assert!((sum / (3.0 * a.texels().len() as f64)).sqrt() > 0.05);
+    assert!(rmse(&a, &p) > 0.05);
 }

@@ -108,6 +108,46 @@ fn uv_da_is_the_derivative_of_the_ray_plane_intersection() {
     assert!(worst < 1e-3, "max relative uv_da error {worst}");
 }
 
+/// With `derivatives = "quad"` every pixel of a 2 x 2 quad holds the
+/// quad's forward differences of the analytic uv at its top-left pixel, as
+/// GL's dFdxCoarse takes them; exact derivatives differ inside a quad.
+#[test]
+fn quad_derivatives_are_the_quads_differences_of_the_analytic_uv() {
+    let mut scene = w1(Interp::Perspective);
+    let exact = render(&scene, Aov::UvDa, &|_, _| {}).unwrap();
+    scene.output.derivatives = texkit::Derivatives::Quad;
+    let img = render(&scene, Aov::UvDa, &|_, _| {}).unwrap();
+    let (mut checked, mut worst, mut moved) = (0, 0.0f64, 0.0f64);
+    for j in (80..256).step_by(2) {
+        for i in (0..256).step_by(2) {
+            let at = |di: u32, dj: u32| analytic_uv(&scene.camera, 256, 256, i + di, j + dj);
+            let (Some(a), Some(r), Some(b)) = (at(0, 0), at(1, 0), at(0, 1)) else {
+                continue;
+            };
+            let want = [r.0 - a.0, b.0 - a.0, r.1 - a.1, b.1 - a.1];
+            let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let c = img.get(i + di, j + dj);
+                for (got, want) in [c.r, c.g, c.b, c.a].into_iter().zip(want) {
+                    worst = worst.max((f64::from(got) - want).abs() / scale);
+                }
+                let e = exact.get(i + di, j + dj);
+                moved = moved.max((e.r - c.r).abs().max((e.a - c.a).abs()) as f64 / scale);
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 3000, "{checked}");
+    assert!(
+        worst < 1e-3,
+        "max relative error of the quad's differences {worst}"
+    );
+    assert!(
+        moved > 1e-2,
+        "quad and exact derivatives should differ: {moved}"
+    );
+}
+
 #[test]
 fn affine_mapping_bends_the_texture() {
     let p = render(&w1(Interp::Perspective), Aov::Uv, &|_, _| {}).unwrap();
@@ -493,11 +533,11 @@ positions = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
 /// The direct path (unlit, opaque, one raster or constant colour) equals
 /// the general one: each scene is rendered both ways (`RenderPath`), with
 /// every filter, wrap mode, LOD rule, uv transform and factor, both
-/// interpolations, with spp 2, a lit object in front and a constant colour
-/// beside.
+/// interpolations and both derivative modes, with spp 2, a lit object in
+/// front and a constant colour beside.
 #[test]
 fn the_direct_path_equals_the_general_one() {
-    let scene = |filter: &str, wrap: &str, lod: &str, interp: &str| {
+    let scene = |filter: &str, wrap: &str, lod: &str, (interp, derivatives): (&str, &str)| {
         let text = format!(
             r#"
 [output]
@@ -505,6 +545,7 @@ width = 96
 height = 80
 spp = 2
 interp = "{interp}"
+derivatives = "{derivatives}"
 [camera]
 position = [0, 1, 0]
 look_at = [0.3, 0.7920884, -0.9781476]
@@ -550,10 +591,12 @@ transform = {{ translate = [-0.8, 0.5, -3], scale = 0.3 }}
     };
     for filter in ["nearest", "bilinear", "trilinear", "aniso", "ewa"] {
         for (wrap, lod, interp) in [
-            ("repeat", "component", "perspective"),
-            ("clamp", "axis", "perspective"),
-            ("mirror", "diagonal", "affine"),
-            ("border", "component", "perspective"),
+            ("repeat", "component", ("perspective", "exact")),
+            ("clamp", "axis", ("perspective", "exact")),
+            ("mirror", "diagonal", ("affine", "exact")),
+            ("border", "component", ("perspective", "exact")),
+            ("repeat", "major", ("perspective", "quad")),
+            ("mirror", "component", ("affine", "quad")),
         ] {
             let s = scene(filter, wrap, lod, interp);
             let by = |path| {
@@ -579,7 +622,7 @@ transform = {{ translate = [-0.8, 0.5, -3], scale = 0.3 }}
             let mean = total / n as f64;
             assert!(
                 worst < 2e-3 && mean < 1e-4 && flips * 200 < n,
-                "{filter} {wrap} {lod} {interp}: {worst} {mean} {flips}"
+                "{filter} {wrap} {lod} {interp:?}: {worst} {mean} {flips}"
             );
             // The scene is not trivially uniform.
             let first = direct.texels()[direct.texels().len() - 1];

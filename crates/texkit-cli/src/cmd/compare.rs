@@ -11,7 +11,9 @@ use texkit::compare::{
 use texkit::image::write_bytes_atomically;
 use texkit::metrics::heat_map;
 use texkit::render::MAX_SPP;
-use texkit::{ColorSpace, Image, Rgba, Scene};
+use texkit::{ColorSpace, Derivatives, Image, Rgba, Scene};
+
+use crate::args::library;
 
 use crate::outputs::Outputs;
 use crate::progress::Tiles;
@@ -56,11 +58,18 @@ pub struct Args {
     /// Print JSON instead of the table.
     #[arg(long)]
     json: bool,
+    /// Screen derivatives of the filters' renders: exact or quad (default:
+    /// the scene's); the reference always takes the exact ones.
+    #[arg(long, value_parser = library::<Derivatives>)]
+    derivatives: Option<Derivatives>,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let mut scene = Scene::load(&a.scene)?;
     texkit::render::bake_environments(&mut scene)?;
+    if let Some(d) = a.derivatives {
+        scene.output.derivatives = d;
+    }
     let variants: Vec<Variant> = match &a.details {
         Some(list) => parse_details(list)?
             .into_iter()

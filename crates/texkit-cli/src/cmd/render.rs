@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use texkit::texture::OnMissing;
-use texkit::{Aov, ColorSpace, FilterOptions, Interp, Scene};
+use texkit::{Aov, ColorSpace, Derivatives, FilterOptions, Interp, Scene};
 
 use crate::args::library;
 use crate::progress::Tiles;
@@ -23,6 +23,11 @@ pub struct Args {
     /// Attribute interpolation: perspective (default) or affine.
     #[arg(long, value_parser = library::<Interp>)]
     interp: Option<Interp>,
+    /// Screen derivatives for texture lookups: exact (each pixel's own) or
+    /// quad (one pair a 2 x 2 quad, as GPUs take them) (default: the
+    /// scene's, else exact).
+    #[arg(long, value_parser = library::<Derivatives>)]
+    derivatives: Option<Derivatives>,
     /// Filter for every texture: nearest, bilinear, trilinear, aniso, ewa, sat
     /// or convolve, with options as `ewa,max_aniso=8` (default: the scene's).
     #[arg(long, value_parser = library::<FilterOptions>)]
@@ -71,6 +76,9 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(i) = a.interp {
         scene.output.interp = i;
     }
+    if let Some(d) = a.derivatives {
+        scene.output.derivatives = d;
+    }
     if let Some(n) = a.spp {
         scene.output.spp = n;
     }
@@ -103,13 +111,14 @@ pub fn run(a: Args) -> Result<()> {
     image.save(&a.output, ColorSpace::Srgb)?;
     let o = &scene.output;
     eprintln!(
-        "wrote {} (rendered {} x {} ({} x {} samples a pixel, {}) in {:.1} ms{}: {:.1} Mpixel/s)",
+        "wrote {} (rendered {} x {} ({} x {} samples a pixel, {}, {} derivatives) in {:.1} ms{}: {:.1} Mpixel/s)",
         a.output.display(),
         o.width,
         o.height,
         o.spp,
         o.spp,
         o.interp,
+        o.derivatives,
         elapsed * 1e3,
         if a.repeat > 1 {
             format!(" (fastest of {})", a.repeat)

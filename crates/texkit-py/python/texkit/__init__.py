@@ -419,6 +419,7 @@ def render(
     spp: Optional[int] = None,
     window: Optional[Sequence[int]] = None,
     threads: Optional[int] = None,
+    derivatives: Optional[str] = None,
 ) -> np.ndarray:
     """Renders a scene with the scanline renderer.
 
@@ -435,6 +436,9 @@ def render(
             y0 .. y1 - 1, each exactly as the whole frame has it (a frame
             split into windows and put together again is the frame).
         threads: Worker threads for this call (default: :func:`set_threads`'s).
+        derivatives: Overrides ``output.derivatives``: ``"exact"`` (each
+            pixel's own screen derivatives, the default) or ``"quad"`` (one
+            pair a 2 x 2 quad, coarse differences as GPUs take them).
 
     Returns:
         (H, W, 4) float32, linear light (the window's size with ``window``).
@@ -445,7 +449,7 @@ def render(
         if min(x0, y0, x1, y1) < 0:
             raise InvalidArgumentError(f"window {tuple(window)}: coordinates must be at least 0")
         window = (x0, y0, x1, y1)
-    return _native.render_toml(text, base, aov, width, height, spp, window, _threads(threads))
+    return _native.render_toml(text, base, aov, width, height, spp, window, _threads(threads), derivatives)
 
 
 def maketx(

@@ -12,9 +12,17 @@
 //! - `affine`: f is interpolated linearly in screen space between the
 //!   vertices of each drawn triangle (after clipping), as early hardware did.
 //!
-//! Derivatives: u = N / D with N, D affine in (x, y), so
+//! Derivatives ([`Derivatives`]): u = N / D with N, D affine in (x, y), so
 //! du/dx = (N_x - u D_x) / D and du/dy = (N_y - u D_y) / D, exactly, per
-//! pixel; for affine mapping they are the plane's constant slopes.
+//! pixel (`exact`, the default); for affine mapping they are the plane's
+//! constant slopes. `quad` takes, as GPUs do (GL's dFdxCoarse, D3D11
+//! functional spec 7.18.11), one pair for each 2 x 2 quad of (sub-)pixels
+//! aligned to even coordinates: the top-left pixel's forward differences,
+//! u(x0 + 1, y0) - u(x0, y0) and u(x0, y0 + 1) - u(x0, y0), from the
+//! triangle's planes (so quads the triangle covers only in part have them
+//! too, as a GPU's helper pixels do). Each difference is computed as
+//! (N_x - u D_x) / D(x0 + 1, y0), which equals it exactly without the
+//! cancellation of subtracting two nearby values.
 
 use glam::{DMat3, DVec3};
 
@@ -32,6 +40,19 @@ pub enum Interp {
 }
 
 names!(Interp, "interpolation", { Perspective => "perspective", Affine => "affine" });
+
+/// Which screen derivatives of the attributes shading receives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Derivatives {
+    /// Each (sub-)pixel's own, exact.
+    #[default]
+    Exact,
+    /// One pair for each 2 x 2 quad: coarse forward differences at its
+    /// top-left pixel, as a GPU takes them.
+    Quad,
+}
+
+names!(Derivatives, "derivatives", { Exact => "exact", Quad => "quad" });
 
 /// An affine function a x + b y + c of continuous pixel coordinates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -137,13 +158,71 @@ pub(crate) fn affine_planes(
     })
 }
 
-/// (value, d/dx, d/dy) of attribute `k` at (x, y), exact; `r` is 1 / q
-/// there (q = `p.q.at(x, y)`).
-#[inline(always)]
-#[must_use]
-pub(crate) fn with_derivatives(p: &Planes, k: usize, x: f64, y: f64, r: f64) -> (f64, f64, f64) {
-    let f = p.f[k].at(x, y) * r;
-    (f, (p.f[k].a - f * p.q.a) * r, (p.f[k].b - f * p.q.b) * r)
+/// A point of a triangle's planes where attributes and their derivatives
+/// are read: the point, 1 / q there, and for [`Derivatives::Quad`] its
+/// quad's top-left pixel centre with 1 / q there and at its right and lower
+/// neighbours.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct At {
+    x: f64,
+    y: f64,
+    r: f64,
+    quad: Option<Quad>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Quad {
+    x0: f64,
+    y0: f64,
+    /// 1 / q at (x0, y0), (x0 + 1, y0) and (x0, y0 + 1).
+    r: [f64; 3],
+}
+
+impl At {
+    /// Point (`x`, `y`) of `p`, derivatives as `mode` says.
+    #[inline]
+    pub(crate) fn new(p: &Planes, x: f64, y: f64, mode: Derivatives) -> At {
+        let quad = (mode == Derivatives::Quad).then(|| {
+            // The pixel's centre rounded down to an even column and row.
+            let corner = |t: f64| 2.0 * (t.floor() * 0.5).floor() + 0.5;
+            let (x0, y0) = (corner(x), corner(y));
+            let q = |x: f64, y: f64| 1.0 / p.q.at(x, y);
+            Quad {
+                x0,
+                y0,
+                r: [q(x0, y0), q(x0 + 1.0, y0), q(x0, y0 + 1.0)],
+            }
+        });
+        At {
+            x,
+            y,
+            r: 1.0 / p.q.at(x, y),
+            quad,
+        }
+    }
+
+    /// 1 / q at the point.
+    #[inline]
+    pub(crate) fn r(&self) -> f64 {
+        self.r
+    }
+
+    /// (value, d/dx, d/dy) of attribute `k`.
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn attr(&self, p: &Planes, k: usize) -> (f64, f64, f64) {
+        let f = &p.f[k];
+        let v = f.at(self.x, self.y) * self.r;
+        match &self.quad {
+            None => (v, (f.a - v * p.q.a) * self.r, (f.b - v * p.q.b) * self.r),
+            Some(c) => {
+                // u1 - u0 = (N0 + N_x) / (D0 + D_x) - N0 / D0
+                //         = (N_x - u0 D_x) / (D0 + D_x).
+                let v0 = f.at(c.x0, c.y0) * c.r[0];
+                (v, (f.a - v0 * p.q.a) * c.r[1], (f.b - v0 * p.q.b) * c.r[2])
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -183,9 +262,9 @@ mod tests {
             ((o.x + t * d.x) / 4.0, -(o.z + t * d.z) / 4.0)
         };
         for (x, y) in [(128.5, 200.5), (20.5, 120.5), (250.5, 90.5), (128.5, 255.5)] {
-            let r = 1.0 / planes.q.at(x, y);
-            let (u, dudx, dudy) = with_derivatives(&planes, 0, x, y, r);
-            let (v, dvdx, dvdy) = with_derivatives(&planes, 1, x, y, r);
+            let at = At::new(&planes, x, y, Derivatives::Exact);
+            let (u, dudx, dudy) = at.attr(&planes, 0);
+            let (v, dvdx, dvdy) = at.attr(&planes, 1);
             let e = 1e-2;
             let (ua, va) = uv_at(x, y);
             let ((u1, v1), (u0, v0)) = (uv_at(x + e, y), uv_at(x - e, y));
@@ -204,5 +283,56 @@ mod tests {
                 (v3 - v2) / (2.0 * e)
             );
         }
+    }
+
+    #[test]
+    fn quad_derivatives_are_the_quads_forward_differences() {
+        // A steep perspective plane, so the differences differ from the
+        // exact derivatives at every pixel.
+        let corner = |clip: [f64; 4], uv: [f64; 2]| {
+            let mut attrs = [0.0; ATTRS];
+            attrs[..2].copy_from_slice(&uv);
+            ClipVertex {
+                clip: glam::DVec4::from_array(clip),
+                attrs,
+            }
+        };
+        let tri = [
+            corner([-1.0, -1.0, 0.0, 1.0], [0.0, 0.0]),
+            corner([3.0, -1.0, 0.0, 4.0], [7.0, 0.0]),
+            corner([-1.0, 2.0, 0.0, 2.5], [0.0, 5.0]),
+        ];
+        let planes = perspective_planes(&tri, 64, 64).unwrap();
+        let value = |x: f64, y: f64, k: usize| planes.f[k].at(x, y) / planes.q.at(x, y);
+        for (x, y) in [
+            (10.5, 20.5),
+            (11.5, 20.5),
+            (10.5, 21.5),
+            (11.5, 21.5),
+            (33.5, 7.5),
+        ] {
+            let (x0, y0) = (x - (x - 0.5) % 2.0, y - (y - 0.5) % 2.0);
+            let exact = At::new(&planes, x, y, Derivatives::Exact);
+            let quad = At::new(&planes, x, y, Derivatives::Quad);
+            for k in 0..2 {
+                let (v, dx, dy) = quad.attr(&planes, k);
+                assert_eq!(v, exact.attr(&planes, k).0, "the value is the pixel's own");
+                let fx = value(x0 + 1.0, y0, k) - value(x0, y0, k);
+                let fy = value(x0, y0 + 1.0, k) - value(x0, y0, k);
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+                assert!(close(dx, fx), "d/dx {dx} against {fx} at ({x}, {y})");
+                assert!(close(dy, fy), "d/dy {dy} against {fy} at ({x}, {y})");
+                assert!((dx - exact.attr(&planes, k).1).abs() > 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn derivative_modes_parse_and_print() {
+        for d in [Derivatives::Exact, Derivatives::Quad] {
+            assert_eq!(d.to_string().parse::<Derivatives>().unwrap(), d);
+        }
+        let e = "fine".parse::<Derivatives>().unwrap_err().to_string();
+        assert!(e.contains("exact") && e.contains("quad"), "{e}");
     }
 }

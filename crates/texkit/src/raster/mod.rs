@@ -10,4 +10,4 @@ pub(crate) mod interp;
 pub(crate) mod scanline;
 pub mod warp;
 
-pub use interp::Interp;
+pub use interp::{Derivatives, Interp};

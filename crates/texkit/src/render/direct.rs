@@ -8,6 +8,7 @@
 //! (f64) with the channel's uv transform folded in (u' Q = m00 U + m01 V +
 //! o_u Q, a plane again); then, in f32 lanes, 1/w, uv and the exact
 //! derivatives (du/dx = (U_x - u Q_x) / Q, as `raster::interp`) go straight
+//! (or, with `derivatives = "quad"`, the 2 x 2 quad's, `RowPlanes::at`)
 //! into [`Sampler::sample_row`], four blocks of eight at a time. Everything else (lighting, detail,
 //! reflections, layers, procedural sources) takes the general path of
 //! `render_tile`; the two agree to about 1e-6 (tests compare them).
@@ -22,9 +23,10 @@ use super::setup::DrawTriangle;
 use super::visibility::NONE;
 use crate::color::Rgba;
 use crate::material::{AlphaMode, Lighting, Material, Source};
+use crate::raster::Derivatives;
 use crate::scene::Scene;
 use crate::surface::DetailKind;
-use crate::texture::simd::{RowPlanes, Sampler};
+use crate::texture::simd::{QuadRow, RowPlanes, Sampler};
 use crate::texture::Filter;
 
 /// How one material is shaded on the direct path.
@@ -43,6 +45,8 @@ enum DirectMaterial<'a> {
 /// The scene's materials that the direct path shades.
 pub(super) struct Direct<'a> {
     materials: Vec<Option<DirectMaterial<'a>>>,
+    /// The scene's derivative mode.
+    derivatives: Derivatives,
 }
 
 impl<'a> Direct<'a> {
@@ -53,10 +57,10 @@ impl<'a> Direct<'a> {
             .iter()
             .map(|m| direct_material(scene, m))
             .collect();
-        materials
-            .iter()
-            .any(Option::is_some)
-            .then_some(Direct { materials })
+        materials.iter().any(Option::is_some).then_some(Direct {
+            materials,
+            derivatives: scene.output.derivatives,
+        })
     }
 
     /// Whether triangles of `material` are shaded here.
@@ -77,8 +81,17 @@ impl<'a> Direct<'a> {
         background: Option<Vec4>,
         rows: impl Iterator<Item = &'o mut [O]>,
     ) {
+        // Runs start at even columns, as quads do (tiles are 32 wide).
+        debug_assert!(sx0 % 2 == 0);
         for (row, (ids, out)) in id.chunks(sw).zip(rows).enumerate() {
             let y = (sy0 + row as i64) as f64 + 0.5;
+            let quad = (self.derivatives == Derivatives::Quad).then_some(
+                if (sy0 + row as i64).rem_euclid(2) == 0 {
+                    QuadRow::Top
+                } else {
+                    QuadRow::Bottom
+                },
+            );
             for (c, (ids, out)) in ids
                 .chunks(RUN)
                 .zip(out[..ids.len()].chunks_mut(RUN))
@@ -134,7 +147,7 @@ impl<'a> Direct<'a> {
                             offset,
                             factor,
                         }) => {
-                            let planes = run_planes(tri, m, offset, x, y);
+                            let planes = run_planes(tri, m, offset, (x, y), quad);
                             run(sampler, &planes, lanes, *factor, out);
                         }
                         None => unreachable!("handled above"),
@@ -216,8 +229,14 @@ const RUN: usize = 32;
 
 /// A triangle's 1/w, u' and v' planes at a run's first sub-pixel (`x`,
 /// `y`): (value there, d/dx, d/dy), with u' Q = m00 U + m01 V + o_u Q (v'
-/// likewise).
-fn run_planes(tri: &DrawTriangle, m: &[f64; 4], offset: &[f64; 2], x: f64, y: f64) -> RowPlanes {
+/// likewise); `quad` as [`RowPlanes`] has it.
+fn run_planes(
+    tri: &DrawTriangle,
+    m: &[f64; 4],
+    offset: &[f64; 2],
+    (x, y): (f64, f64),
+    quad: Option<QuadRow>,
+) -> RowPlanes {
     let p = &tri.planes;
     let (q, u, v) = (&p.q, &p.f[0], &p.f[1]);
     let plane = |a: f64, b: f64, o: f64| {
@@ -231,6 +250,7 @@ fn run_planes(tri: &DrawTriangle, m: &[f64; 4], offset: &[f64; 2], x: f64, y: f6
         q: [q.at(x, y) as f32, q.a as f32, q.b as f32],
         u: plane(m[0], m[1], offset[0]),
         v: plane(m[2], m[3], offset[1]),
+        quad,
     }
 }
 

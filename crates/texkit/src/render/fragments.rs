@@ -9,7 +9,8 @@ use super::frame::{Aov, Fragment, Hit, Rect};
 use super::setup::DrawTriangle;
 use super::visibility::{Visibility, NONE};
 use crate::material::{Lighting, Material, Source};
-use crate::raster::interp::with_derivatives;
+use crate::raster::interp::At;
+use crate::raster::Derivatives;
 use crate::scene::Scene;
 use crate::surface::DetailKind;
 use crate::texture::{Ellipse, TexCoord, Texture2D};
@@ -74,6 +75,8 @@ pub(super) struct Recipe<'a> {
     /// Also the derivatives of the unit normal (mirror reflections).
     mirrors: Vec<bool>,
     normal_mapped: Vec<bool>,
+    /// The scene's derivative mode (exact for reference renders).
+    derivatives: Derivatives,
 }
 
 impl<'a> Recipe<'a> {
@@ -91,6 +94,7 @@ impl<'a> Recipe<'a> {
             }),
             mirrors: per_material(&|m| m.reflect.is_some()),
             normal_mapped: per_material(&|m| m.detail.normal_map.is_some()),
+            derivatives: scene.output.derivatives,
         }
     }
 
@@ -104,15 +108,12 @@ impl<'a> Recipe<'a> {
         depth: f32,
     ) -> Fragment {
         let p = &tri.planes;
-        let r = 1.0 / p.q.at(x, y);
-        let (u, dudx, dudy) = with_derivatives(p, 0, x, y, r);
-        let (v, dvdx, dvdy) = with_derivatives(p, 1, x, y, r);
+        let at = At::new(p, x, y, self.derivatives);
+        let r = at.r();
+        let (u, dudx, dudy) = at.attr(p, 0);
+        let (v, dvdx, dvdy) = at.attr(p, 1);
         let attribute = |a: usize| {
-            let (x, y, z) = (
-                with_derivatives(p, a, x, y, r),
-                with_derivatives(p, a + 1, x, y, r),
-                with_derivatives(p, a + 2, x, y, r),
-            );
+            let (x, y, z) = (at.attr(p, a), at.attr(p, a + 1), at.attr(p, a + 2));
             (
                 Vec3::new(x.0 as f32, y.0 as f32, z.0 as f32),
                 Vec3::new(x.1 as f32, y.1 as f32, z.1 as f32),

@@ -213,6 +213,8 @@ pub fn render_with(
         ));
     }
     let mut s = scene.clone();
+    // The ground truth's sample counts follow each sub-pixel's own footprint.
+    s.output.derivatives = crate::raster::Derivatives::Exact;
     for t in &mut s.textures {
         *t = t.clone().with_filter(crate::texture::Filter::Bilinear);
     }

@@ -1,4 +1,5 @@
-//! What a pixel sees: the texture coordinate and its exact derivatives of
+//! What a pixel sees: the texture coordinate and its derivatives (exact or
+//! the quad's, as the scene's output says) of
 //! the nearest surface at chosen pixels (the CLI's and the playground's
 //! footprint overlays).
 
@@ -7,12 +8,12 @@ use glam::Vec2;
 use super::check::check;
 use super::setup::{setup, DrawTriangle};
 use crate::error::Result;
-use crate::raster::interp::with_derivatives;
+use crate::raster::interp::At;
 use crate::scene::Scene;
 use crate::texture::TexCoord;
 
 /// What the renderer sees through pixel (column, row) = `pixels[k]` at its
-/// centre: the uv of the visible surface and its exact screen derivatives
+/// centre: the uv of the visible surface and its screen derivatives
 /// (as the base-colour lookup receives them at `spp` 1), or `None` where
 /// no surface covers the centre.
 pub fn probe(scene: &Scene, pixels: &[(u32, u32)]) -> Result<Vec<Option<TexCoord>>> {
@@ -38,9 +39,9 @@ pub fn probe(scene: &Scene, pixels: &[(u32, u32)]) -> Result<Vec<Option<TexCoord
                 }
             }
             best.map(|(_, t)| {
-                let r = 1.0 / t.planes.q.at(x, y);
-                let (u, dudx, dudy) = with_derivatives(&t.planes, 0, x, y, r);
-                let (v, dvdx, dvdy) = with_derivatives(&t.planes, 1, x, y, r);
+                let at = At::new(&t.planes, x, y, s.output.derivatives);
+                let (u, dudx, dudy) = at.attr(&t.planes, 0);
+                let (v, dvdx, dvdy) = at.attr(&t.planes, 1);
                 TexCoord::new(
                     Vec2::new(u as f32, v as f32),
                     Vec2::new(dudx as f32, dvdx as f32),

@@ -14,7 +14,7 @@ use crate::color::Rgba;
 use crate::envmap::{EnvironmentMap, Generate};
 use crate::geometry::Mesh;
 use crate::material::Material;
-use crate::raster::Interp;
+use crate::raster::{Derivatives, Interp};
 use crate::texture::{CacheOptions, FilterOptions, Texture2D, TextureSystem};
 
 /// Output settings.
@@ -30,6 +30,9 @@ pub struct Output {
     pub spp: u32,
     /// Attribute interpolation.
     pub interp: Interp,
+    /// The screen derivatives texture lookups take: each pixel's exact
+    /// ones, or one pair a 2 x 2 quad as GPUs take them.
+    pub derivatives: Derivatives,
     /// Skip triangles that face away from the camera.
     pub cull_back_faces: bool,
     /// An environment (index into [`Scene::environments`]) seen where no
@@ -54,6 +57,7 @@ impl Default for Output {
             background: Vec3::ZERO,
             spp: 1,
             interp: Interp::Perspective,
+            derivatives: Derivatives::Exact,
             cull_back_faces: false,
             environment: None,
             shadows: false,

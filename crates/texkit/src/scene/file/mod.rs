@@ -8,6 +8,7 @@
 //! background = [0, 0, 0]        # linear RGB
 //! spp = 1                       # N: N x N stratified samples a pixel, box-averaged
 //! interp = "perspective"        # or "affine"
+//! derivatives = "exact"         # or "quad": one uv Jacobian a 2 x 2 quad, as GPUs take them
 //! cull_back_faces = false
 //! # environment = "sky"         # an environment seen where no surface is (instead of background)
 //! shadows = false               # shadow rays to directional and point lights (through a BVH)
@@ -245,6 +246,12 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
             .map(str::parse)
             .transpose()?
             .unwrap_or(d.interp),
+        derivatives: o
+            .derivatives
+            .as_deref()
+            .map(str::parse)
+            .transpose()?
+            .unwrap_or(d.derivatives),
         cull_back_faces: o.cull_back_faces.unwrap_or(d.cull_back_faces),
         environment: None,
         shadows: o.shadows.unwrap_or(d.shadows),

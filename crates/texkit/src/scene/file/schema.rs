@@ -62,6 +62,7 @@ pub(super) struct FileOutput {
     pub(super) background: Option<V3>,
     pub(super) spp: Option<u32>,
     pub(super) interp: Option<String>,
+    pub(super) derivatives: Option<String>,
     pub(super) cull_back_faces: Option<bool>,
     pub(super) environment: Option<String>,
     pub(super) shadows: Option<bool>,

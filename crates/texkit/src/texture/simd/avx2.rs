@@ -10,7 +10,7 @@ use std::arch::x86_64::*;
 use glam::Vec4;
 
 use super::lanes::{load_pairs, reduce, Coords8};
-use super::RowPlanes;
+use super::{QuadRow, RowPlanes};
 use crate::color::Rgba;
 use crate::image::Image;
 use crate::texture::cache::{with_micro, CachedPyramid};
@@ -129,20 +129,27 @@ impl<'a> Avx2<'a> {
 
     /// `N` blocks of eight lookups into `out`, in linear light; non-finite
     /// uv gives the border colour. The one match over where the texels
-    /// live, then the filter's lane form on that source.
+    /// live, then the filter's lane form on that source. `quads`: lanes
+    /// 2i and 2i + 1 of each block have the same derivatives (a quad's),
+    /// so a filter may take their level of detail once for both.
     ///
     /// # Safety
     /// The CPU must support AVX2 and FMA (checked by [`Avx2::new`]).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(crate) unsafe fn sample<const N: usize>(&self, c: &[Coords8; N], out: &mut [[Vec4; 8]; N]) {
+    pub(crate) unsafe fn sample<const N: usize>(
+        &self,
+        c: &[Coords8; N],
+        quads: bool,
+        out: &mut [[Vec4; 8]; N],
+    ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
             match &self.store {
-                Store::Unorm16(l) => self.sample_in(*l, c, out),
-                Store::Bytes(b) => self.sample_in(std::slice::from_ref(*b), c, out),
-                Store::Wide(l) => self.sample_in(&l[..], c, out),
-                Store::Float(l) => self.sample_in(*l, c, out),
+                Store::Unorm16(l) => self.sample_in(*l, c, quads, out),
+                Store::Bytes(b) => self.sample_in(std::slice::from_ref(*b), c, quads, out),
+                Store::Wide(l) => self.sample_in(&l[..], c, quads, out),
+                Store::Float(l) => self.sample_in(*l, c, quads, out),
                 Store::Cached(p) => {
                     // This thread's micro-cache, taken out of its closure: a
                     // closure is not compiled with this function's AVX2 and
@@ -151,7 +158,7 @@ impl<'a> Avx2<'a> {
                     // SAFETY: a thread-local lives until its thread exits,
                     // which this call on the thread outlasts.
                     let view = p.view(&*micro, Rgba::from(self.border));
-                    self.sample_in(&view, c, out);
+                    self.sample_in(&view, c, quads, out);
                 }
             }
         }
@@ -168,6 +175,7 @@ impl<'a> Avx2<'a> {
         &self,
         src: &S,
         c: &[Coords8; N],
+        quads: bool,
         out: &mut [[Vec4; 8]; N],
     ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
@@ -188,7 +196,7 @@ impl<'a> Avx2<'a> {
                         self.ewa(src, c, out);
                     }
                 }
-                LaneFilter::Bilinear | LaneFilter::Trilinear => self.blocks(src, c, out),
+                LaneFilter::Bilinear | LaneFilter::Trilinear => self.blocks(src, c, quads, out),
             }
         }
     }
@@ -312,7 +320,7 @@ impl Avx2<'_> {
                     }
                     next = Some(following);
                 }
-                self.sample(&c, &mut v);
+                self.sample(&c, false, &mut v);
                 for (o, v) in o.iter_mut().zip(v.as_flattened()) {
                     *o = Rgba::from(*v);
                 }
@@ -407,19 +415,49 @@ impl Avx2<'_> {
                 let fu = _mm256_add_ps(set(p.u[0]), _mm256_mul_ps(dx, set(p.u[1])));
                 let fv = _mm256_add_ps(set(p.v[0]), _mm256_mul_ps(dx, set(p.v[1])));
                 let (u, v) = (_mm256_mul_ps(fu, r), _mm256_mul_ps(fv, r));
-                // d(F / Q) = (dF - (F / Q) dQ) / Q
                 c.u = u;
                 c.v = v;
-                c.dudx =
-                    _mm256_mul_ps(_mm256_sub_ps(set(p.u[1]), _mm256_mul_ps(u, set(p.q[1]))), r);
-                c.dvdx =
-                    _mm256_mul_ps(_mm256_sub_ps(set(p.v[1]), _mm256_mul_ps(v, set(p.q[1]))), r);
-                c.dudy =
-                    _mm256_mul_ps(_mm256_sub_ps(set(p.u[2]), _mm256_mul_ps(u, set(p.q[2]))), r);
-                c.dvdy =
-                    _mm256_mul_ps(_mm256_sub_ps(set(p.v[2]), _mm256_mul_ps(v, set(p.q[2]))), r);
+                let Some(row) = p.quad else {
+                    // d(F / Q) = (dF - (F / Q) dQ) / Q
+                    c.dudx =
+                        _mm256_mul_ps(_mm256_sub_ps(set(p.u[1]), _mm256_mul_ps(u, set(p.q[1]))), r);
+                    c.dvdx =
+                        _mm256_mul_ps(_mm256_sub_ps(set(p.v[1]), _mm256_mul_ps(v, set(p.q[1]))), r);
+                    c.dudy =
+                        _mm256_mul_ps(_mm256_sub_ps(set(p.u[2]), _mm256_mul_ps(u, set(p.q[2]))), r);
+                    c.dvdy =
+                        _mm256_mul_ps(_mm256_sub_ps(set(p.v[2]), _mm256_mul_ps(v, set(p.q[2]))), r);
+                    continue;
+                };
+                // The quad's forward differences at its top-left lane (even
+                // lanes: the first sub-pixel is at an even column), as
+                // `RowPlanes::at`: the other row of the quad on the planes,
+                // then each value taken from the even or the odd lane.
+                let s = set(if row == QuadRow::Top { 1.0 } else { -1.0 });
+                let qo = _mm256_add_ps(q, _mm256_mul_ps(s, set(p.q[2])));
+                let ro = _mm256_div_ps(set(1.0), qo);
+                let (even, odd) = (_mm256_moveldup_ps, _mm256_movehdup_ps);
+                let (u0, v0, r10, r01) = if row == QuadRow::Top {
+                    (even(u), even(v), odd(r), even(ro))
+                } else {
+                    let fuo = _mm256_add_ps(fu, _mm256_mul_ps(s, set(p.u[2])));
+                    let fvo = _mm256_add_ps(fv, _mm256_mul_ps(s, set(p.v[2])));
+                    (
+                        even(_mm256_mul_ps(fuo, ro)),
+                        even(_mm256_mul_ps(fvo, ro)),
+                        odd(ro),
+                        even(r),
+                    )
+                };
+                let d = |fd: f32, f0: __m256, qd: f32, r: __m256| {
+                    _mm256_mul_ps(_mm256_sub_ps(set(fd), _mm256_mul_ps(f0, set(qd))), r)
+                };
+                c.dudx = d(p.u[1], u0, p.q[1], r10);
+                c.dvdx = d(p.v[1], v0, p.q[1], r10);
+                c.dudy = d(p.u[2], u0, p.q[2], r01);
+                c.dvdy = d(p.v[2], v0, p.q[2], r01);
             }
-            self.sample(&coords, out);
+            self.sample(&coords, p.quad.is_some(), out);
         }
     }
 }

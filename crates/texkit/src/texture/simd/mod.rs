@@ -62,12 +62,25 @@ use crate::color::Rgba;
 
 /// A triangle's 1/w, u and v planes along a row of sub-pixels, each as
 /// (value at the first sub-pixel, d/dx, d/dy): what the renderer's direct
-/// path hands the sampler.
+/// path hands the sampler; and which derivatives the lookups take.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RowPlanes {
     pub q: [f32; 3],
     pub u: [f32; 3],
     pub v: [f32; 3],
+    /// `None`: each sub-pixel's exact derivatives. `Some`: its 2 x 2
+    /// quad's (`raster::Derivatives::Quad`), the first sub-pixel at an even
+    /// column and the row the top or the bottom of its quads.
+    pub quad: Option<QuadRow>,
+}
+
+/// Which row of its 2 x 2 quads a row of sub-pixels is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum QuadRow {
+    /// An even row: the quads' top-left pixels are on it.
+    Top,
+    /// An odd row: they are on the row above.
+    Bottom,
 }
 
 impl RowPlanes {
@@ -79,22 +92,58 @@ impl RowPlanes {
             q: self.q,
             u: self.u.map(|f| f * k.x),
             v: self.v.map(|f| f * k.y),
+            quad: self.quad,
         }
     }
 
     /// Lookup `k` sub-pixels along the row: uv = (U / Q, V / Q) and its
-    /// exact derivatives d(F / Q) = (dF - (F / Q) dQ) / Q. The lane form
-    /// does the same operations in the same order.
+    /// exact derivatives d(F / Q) = (dF - (F / Q) dQ) / Q, or the quad's
+    /// forward differences at its top-left sub-pixel (x0, y0), as
+    /// `raster::interp::At` takes them: (F_x - f0 Q_x) / Q(x0 + 1, y0) and
+    /// (F_y - f0 Q_y) / Q(x0, y0 + 1). The lane form does the same
+    /// operations in the same order.
     #[inline]
     fn at(&self, k: f32) -> TexCoord {
-        let along = |f: [f32; 3]| f[0] + k * f[1];
-        let r = 1.0 / along(self.q);
-        let (u, v) = (along(self.u) * r, along(self.v) * r);
-        let d = |f: f32, fd: f32, qd: f32| (fd - f * qd) * r;
+        let along = |f: [f32; 3], k: f32| f[0] + k * f[1];
+        let r = 1.0 / along(self.q, k);
+        let (u, v) = (along(self.u, k) * r, along(self.v, k) * r);
+        let Some(row) = self.quad else {
+            let d = |f: f32, fd: f32, qd: f32| (fd - f * qd) * r;
+            return TexCoord::new(
+                Vec2::new(u, v),
+                Vec2::new(d(u, self.u[1], self.q[1]), d(v, self.v[1], self.q[1])),
+                Vec2::new(d(u, self.u[2], self.q[2]), d(v, self.v[2], self.q[2])),
+            );
+        };
+        // The quad's top-left column, and the planes on its two rows.
+        let k0 = k - (k % 2.0);
+        let (top, below) = match row {
+            QuadRow::Top => (0.0, 1.0),
+            QuadRow::Bottom => (-1.0, 0.0),
+        };
+        let on = |f: [f32; 3], k: f32, s: f32| {
+            let a = along(f, k);
+            if s == 0.0 {
+                a
+            } else {
+                a + s * f[2]
+            }
+        };
+        let r0 = 1.0 / on(self.q, k0, top);
+        let (u0, v0) = (on(self.u, k0, top) * r0, on(self.v, k0, top) * r0);
+        let r10 = 1.0 / on(self.q, k0 + 1.0, top);
+        let r01 = 1.0 / on(self.q, k0, below);
+        let d = |f0: f32, fd: f32, qd: f32, r: f32| (fd - f0 * qd) * r;
         TexCoord::new(
             Vec2::new(u, v),
-            Vec2::new(d(u, self.u[1], self.q[1]), d(v, self.v[1], self.q[1])),
-            Vec2::new(d(u, self.u[2], self.q[2]), d(v, self.v[2], self.q[2])),
+            Vec2::new(
+                d(u0, self.u[1], self.q[1], r10),
+                d(v0, self.v[1], self.q[1], r10),
+            ),
+            Vec2::new(
+                d(u0, self.u[2], self.q[2], r01),
+                d(v0, self.v[2], self.q[2], r01),
+            ),
         )
     }
 }
@@ -222,13 +271,15 @@ impl<'a> Sampler<'a> {
     }
 
     /// `N` blocks of eight lookups along a row of sub-pixels, the first
-    /// `first` sub-pixels after the one the planes are given at.
+    /// `first` sub-pixels after the one the planes are given at (even, for
+    /// the quad's derivatives).
     pub(crate) fn sample_row<const N: usize>(
         &self,
         planes: &RowPlanes,
         first: usize,
         out: &mut [[Vec4; 8]; N],
     ) {
+        debug_assert!(planes.quad.is_none() || first % 2 == 0);
         #[cfg(target_arch = "x86_64")]
         if let Some(lanes) = &self.lanes {
             match &self.mip.levels {

@@ -177,11 +177,22 @@ fn bytes_read_as_their_16_bit_values() {
 #[test]
 fn rows_equal_their_lookups_on_both_paths() {
     let [mip, ..] = pyramids();
-    let planes = RowPlanes {
-        q: [0.8, -0.01, 0.003],
-        u: [0.3, 0.05, -0.02],
-        v: [-1.2, 0.013, 0.04],
-    };
+    for quad in [None, Some(QuadRow::Top), Some(QuadRow::Bottom)] {
+        rows_equal_their_lookups(
+            &mip,
+            RowPlanes {
+                q: [0.8, -0.01, 0.003],
+                u: [0.3, 0.05, -0.02],
+                v: [-1.2, 0.013, 0.04],
+                quad,
+            },
+        );
+    }
+}
+
+fn rows_equal_their_lookups(mip: &MipMap, planes: RowPlanes) {
+    // Quads start at even sub-pixels.
+    let first = if planes.quad.is_some() { 6 } else { 5 };
     for filter in [
         Filter::Nearest,
         Filter::Bilinear,
@@ -190,10 +201,16 @@ fn rows_equal_their_lookups_on_both_paths() {
         Filter::Ewa,
     ] {
         let tex = Texture2D::new(mip.clone()).with_filter(filter);
-        let c: Vec<TexCoord> = (0..32).map(|k| planes.at(5.0 + k as f32)).collect();
+        let c: Vec<TexCoord> = (0..32).map(|k| planes.at((first + k) as f32)).collect();
+        if planes.quad.is_some() {
+            // One footprint a quad: pairs of lookups share their derivatives.
+            for pair in c.chunks(2) {
+                assert_eq!((pair[0].dx, pair[0].dy), (pair[1].dx, pair[1].dy));
+            }
+        }
         for s in [tex.sampler(), tex.portable_sampler()] {
             let mut row = [[Vec4::ZERO; 8]; 4];
-            s.sample_row(&planes, 5, &mut row);
+            s.sample_row(&planes, first, &mut row);
             let mut one = vec![Rgba::TRANSPARENT; 32];
             s.sample_with(|i| c[i], &mut one);
             for (k, (r, o)) in row.as_flattened().iter().zip(&one).enumerate() {

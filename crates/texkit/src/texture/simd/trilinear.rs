@@ -35,6 +35,7 @@ impl Avx2<'_> {
         &self,
         src: &S,
         c: &[Coords8; N],
+        quads: bool,
         out: &mut [[Vec4; 8]; N],
     ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
@@ -45,11 +46,40 @@ impl Avx2<'_> {
             let u: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].u, ok[b]));
             let v: [__m256; N] = std::array::from_fn(|b| _mm256_and_ps(c[b].v, ok[b]));
             let izero = _mm256_setzero_si256();
-            let sel: [(__m256i, __m256i, __m256); N] = if self.filter == LaneFilter::Trilinear {
+            let sel: [(__m256i, __m256i, __m256); N] = if self.filter != LaneFilter::Trilinear {
+                [(izero, izero, zero); N]
+            } else if quads && N % 2 == 0 {
+                // One level a quad: the footprints of two blocks' even lanes
+                // in one vector, their levels spread back to both lanes of
+                // each pair (the same bits as lane by lane).
+                let mut sel = [(izero, izero, zero); N];
+                for b in (0..N).step_by(2) {
+                    let (x, y) = (&c[b], &c[b + 1]);
+                    let even = |p: __m256, q: __m256| _mm256_shuffle_ps::<0b10_00_10_00>(p, q);
+                    let both = Coords8 {
+                        u: zero,
+                        v: zero,
+                        dudx: even(x.dudx, y.dudx),
+                        dvdx: even(x.dvdx, y.dvdx),
+                        dudy: even(x.dudy, y.dudy),
+                        dvdy: even(x.dvdy, y.dvdy),
+                    };
+                    let (k0, k1, t) = self.levels(self.level_of_detail(&both));
+                    sel[b] = (
+                        _mm256_unpacklo_epi32(k0, k0),
+                        _mm256_unpacklo_epi32(k1, k1),
+                        _mm256_unpacklo_ps(t, t),
+                    );
+                    sel[b + 1] = (
+                        _mm256_unpackhi_epi32(k0, k0),
+                        _mm256_unpackhi_epi32(k1, k1),
+                        _mm256_unpackhi_ps(t, t),
+                    );
+                }
+                sel
+            } else {
                 let d: [__m256; N] = std::array::from_fn(|b| self.level_of_detail(&c[b]));
                 std::array::from_fn(|b| self.levels(d[b]))
-            } else {
-                [(izero, izero, zero); N]
             };
             let one = _mm256_set1_ps(1.0);
             // Taps written in place: they are large to move.
