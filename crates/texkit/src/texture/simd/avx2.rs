@@ -129,27 +129,27 @@ impl<'a> Avx2<'a> {
 
     /// `N` blocks of eight lookups into `out`, in linear light; non-finite
     /// uv gives the border colour. The one match over where the texels
-    /// live, then the filter's lane form on that source. `quads`: lanes
+    /// live, then the filter's lane form on that source. `QUADS`: lanes
     /// 2i and 2i + 1 of each block have the same derivatives (a quad's),
-    /// so a filter may take their level of detail once for both.
+    /// so a filter may take their level of detail once for both (a const:
+    /// as a run-time flag it cost the exact path 6% more instructions).
     ///
     /// # Safety
     /// The CPU must support AVX2 and FMA (checked by [`Avx2::new`]).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(crate) unsafe fn sample<const N: usize>(
+    pub(crate) unsafe fn sample<const N: usize, const QUADS: bool>(
         &self,
         c: &[Coords8; N],
-        quads: bool,
         out: &mut [[Vec4; 8]; N],
     ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
             match &self.store {
-                Store::Unorm16(l) => self.sample_in(*l, c, quads, out),
-                Store::Bytes(b) => self.sample_in(std::slice::from_ref(*b), c, quads, out),
-                Store::Wide(l) => self.sample_in(&l[..], c, quads, out),
-                Store::Float(l) => self.sample_in(*l, c, quads, out),
+                Store::Unorm16(l) => self.sample_in::<_, N, QUADS>(*l, c, out),
+                Store::Bytes(b) => self.sample_in::<_, N, QUADS>(std::slice::from_ref(*b), c, out),
+                Store::Wide(l) => self.sample_in::<_, N, QUADS>(&l[..], c, out),
+                Store::Float(l) => self.sample_in::<_, N, QUADS>(*l, c, out),
                 Store::Cached(p) => {
                     // This thread's micro-cache, taken out of its closure: a
                     // closure is not compiled with this function's AVX2 and
@@ -158,7 +158,7 @@ impl<'a> Avx2<'a> {
                     // SAFETY: a thread-local lives until its thread exits,
                     // which this call on the thread outlasts.
                     let view = p.view(&*micro, Rgba::from(self.border));
-                    self.sample_in(&view, c, quads, out);
+                    self.sample_in::<_, N, QUADS>(&view, c, out);
                 }
             }
         }
@@ -171,11 +171,10 @@ impl<'a> Avx2<'a> {
     /// The CPU must support AVX2 and FMA.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn sample_in<S: LaneSource + ?Sized, const N: usize>(
+    unsafe fn sample_in<S: LaneSource + ?Sized, const N: usize, const QUADS: bool>(
         &self,
         src: &S,
         c: &[Coords8; N],
-        quads: bool,
         out: &mut [[Vec4; 8]; N],
     ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
@@ -196,7 +195,9 @@ impl<'a> Avx2<'a> {
                         self.ewa(src, c, out);
                     }
                 }
-                LaneFilter::Bilinear | LaneFilter::Trilinear => self.blocks(src, c, quads, out),
+                LaneFilter::Bilinear | LaneFilter::Trilinear => {
+                    self.blocks::<S, N, QUADS>(src, c, out)
+                }
             }
         }
     }
@@ -320,7 +321,7 @@ impl Avx2<'_> {
                     }
                     next = Some(following);
                 }
-                self.sample(&c, false, &mut v);
+                self.sample::<4, false>(&c, &mut v);
                 for (o, v) in o.iter_mut().zip(v.as_flattened()) {
                     *o = Rgba::from(*v);
                 }
@@ -395,6 +396,29 @@ impl Avx2<'_> {
     ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
         unsafe {
+            match p.quad {
+                None => self.row::<N, false>(p, QuadRow::Top, first, out),
+                Some(row) => self.row::<N, true>(p, row, first, out),
+            }
+        }
+    }
+
+    /// [`Avx2::sample_row`] with the exact derivatives, or with `QUAD` the
+    /// quad's (`row` the quads' row the planes' row is).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn row<const N: usize, const QUAD: bool>(
+        &self,
+        p: &RowPlanes,
+        row: QuadRow,
+        first: usize,
+        out: &mut [[Vec4; 8]; N],
+    ) {
+        // SAFETY: the caller upholds the contract in `# Safety`.
+        unsafe {
             let step = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
             let zero = _mm256_setzero_ps();
             let mut coords = [Coords8 {
@@ -417,47 +441,53 @@ impl Avx2<'_> {
                 let (u, v) = (_mm256_mul_ps(fu, r), _mm256_mul_ps(fv, r));
                 c.u = u;
                 c.v = v;
-                let Some(row) = p.quad else {
-                    // d(F / Q) = (dF - (F / Q) dQ) / Q
-                    c.dudx =
-                        _mm256_mul_ps(_mm256_sub_ps(set(p.u[1]), _mm256_mul_ps(u, set(p.q[1]))), r);
-                    c.dvdx =
-                        _mm256_mul_ps(_mm256_sub_ps(set(p.v[1]), _mm256_mul_ps(v, set(p.q[1]))), r);
-                    c.dudy =
-                        _mm256_mul_ps(_mm256_sub_ps(set(p.u[2]), _mm256_mul_ps(u, set(p.q[2]))), r);
-                    c.dvdy =
-                        _mm256_mul_ps(_mm256_sub_ps(set(p.v[2]), _mm256_mul_ps(v, set(p.q[2]))), r);
-                    continue;
-                };
-                // The quad's forward differences at its top-left lane (even
-                // lanes: the first sub-pixel is at an even column), as
-                // `RowPlanes::at`: the other row of the quad on the planes,
-                // then each value taken from the even or the odd lane.
-                let s = set(if row == QuadRow::Top { 1.0 } else { -1.0 });
-                let qo = _mm256_add_ps(q, _mm256_mul_ps(s, set(p.q[2])));
-                let ro = _mm256_div_ps(set(1.0), qo);
-                let (even, odd) = (_mm256_moveldup_ps, _mm256_movehdup_ps);
-                let (u0, v0, r10, r01) = if row == QuadRow::Top {
-                    (even(u), even(v), odd(r), even(ro))
+                // d(F / Q) = (dF - (F / Q) dQ) / Q at this lane, or at the
+                // quad's top-left lane (an even one: the first sub-pixel is
+                // at an even column) over Q at its right and lower
+                // neighbours, as `RowPlanes::at`: the quad's other row on
+                // the planes, each value taken from the even or odd lane.
+                let (u0, v0, rx, ry) = if !QUAD {
+                    (u, v, r, r)
                 } else {
-                    let fuo = _mm256_add_ps(fu, _mm256_mul_ps(s, set(p.u[2])));
-                    let fvo = _mm256_add_ps(fv, _mm256_mul_ps(s, set(p.v[2])));
-                    (
-                        even(_mm256_mul_ps(fuo, ro)),
-                        even(_mm256_mul_ps(fvo, ro)),
-                        odd(ro),
-                        even(r),
-                    )
+                    let s = set(if row == QuadRow::Top { 1.0 } else { -1.0 });
+                    let qo = _mm256_add_ps(q, _mm256_mul_ps(s, set(p.q[2])));
+                    let ro = _mm256_div_ps(set(1.0), qo);
+                    if row == QuadRow::Top {
+                        (
+                            _mm256_moveldup_ps(u),
+                            _mm256_moveldup_ps(v),
+                            _mm256_movehdup_ps(r),
+                            _mm256_moveldup_ps(ro),
+                        )
+                    } else {
+                        let fuo = _mm256_add_ps(fu, _mm256_mul_ps(s, set(p.u[2])));
+                        let fvo = _mm256_add_ps(fv, _mm256_mul_ps(s, set(p.v[2])));
+                        (
+                            _mm256_moveldup_ps(_mm256_mul_ps(fuo, ro)),
+                            _mm256_moveldup_ps(_mm256_mul_ps(fvo, ro)),
+                            _mm256_movehdup_ps(ro),
+                            _mm256_moveldup_ps(r),
+                        )
+                    }
                 };
-                let d = |fd: f32, f0: __m256, qd: f32, r: __m256| {
-                    _mm256_mul_ps(_mm256_sub_ps(set(fd), _mm256_mul_ps(f0, set(qd))), r)
-                };
-                c.dudx = d(p.u[1], u0, p.q[1], r10);
-                c.dvdx = d(p.v[1], v0, p.q[1], r10);
-                c.dudy = d(p.u[2], u0, p.q[2], r01);
-                c.dvdy = d(p.v[2], v0, p.q[2], r01);
+                c.dudx = _mm256_mul_ps(
+                    _mm256_sub_ps(set(p.u[1]), _mm256_mul_ps(u0, set(p.q[1]))),
+                    rx,
+                );
+                c.dvdx = _mm256_mul_ps(
+                    _mm256_sub_ps(set(p.v[1]), _mm256_mul_ps(v0, set(p.q[1]))),
+                    rx,
+                );
+                c.dudy = _mm256_mul_ps(
+                    _mm256_sub_ps(set(p.u[2]), _mm256_mul_ps(u0, set(p.q[2]))),
+                    ry,
+                );
+                c.dvdy = _mm256_mul_ps(
+                    _mm256_sub_ps(set(p.v[2]), _mm256_mul_ps(v0, set(p.q[2]))),
+                    ry,
+                );
             }
-            self.sample(&coords, p.quad.is_some(), out);
+            self.sample::<N, QUAD>(&coords, out);
         }
     }
 }

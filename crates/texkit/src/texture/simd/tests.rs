@@ -218,6 +218,11 @@ fn rows_equal_their_lookups(mip: &MipMap, planes: RowPlanes) {
                     (*r - o.to_vec4()).abs().max_element() <= tolerance(filter, *r),
                     "{filter} sub-pixel {k}: {r:?} vs {o:?}"
                 );
+                // The lane form's coordinates are `RowPlanes::at`'s bit for
+                // bit, and trilinear's one level a quad is lane by lane's.
+                if s.in_lanes() && matches!(filter, Filter::Bilinear | Filter::Trilinear) {
+                    assert_eq!(*r, o.to_vec4(), "{filter} sub-pixel {k} {:?}", planes.quad);
+                }
             }
         }
     }

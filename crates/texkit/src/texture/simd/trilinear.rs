@@ -31,11 +31,10 @@ impl Avx2<'_> {
     /// The CPU must support AVX2 and FMA.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn blocks<S: LaneSource + ?Sized, const N: usize>(
+    pub(super) unsafe fn blocks<S: LaneSource + ?Sized, const N: usize, const QUADS: bool>(
         &self,
         src: &S,
         c: &[Coords8; N],
-        quads: bool,
         out: &mut [[Vec4; 8]; N],
     ) {
         // SAFETY: the caller upholds the contract in `# Safety`.
@@ -48,7 +47,7 @@ impl Avx2<'_> {
             let izero = _mm256_setzero_si256();
             let sel: [(__m256i, __m256i, __m256); N] = if self.filter != LaneFilter::Trilinear {
                 [(izero, izero, zero); N]
-            } else if quads && N % 2 == 0 {
+            } else if QUADS && N % 2 == 0 {
                 // One level a quad: the footprints of two blocks' even lanes
                 // in one vector, their levels spread back to both lanes of
                 // each pair (the same bits as lane by lane).
