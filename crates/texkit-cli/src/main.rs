@@ -54,7 +54,7 @@ fn version() -> &'static str {
 
 fn main() -> std::process::ExitCode {
     // Before parsing, so that `--version` never names a path it ignored.
-    if let Err(e) = texkit::texture::cpu::simd_disabled_by_env() {
+    if let Err(e) = texkit::cpu::simd_disabled_by_env() {
         eprintln!("texkit: error: {e}");
         return std::process::ExitCode::FAILURE;
     }

@@ -31,7 +31,7 @@ use texture::{nv_levels, sample_texels, SummedAreaTable, Texture};
 #[pyfunction]
 fn build_info() -> PyResult<std::collections::HashMap<&'static str, String>> {
     guard(|| {
-        texkit::texture::cpu::simd_disabled_by_env().map_err(err)?;
+        texkit::cpu::simd_disabled_by_env().map_err(err)?;
         let budget = texkit::limits::budget_in_force().map_err(err)?;
         Ok([
             ("version", env!("CARGO_PKG_VERSION").to_string()),

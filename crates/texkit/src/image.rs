@@ -11,7 +11,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::color::{linear_to_srgb8, unorm8, Rgba, SRGB8_TO_LINEAR};
+use crate::color::{encode_rgba8, Rgba, SRGB8_TO_LINEAR};
 use crate::error::{Error, Result};
 
 /// How the numbers in an 8-bit file relate to light.
@@ -267,6 +267,68 @@ pub fn advise_huge_pages<T>(buf: &[T]) {
     let _ = buf;
 }
 
+/// An 8-bit RGB or RGBA PNG (palettes and tRNS expanded) read straight
+/// into texkit's texels; `None` for the other kinds (grey, 16-bit), which
+/// the `image` crate decodes. Its path decodes into a buffer of its own and
+/// then copies: for W1's 1024^2 texture 1.7 ms and 4 MB more fresh memory
+/// a process.
+fn decode_png8(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Option<Image<[u8; 4]>>> {
+    let mut d = png::Decoder::new(std::io::Cursor::new(bytes));
+    d.set_transformations(png::Transformations::EXPAND);
+    d.set_limits(png::Limits {
+        bytes: usize::try_from(decoder_limits(limits).max_alloc.unwrap_or(u64::MAX))
+            .unwrap_or(usize::MAX),
+    });
+    // The declared size is checked before anything else is read.
+    let header = d.read_header_info().map_err(|e| png_error(path, e))?;
+    let (w, h) = (header.width, header.height);
+    limits.check(&format!("{}", path.display()), w.into(), h.into())?;
+    let mut r = d.read_info().map_err(|e| png_error(path, e))?;
+    let (color, depth) = r.output_color_type();
+    let channels = match color {
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        _ => return Ok(None),
+    };
+    if depth != png::BitDepth::Eight {
+        return Ok(None);
+    }
+    let n = w as usize * h as usize;
+    crate::limits::check_memory(
+        format_args!("decoding {} ({w} x {h})", path.display()),
+        4 * n as u64,
+    )?;
+    let mut texels = vec![[0u8; 4]; n];
+    advise_huge_pages(&texels);
+    let raw = texels.as_flattened_mut();
+    r.next_frame(&mut raw[..channels * n])
+        .map_err(|e| png_error(path, e))?;
+    if channels == 3 {
+        // RGB to RGBA in place, from the last texel back (texel i's RGB
+        // lies at 3i, at or before its RGBA at 4i).
+        for i in (0..n).rev() {
+            let (a, b, c) = (raw[3 * i], raw[3 * i + 1], raw[3 * i + 2]);
+            raw[4 * i..4 * i + 4].copy_from_slice(&[a, b, c, 255]);
+        }
+    }
+    Image::from_vec(w, h, texels).map(Some)
+}
+
+/// A PNG decoding error as texkit's: a truncated file says so.
+pub(crate) fn png_error(path: &Path, e: png::DecodingError) -> Error {
+    let message = match e {
+        png::DecodingError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "the file is truncated (it ends before the image does)".to_string()
+        }
+        png::DecodingError::IoError(io) => return Error::io(path, io),
+        other => other.to_string(),
+    };
+    Error::Decode {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
 pub(crate) fn decode_file(path: &Path, space: ColorSpace, limits: &Limits) -> Result<Decoded> {
     let bytes = crate::limits::read_input(path)?;
     decode_bytes(&bytes, path, space, limits)
@@ -299,6 +361,11 @@ pub(crate) fn decode_bytes(
             message: other.to_string(),
         },
     };
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        if let Some(img) = decode_png8(bytes, path, limits)? {
+            return Ok(Decoded::Rgba8(img));
+        }
+    }
     // The extension gives the format of files without a signature (TGA);
     // a recognised signature in the bytes takes precedence.
     let by_name = image::ImageFormat::from_path(path).ok();
@@ -402,29 +469,29 @@ impl Image<Rgba> {
     /// The image as 8-bit RGBA PNG bytes (sRGB-encoded when `space` is
     /// [`ColorSpace::Srgb`], alpha linear).
     pub fn encode_png(&self, space: ColorSpace) -> Result<Vec<u8>> {
-        let encode: fn(f32) -> u8 = match space {
-            ColorSpace::Srgb => linear_to_srgb8,
-            ColorSpace::Linear => unorm8,
-        };
         // In parallel: on one thread this was a tenth of a W1 render's
         // process time, after the frame itself.
-        let mut bytes = vec![0u8; self.data.len() * 4];
+        let mut texels = vec![[0u8; 4]; self.data.len()];
         {
             use rayon::prelude::*;
-            bytes
-                .par_chunks_mut(4 << 12)
+            texels
+                .par_chunks_mut(1 << 12)
                 .zip(self.data.par_chunks(1 << 12))
-                .for_each(|(o, cs)| {
-                    for (o, c) in o.chunks_exact_mut(4).zip(cs) {
-                        o.copy_from_slice(&[encode(c.r), encode(c.g), encode(c.b), unorm8(c.a)]);
-                    }
-                });
+                .for_each(|(o, c)| encode_rgba8(c, o, space == ColorSpace::Srgb));
         }
+        let bytes = texels.as_flattened();
         let mut out = Vec::new();
-        let enc = image::codecs::png::PngEncoder::new(&mut out);
+        // Fast compression with the Sub filter: W1's 1024^2 output in 3.6 ms
+        // and 1.57 MB, against the adaptive filter's 4.9 ms and 1.55 MB
+        // (the default compression: 174 ms, 1.31 MB).
+        let enc = image::codecs::png::PngEncoder::new_with_quality(
+            &mut out,
+            image::codecs::png::CompressionType::Fast,
+            image::codecs::png::FilterType::Sub,
+        );
         image::ImageEncoder::write_image(
             enc,
-            &bytes,
+            bytes,
             self.width,
             self.height,
             image::ExtendedColorType::Rgba8,
@@ -579,6 +646,49 @@ mod tests {
         let img = Image::from_fn(3, 2, |x, y| x + 10 * y).unwrap();
         assert_eq!(img.get(2, 1), 12);
         assert_eq!(img.row(1), &[10, 11, 12]);
+    }
+
+    /// 8-bit PNGs read straight into texels equal the `image` crate's
+    /// decoding, for every colour type (grey and 16-bit go through it).
+    #[test]
+    fn pngs_read_directly_equal_the_image_crates_decoding() {
+        use image::ExtendedColorType as E;
+        let (w, h) = (37u32, 23u32);
+        let mut seed = 7u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 24) as u8
+        };
+        for (color, channels) in [(E::Rgb8, 3), (E::Rgba8, 4), (E::L8, 1), (E::La8, 2)] {
+            let raw: Vec<u8> = (0..w * h * channels).map(|_| next()).collect();
+            let mut png = Vec::new();
+            image::ImageEncoder::write_image(
+                image::codecs::png::PngEncoder::new(&mut png),
+                &raw,
+                w,
+                h,
+                color,
+            )
+            .unwrap();
+            let want = image::load_from_memory(&png).unwrap().into_rgba8();
+            let got =
+                match decode_bytes(&png, Path::new("t.png"), ColorSpace::Srgb, &Limits::DEFAULT)
+                    .unwrap()
+                {
+                    Decoded::Rgba8(img) => img,
+                    Decoded::Float(_) => panic!("{color:?}: an 8-bit PNG decodes to bytes"),
+                };
+            assert_eq!(
+                got.texels().as_flattened(),
+                want.as_raw().as_slice(),
+                "{color:?}"
+            );
+            if channels >= 3 {
+                assert!(decode_png8(&png, Path::new("t.png"), &Limits::DEFAULT)
+                    .unwrap()
+                    .is_some());
+            }
+        }
     }
 
     #[test]

@@ -27,6 +27,7 @@
 
 pub mod color;
 pub mod compare;
+pub mod cpu;
 pub mod envmap;
 pub mod error;
 #[doc(hidden)]

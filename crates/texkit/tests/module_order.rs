@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// only where listed in `SAME_LAYER`, and modules of lower layers freely.
 const LAYERS: &[&[&str]] = &[
     &["error"],
-    &["limits", "names", "color", "progress"],
+    &["limits", "names", "cpu", "color", "progress"],
     &["image", "metrics"],
     &["texture"],
     &["table", "procedural", "envmap"],
@@ -31,6 +31,8 @@ const SAME_LAYER: &[(&str, &str)] = &[
     ("limits", "error"),
     ("names", "error"),
     ("color", "error"),
+    ("cpu", "error"),
+    ("color", "cpu"),
     ("image", "color"),
     ("image", "limits"),
     ("image", "error"),

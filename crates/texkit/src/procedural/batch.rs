@@ -132,7 +132,7 @@ impl<'a, F: Float> Batch<'a, F> {
     /// `out[i]` = noise at `points[i]`.
     pub(super) fn run(&self, points: &[[F; 3]], out: &mut [F]) {
         #[cfg(target_arch = "x86_64")]
-        if crate::texture::cpu::avx2_allowed() {
+        if crate::cpu::avx2_allowed() {
             // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
             unsafe { F::run_avx2(self, points, out) };
             return;

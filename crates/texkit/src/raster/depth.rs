@@ -18,7 +18,7 @@ pub(crate) fn depth_span(
 ) {
     assert_eq!(depth.len(), id.len(), "one id a depth");
     #[cfg(target_arch = "x86_64")]
-    if crate::texture::cpu::avx2_allowed() {
+    if crate::cpu::avx2_allowed() {
         // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
         unsafe { depth_span_avx2(plane, first, y, depth, id, t) };
         return;

@@ -192,7 +192,7 @@ impl Sink for MaybeUninit<Rgba> {
 fn mask_of(ids: &[u32], t: u32) -> u32 {
     #[cfg(target_arch = "x86_64")]
     if let Ok(run) = <&[u32; RUN]>::try_from(ids) {
-        if crate::texture::cpu::avx2_allowed() {
+        if crate::cpu::avx2_allowed() {
             // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
             return unsafe { mask_of_run(run, t) };
         }

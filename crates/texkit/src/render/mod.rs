@@ -280,6 +280,9 @@ fn frame(
     let total = ((tx1 - tx0) * (ty1 - ty0)) as usize;
     let count = width * height;
     let mut pixels: Vec<Rgba> = Vec::with_capacity(count);
+    // Fresh pages: on huge ones the tiles' first writes fault 512 times
+    // less (W1's process: 4096 faults of its 16 MB frame).
+    crate::image::advise_huge_pages(pixels.spare_capacity_mut());
     // A band of tiles a work item, each tile written in place; the tiles
     // cover the buffer, every one writing each of its pixels.
     pixels.spare_capacity_mut()[..count]

@@ -387,7 +387,7 @@ impl Box16 for [u8; 4] {
 /// [`Box16::box_row16`] on the widest SIMD the CPU has.
 fn box_row16<S: Box16>(out: &mut [[u16; 4]], r0: &[S], r1: &[S]) {
     #[cfg(target_arch = "x86_64")]
-    if crate::texture::cpu::avx2_allowed() {
+    if crate::cpu::avx2_allowed() {
         // SAFETY: the CPU has AVX2 (`avx2_allowed` checked it).
         return unsafe { S::box_row16_avx2(out, r0, r1) };
     }
@@ -397,7 +397,7 @@ fn box_row16<S: Box16>(out: &mut [[u16; 4]], r0: &[S], r1: &[S]) {
 /// [`Texel::box_row`] on the widest SIMD the CPU has.
 fn box_row<T: Texel>(out: &mut [T], r0: &[T], r1: &[T]) {
     #[cfg(target_arch = "x86_64")]
-    if crate::texture::cpu::avx2_allowed() {
+    if crate::cpu::avx2_allowed() {
         /// `Texel::box_row` compiled with AVX2.
         ///
         /// # Safety

@@ -8,7 +8,6 @@ pub mod cache;
 pub mod convolve;
 pub mod coord;
 mod coverage;
-pub mod cpu;
 pub(crate) mod cube_face;
 pub(crate) mod downsample;
 pub mod ewa;
@@ -29,9 +28,9 @@ pub mod untiled;
 pub mod volume;
 pub mod wrap;
 
+pub use crate::cpu::{simd_path, PortableReason, SimdPath};
 pub use cache::{CacheOptions, CacheStats, OnMissing, TextureSystem};
 pub use coord::{TexCoord, UvTransform};
-pub use cpu::{simd_path, PortableReason, SimdPath};
 pub use downsample::{level_count, MipFilter};
 pub use filter::{level_of_detail, Filter, FilterOptions, Footprint, LodRule};
 pub use footprint::Ellipse;

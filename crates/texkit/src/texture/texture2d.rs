@@ -10,9 +10,6 @@ use rayon::prelude::*;
 use super::bilinear8::bilinear8;
 use super::cache::with_micro;
 use super::coord::TexCoord;
-#[cfg(test)]
-use super::cpu::PortableReason;
-use super::cpu::{simd_path, SimdPath};
 use super::downsample::MipFilter;
 use super::filter::{Filter, FilterOptions};
 use super::lookup::{self, Sampling};
@@ -21,6 +18,9 @@ use super::simd::{Flat, Sampler};
 use super::source::Source;
 use super::wrap::Wrap2;
 use crate::color::Rgba;
+#[cfg(test)]
+use crate::cpu::PortableReason;
+use crate::cpu::{simd_path, SimdPath};
 use crate::error::{Error, Result};
 use crate::image::{decode_file, ColorSpace, Decoded, Image, Limits};
 
@@ -300,10 +300,7 @@ impl Texture2D {
             return Ok(());
         }
         let f = Flat { uv, dx, dy };
-        let colour: fn(f32) -> u8 = match self.mip.encoding() {
-            ColorSpace::Srgb => crate::color::linear_to_srgb8,
-            ColorSpace::Linear => crate::color::unorm8,
-        };
+        let srgb = self.mip.encoding() == ColorSpace::Srgb;
         self.checked(|| {
             let sampler = self.sampler();
             let work = crate::progress::Work::new("lookups", n as u64);
@@ -311,14 +308,7 @@ impl Texture2D {
                 let mut buf = [Rgba::TRANSPARENT; CHUNK];
                 let buf = &mut buf[..o.len()];
                 sampler.sample_flat(f.from(c * CHUNK), buf);
-                for (o, v) in o.iter_mut().zip(buf.iter()) {
-                    *o = [
-                        colour(v.r),
-                        colour(v.g),
-                        colour(v.b),
-                        crate::color::unorm8(v.a),
-                    ];
-                }
+                crate::color::encode_rgba8(buf, o, srgb);
                 work.add(o.len() as u64);
             });
         })
@@ -414,7 +404,7 @@ impl Texture2D {
     }
 
     /// The texture core's sampler of this texture, on this process's path
-    /// ([`simd_path`](super::cpu::simd_path)).
+    /// ([`simd_path`](crate::cpu::simd_path)).
     pub(crate) fn sampler(&self) -> Sampler<'_> {
         Sampler::on(&self.mip, self.options, self.sampling(), simd_path())
     }

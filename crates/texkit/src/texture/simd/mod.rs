@@ -49,9 +49,6 @@ use glam::{Vec2, Vec4};
 
 use super::cache::with_micro;
 use super::coord::TexCoord;
-#[cfg(doc)]
-use super::cpu::simd_path;
-use super::cpu::SimdPath;
 use super::filter::{level_of_detail, Filter, FilterOptions};
 use super::lookup::{self, Sampling};
 use super::mipmap::{Levels, MipMap};
@@ -59,6 +56,9 @@ use super::sat::{self, SummedAreaTable};
 use super::source::Source;
 use super::texel::Grid;
 use crate::color::Rgba;
+#[cfg(doc)]
+use crate::cpu::simd_path;
+use crate::cpu::SimdPath;
 
 /// A triangle's 1/w, u and v planes along a row of sub-pixels, each as
 /// (value at the first sub-pixel, d/dx, d/dy): what the renderer's direct

@@ -6,9 +6,9 @@
 use glam::{Vec2, Vec4};
 
 use super::*;
+use crate::cpu::{simd_disabled_by_env, simd_path, SIMD_ENV};
 use crate::image::ColorSpace;
 use crate::image::Image;
-use crate::texture::cpu::{simd_disabled_by_env, simd_path, SIMD_ENV};
 use crate::texture::{FilterOptions, LodRule, MipFilter, MipMap, Texture2D, Wrap2, WrapMode};
 
 /// xorshift64: reproducible test inputs in [0, 1).

@@ -26,7 +26,7 @@ use super::{channel_slots, parse_error, BlockRows};
 use crate::color::Rgba;
 use crate::error::{Error as TkError, Result as TkResult};
 use crate::image::{
-    decode_file, decode_rgba16_texel, decode_rgba8_texel, ColorSpace, Decoded, Limits,
+    decode_file, decode_rgba16_texel, decode_rgba8_texel, png_error, ColorSpace, Decoded, Limits,
 };
 
 /// Level 0 of a texture, read top to bottom.
@@ -104,19 +104,6 @@ impl PngRows {
             sixteen: depth == png::BitDepth::Sixteen,
             space,
         }))
-    }
-}
-
-fn png_error(path: &Path, e: png::DecodingError) -> TkError {
-    match e {
-        png::DecodingError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            decode_error(
-                path,
-                "the file is truncated (it ends before the image does)",
-            )
-        }
-        png::DecodingError::IoError(io) => TkError::io(path, io),
-        other => decode_error(path, other),
     }
 }
 

@@ -1,8 +1,9 @@
 //! Which form of the kernels runs in this process: the eight-lane AVX2 and
 //! FMA forms or the portable scalar definitions, decided once from the CPU
 //! and `TEXKIT_SIMD` (`auto` by default, or `off`). Every SIMD form in the
-//! crate asks here, so this sits on the ground of the texture module, below
-//! the pyramid build that uses it.
+//! crate asks here (colour encoding, the pyramid build, the texture
+//! kernels, depth, procedural batches), so this sits on the ground of the
+//! module order, below `color`.
 
 use std::fmt;
 use std::sync::OnceLock;

@@ -4,7 +4,11 @@
 //! decoded through [`SRGB8_TO_LINEAR`], a 256-entry table, before any
 //! filtering; results are encoded back only when written to 8-bit files.
 
+mod encode8;
+
 use glam::Vec4;
+
+pub use encode8::encode_rgba8;
 
 /// A linear-light colour with straight (not premultiplied) alpha.
 #[repr(C)]
@@ -131,7 +135,9 @@ const BUCKETS: usize = ((0x3f80_0000 - BUCKET_BASE) >> BUCKET_SHIFT) as usize;
 /// of bucket b.
 struct Srgb8Encoder {
     thresholds: [f32; 255],
-    bucket: [u8; BUCKETS],
+    /// Three bytes more than the buckets: the AVX2 form gathers 32 bits at
+    /// a bucket's byte.
+    bucket: [u8; BUCKETS + 3],
 }
 
 fn srgb8_encoder() -> &'static Srgb8Encoder {
@@ -148,6 +154,9 @@ fn srgb8_encoder() -> &'static Srgb8Encoder {
         });
         let code = |l: f32| thresholds.partition_point(|&x| x <= l) as u8;
         let bucket = std::array::from_fn(|b| {
+            if b >= BUCKETS {
+                return 255;
+            }
             let first = f32::from_bits(BUCKET_BASE + ((b as u32) << BUCKET_SHIFT));
             let last = f32::from_bits(BUCKET_BASE + (((b as u32 + 1) << BUCKET_SHIFT) - 1));
             debug_assert!(code(last) - code(first) <= 1, "one threshold a bucket");
