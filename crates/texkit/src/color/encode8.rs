@@ -14,7 +14,9 @@
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
 
-use super::{linear_to_srgb8, srgb8_encoder, unorm8, Rgba, BUCKET_BASE, BUCKET_SHIFT};
+use super::{linear_to_srgb8, unorm8, Rgba};
+#[cfg(target_arch = "x86_64")]
+use super::{srgb8_encoder, BUCKET_BASE, BUCKET_SHIFT};
 
 /// `dst[i]` = `src[i]` in 8 bits: colour through the sRGB curve when
 /// `srgb` (else as `unorm8`), alpha linear. Lengths must match.
@@ -123,6 +125,7 @@ mod tests {
 
     /// Values of every kind: the thresholds and their neighbours, specials,
     /// out of range, and a sweep over the float bit patterns in [0, 2].
+    #[cfg(target_arch = "x86_64")]
     fn values() -> Vec<f32> {
         let e = srgb8_encoder();
         let mut v: Vec<f32> = e
@@ -160,6 +163,7 @@ mod tests {
         v
     }
 
+    #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_lane_form_equals_the_scalar_encoder() {
         if !crate::cpu::avx2_allowed() {
