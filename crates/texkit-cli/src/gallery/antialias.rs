@@ -53,6 +53,74 @@ pub const FIG24_DIAGONALS: Figure = Figure {
     render: diagonals,
 };
 
+pub const FIG24_QUAD_DERIVATIVES: Figure = Figure {
+    number: 24,
+    name: "quad_derivatives",
+    section: "4.2",
+    title: "One level of detail a 2 x 2 quad, as GPUs take it",
+    caption: "A plane to the horizon, trilinear. Left, each pixel's exact derivatives; \
+              middle, `derivatives = \"quad\"`: every pixel of a 2 x 2 quad takes the forward \
+              differences of uv at the quad's top-left pixel (GL's dFdxCoarse), so the quad \
+              shares one footprint and one level; right, their difference x 16. Below, a \
+              32 x 20 window of the level of detail D (the uv AOV, magnified 8x, stretched \
+              to the window's range): exact, quad (constant on each 2 x 2 block) and their \
+              difference |D_quad - D_exact|, stretched to its own range (at most a few \
+              hundredths of a level).",
+    render: quad_derivatives,
+};
+
+fn quad_derivatives() -> texkit::Result<Image<Rgba>> {
+    let text = "[output]\nwidth = 256\nheight = 160\n\n\
+                [camera]\nposition = [0, 1, 0]\nlook_at = [0.5, 0.75, -1]\nfov_y = 50\n\n\
+                [[textures]]\nname = \"card\"\npattern = \"test_card\"\nsize = 256\nfilter = \"trilinear\"\n\n\
+                [[materials]]\nname = \"ground\"\nbase_color = \"card\"\nlighting = \"unlit\"\n\n\
+                [[objects]]\ntype = \"quad\"\nmaterial = \"ground\"\n\
+                positions = [[-400, 0, -0.5], [400, 0, -0.5], [400, 0, -400], [-400, 0, -400]]\n\
+                uvs = [[-100, 0], [100, 0], [100, 100], [-100, 100]]\n";
+    let mut scene = super::loaded(text)?;
+    let exact = render(&scene, Aov::Color, &|_, _| {})?;
+    let exact_d = render(&scene, Aov::Uv, &|_, _| {})?;
+    scene.output.derivatives = texkit::Derivatives::Quad;
+    let quad = render(&scene, Aov::Color, &|_, _| {})?;
+    let quad_d = render(&scene, Aov::Uv, &|_, _| {})?;
+    let diff = Image::from_fn(exact.width(), exact.height(), |x, y| {
+        let d = ((exact.get(x, y).to_vec4() - quad.get(x, y).to_vec4()).abs() * 16.0)
+            .min(texkit::glam::Vec4::ONE);
+        Rgba::new(d.x, d.y, d.z, 1.0)
+    })?;
+    // D in a 32 x 20 window below the horizon, stretched to its range,
+    // and the quad's D minus the exact D, stretched likewise.
+    let (x0, y0) = (112, 80);
+    let at = |d: &Image<Rgba>, x: u32, y: u32| d.get(x0 + x, y0 + y).b;
+    let range = |f: &dyn Fn(u32, u32) -> f32| {
+        let v: Vec<f32> = (0..20)
+            .flat_map(|y| (0..32).map(move |x| (x, y)))
+            .map(|(x, y)| f(x, y))
+            .collect();
+        let lo = v.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = v.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        (lo, (hi - lo).max(1e-6))
+    };
+    let grey = |f: &dyn Fn(u32, u32) -> f32, (lo, span): (f32, f32)| {
+        Image::from_fn(32, 20, |x, y| {
+            let v = ((f(x, y) - lo) / span).clamp(0.0, 1.0);
+            Rgba::new(v, v, v, 1.0)
+        })
+        .and_then(|w| magnify(&w, 8))
+    };
+    let (de, dq) = (|x, y| at(&exact_d, x, y), |x, y| at(&quad_d, x, y));
+    let dd = |x, y| (at(&quad_d, x, y) - at(&exact_d, x, y)).abs();
+    let levels = range(&de);
+    column(&[
+        row(&[exact, quad, diff])?,
+        row(&[
+            grey(&de, levels)?,
+            grey(&dq, levels)?,
+            grey(&dd, range(&dd))?,
+        ])?,
+    ])
+}
+
 pub const FIG26_SAT: Figure = Figure {
     number: 26,
     name: "sat_generation",

@@ -68,6 +68,7 @@ pub static FIGURES: &[Figure] = &[
     materials::FIG22_ALPHA_COVERAGE,
     antialias::FIG23_STORAGE,
     antialias::FIG24_DIAGONALS,
+    antialias::FIG24_QUAD_DERIVATIVES,
     antialias::FIG25_UPSAMPLING,
     antialias::FIG26_SAT,
     antialias::FIG27_SAT_ACCESS,
