@@ -174,6 +174,11 @@ pub(crate) fn trilinear_at<S: Source + ?Sized>(levels: &S, uv: Vec2, d: f32, s: 
     }
     let t = d - d0;
     let w0 = bilinear(&levels.level(k), uv, s);
+    if t == 0.0 {
+        // No blend: the second level's weight is 0, so its read is skipped
+        // (w0 (1 - 0) + w1 0 is w0, bit for bit, for finite texels).
+        return w0;
+    }
     let w1 = bilinear(&levels.level(k + 1), uv, s);
     w0 * (1.0 - t) + w1 * t
 }
