@@ -229,6 +229,8 @@ fn bad_scenes_are_clear_errors() {
     assert!(e.contains("'stone'") && e.contains("ground"), "{e}");
     let e = err(&W1.replace("fov_y = 60", "fov_y = 200"));
     assert!(e.contains("fov_y"), "{e}");
+    let e = err(&W1.replace("height = 256", "height = 256\nderivatives = \"fine\""));
+    assert!(e.contains("'fine'") && e.contains("exact, quad"), "{e}");
     let e = err(&W1.replace("[-4000, 0, -1], [4000", "[-4000, 0, nan], [4000"));
     assert!(e.contains("NaN"), "{e}");
     let bombing = |params: &str| {

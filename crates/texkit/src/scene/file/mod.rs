@@ -231,6 +231,19 @@ impl Files<'_> {
     }
 }
 
+/// A named value of a key (its parse error lists the valid names), or
+/// `default` when the key is unset.
+fn named_or<T: std::str::FromStr<Err = crate::error::Error>>(
+    key: &Option<String>,
+    default: T,
+) -> Result<T> {
+    Ok(key
+        .as_deref()
+        .map(str::parse)
+        .transpose()?
+        .unwrap_or(default))
+}
+
 fn build(f: FileScene, dir: &Files) -> Result<Scene> {
     let o = &f.output;
     // Unset keys take the library's defaults.
@@ -240,18 +253,8 @@ fn build(f: FileScene, dir: &Files) -> Result<Scene> {
         height: o.height.unwrap_or(d.height),
         background: o.background.map_or(d.background, v3),
         spp: o.spp.unwrap_or(d.spp),
-        interp: o
-            .interp
-            .as_deref()
-            .map(str::parse)
-            .transpose()?
-            .unwrap_or(d.interp),
-        derivatives: o
-            .derivatives
-            .as_deref()
-            .map(str::parse)
-            .transpose()?
-            .unwrap_or(d.derivatives),
+        interp: named_or(&o.interp, d.interp)?,
+        derivatives: named_or(&o.derivatives, d.derivatives)?,
         cull_back_faces: o.cull_back_faces.unwrap_or(d.cull_back_faces),
         environment: None,
         shadows: o.shadows.unwrap_or(d.shadows),

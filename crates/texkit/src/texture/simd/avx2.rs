@@ -9,7 +9,7 @@ use std::arch::x86_64::*;
 
 use glam::Vec4;
 
-use super::lanes::{load_pairs, reduce, Coords8};
+use super::lanes::{load_pairs, prefetch_rows, Coords8};
 use super::{QuadRow, RowPlanes};
 use crate::color::Rgba;
 use crate::image::Image;
@@ -349,35 +349,13 @@ impl Avx2<'_> {
                 // Tiles are not at addresses known ahead.
                 Store::Cached(_) => return,
             };
-            let zero = _mm256_setzero_si256();
-            let (last_x, last_y) = (
-                _mm256_set1_epi32(self.width - 1),
-                _mm256_set1_epi32(self.height - 1),
-            );
-            let index = |t: __m256, size: f32, mode, last| {
-                let i = _mm256_cvttps_epi32(_mm256_mul_ps(reduce(t, mode), _mm256_set1_ps(size)));
-                // NaN and huge values convert to i32::MIN: clamped to 0.
-                _mm256_min_epi32(_mm256_max_epi32(i, zero), last)
-            };
             for c in c {
-                let x = index(c.u, self.size.0, self.wrap.u, last_x);
-                let y = index(c.v, self.size.1, self.wrap.v, last_y);
-                let below = _mm256_min_epi32(_mm256_add_epi32(y, _mm256_set1_epi32(1)), last_y);
-                let w = _mm256_set1_epi32(self.width);
-                let mut at = [[0i32; 8]; 2];
-                _mm256_storeu_si256(
-                    at[0].as_mut_ptr().cast(),
-                    _mm256_add_epi32(_mm256_mullo_epi32(y, w), x),
+                prefetch_rows(
+                    (base, bytes),
+                    (c.u, c.v),
+                    (self.width, self.height),
+                    self.wrap,
                 );
-                _mm256_storeu_si256(
-                    at[1].as_mut_ptr().cast(),
-                    _mm256_add_epi32(_mm256_mullo_epi32(below, w), x),
-                );
-                for &i in at.as_flattened() {
-                    // In bounds (clamped above); a prefetch has no effect on
-                    // the program's state.
-                    _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(i as usize * bytes));
-                }
             }
         }
     }

@@ -11,8 +11,8 @@
 
 use std::arch::x86_64::*;
 
-use super::lanes::{finite_mask, load_pairs};
-use super::wrap8::{axis, reduce};
+use super::lanes::{finite_mask, load_pairs, prefetch_rows};
+use super::wrap8::axis;
 use crate::image::Image;
 use crate::texture::bilinear8::bilinear8;
 use crate::texture::wrap::Wrap2;
@@ -49,7 +49,12 @@ pub(crate) unsafe fn bilinear8_avx2(
         let near = _mm256_set1_epi32(NEAR);
         for b in 0..blocks {
             if scattered && b + AHEAD < blocks {
-                prefetch(base, uv.as_ptr().add(16 * (b + AHEAD)), (w, h), wrap);
+                prefetch_rows(
+                    (base.cast(), 4),
+                    load_pairs(uv.as_ptr().add(16 * (b + AHEAD))),
+                    (w, h),
+                    wrap,
+                );
             }
             let (u, v) = load_pairs(uv.as_ptr().add(16 * b));
             let ok = _mm256_castps_si256(_mm256_and_ps(finite_mask(u), finite_mask(v)));
@@ -132,46 +137,6 @@ const AHEAD: usize = 2;
 /// Texels between neighbouring lookups beyond which a block counts as
 /// scattered (a cache line holds 16).
 const NEAR: i32 = 64;
-
-/// Asks the memory system for the two rows each lookup of the block at
-/// `uv` (eight pairs) reads, at its texel (wrapped approximately: a wrong
-/// guess only costs a wasted fetch).
-///
-/// # Safety
-///
-/// Only for functions compiled with AVX2, into which it is inlined; the CPU
-/// must support AVX2; `uv` holds 16 floats. Prefetches never fault.
-#[inline(always)]
-unsafe fn prefetch(base: *const i32, uv: *const f32, (w, h): (i32, i32), wrap: Wrap2) {
-    // SAFETY: the caller upholds the contract in `# Safety`.
-    unsafe {
-        let (u, v) = load_pairs(uv);
-        let zero = _mm256_setzero_si256();
-        let index = |t: __m256, n: i32, mode| {
-            let i = _mm256_cvttps_epi32(_mm256_mul_ps(reduce(t, mode), _mm256_set1_ps(n as f32)));
-            // NaN and huge values convert to i32::MIN: clamped to 0.
-            _mm256_min_epi32(_mm256_max_epi32(i, zero), _mm256_set1_epi32(n - 1))
-        };
-        let (x, y) = (index(u, w, wrap.u), index(v, h, wrap.v));
-        let below = _mm256_min_epi32(
-            _mm256_add_epi32(y, _mm256_set1_epi32(1)),
-            _mm256_set1_epi32(h - 1),
-        );
-        let wv = _mm256_set1_epi32(w);
-        let mut at = [[0i32; 8]; 2];
-        _mm256_storeu_si256(
-            at[0].as_mut_ptr().cast(),
-            _mm256_add_epi32(_mm256_mullo_epi32(y, wv), x),
-        );
-        _mm256_storeu_si256(
-            at[1].as_mut_ptr().cast(),
-            _mm256_add_epi32(_mm256_mullo_epi32(below, wv), x),
-        );
-        for &i in at.as_flattened() {
-            _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(i as usize).cast());
-        }
-    }
-}
 
 /// A row's two side-by-side taps of eight lookups (`i`: the first tap's
 /// index), one 8-byte load a lookup: as [`gathered_rows`] lays them out.

@@ -14,6 +14,7 @@ use crate::texture::wrap::WrapMode;
 
 use super::wrap8::{axis, masked};
 pub(super) use super::wrap8::{inside, reduce, wrap};
+use crate::texture::wrap::Wrap2;
 
 /// The taps of eight lookups in registers: flat texel indices, weights
 /// (times `scale`) and, for border wrap, the border colour's weight.
@@ -208,6 +209,54 @@ pub(super) unsafe fn load_pairs(p: *const f32) -> (__m256, __m256) {
             order(_mm256_shuffle_ps::<0b10_00_10_00>(lo, hi)),
             order(_mm256_shuffle_ps::<0b11_01_11_01>(lo, hi)),
         )
+    }
+}
+
+/// Asks the memory system for the two rows each of eight lookups at
+/// (`u`, `v`) reads on a level of `w` x `h` texels of `bytes` bytes at
+/// `base`: its texel's and the one below (wrapped approximately: a wrong
+/// guess only costs a wasted fetch). Scattered lookups wait on memory, so
+/// the level-0 filters ask a group or two ahead.
+///
+/// # Safety
+///
+/// Only for functions compiled with AVX2, into which it is inlined; the CPU
+/// must support AVX2. Prefetches never fault, so any coordinates are safe.
+#[inline(always)]
+pub(super) unsafe fn prefetch_rows(
+    (base, bytes): (*const i8, usize),
+    (u, v): (__m256, __m256),
+    (w, h): (i32, i32),
+    wrap: Wrap2,
+) {
+    // SAFETY: the caller upholds the contract in `# Safety`.
+    unsafe {
+        let zero = _mm256_setzero_si256();
+        let index = |t: __m256, n: i32, mode| {
+            let i = _mm256_cvttps_epi32(_mm256_mul_ps(reduce(t, mode), _mm256_set1_ps(n as f32)));
+            // NaN and huge values convert to i32::MIN: clamped to 0.
+            _mm256_min_epi32(_mm256_max_epi32(i, zero), _mm256_set1_epi32(n - 1))
+        };
+        let (x, y) = (index(u, w, wrap.u), index(v, h, wrap.v));
+        let below = _mm256_min_epi32(
+            _mm256_add_epi32(y, _mm256_set1_epi32(1)),
+            _mm256_set1_epi32(h - 1),
+        );
+        let wv = _mm256_set1_epi32(w);
+        let mut at = [[0i32; 8]; 2];
+        _mm256_storeu_si256(
+            at[0].as_mut_ptr().cast(),
+            _mm256_add_epi32(_mm256_mullo_epi32(y, wv), x),
+        );
+        _mm256_storeu_si256(
+            at[1].as_mut_ptr().cast(),
+            _mm256_add_epi32(_mm256_mullo_epi32(below, wv), x),
+        );
+        for &i in at.as_flattened() {
+            // In bounds (clamped above); a prefetch has no effect on the
+            // program's state.
+            _mm_prefetch::<_MM_HINT_T0>(base.wrapping_add(i as usize * bytes));
+        }
     }
 }
 
