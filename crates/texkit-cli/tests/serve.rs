@@ -134,6 +134,7 @@ fn bad_requests_are_400s_that_say_why() {
             "expected one of: none, bump",
         ),
         ("scene=sphere_pole&interp=cubic", 400, "perspective, affine"),
+        ("scene=sphere_pole&derivatives=fine", 400, "exact, quad"),
         ("scene=sphere_pole&linear=0", 400, "linear 0"),
         ("scene=../../../etc/passwd", 404, "the scenes are"),
         ("scene=%2Fetc%2Fpasswd", 404, "unknown scene"),

@@ -39,7 +39,7 @@ function params(side, preview) {
   p.set("width", String(preview ? Math.max(16, Math.round(w / 4)) : w));
   const spp = parseInt($("spp").value, 10);
   p.set("spp", preview ? "1" : String(Number.isNaN(spp) ? 1 : clamped("spp", spp, notes)));
-  for (const id of ["interp", "filter", "lod", "detail", "mip_filter", "envmap"]) {
+  for (const id of ["interp", "derivatives", "filter", "lod", "detail", "mip_filter", "envmap"]) {
     let v = $(id).value;
     if (side === "b" && (id === "filter" || id === "detail") && $(id + "_b").value) v = $(id + "_b").value;
     if (v) p.set(id, v);

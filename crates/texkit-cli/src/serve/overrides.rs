@@ -105,7 +105,7 @@ fn parsed(state: &AppState, q: &RenderQuery) -> Result<Arc<Scene>, Response> {
     })
 }
 
-/// Output size, samples and interpolation; the scene's aspect is kept when
+/// Output size, samples, interpolation and derivatives; the scene's aspect is kept when
 /// one side is given.
 fn output(s: &mut Scene, base: &Scene, q: &RenderQuery) -> Result<(), Response> {
     for (name, v) in [("width", q.width), ("height", q.height)] {
@@ -155,6 +155,11 @@ fn output(s: &mut Scene, base: &Scene, q: &RenderQuery) -> Result<(), Response> 
     s.output.spp = s.output.spp.min(MAX_SPP);
     if let Some(i) = text(&q.interp) {
         s.output.interp = i.parse::<Interp>().map_err(|e| bad(e.to_string()))?;
+    }
+    if let Some(d) = text(&q.derivatives) {
+        s.output.derivatives = d
+            .parse::<texkit::Derivatives>()
+            .map_err(|e| bad(e.to_string()))?;
     }
     Ok(())
 }
@@ -330,6 +335,7 @@ pub(super) fn scene_values(state: &AppState, q: &RenderQuery) -> Result<String, 
     };
     let word = |x: &str| Some(format!("\"{x}\""));
     v.push(("interp", word(s.output.interp.name())));
+    v.push(("derivatives", word(s.output.derivatives.name())));
     v.push(("spp", Some(s.output.spp.to_string())));
     let texture = s
         .materials

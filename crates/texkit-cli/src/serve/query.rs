@@ -23,6 +23,7 @@ pub(super) struct RenderQuery {
     pub(super) height: Option<u32>,
     pub(super) spp: Option<u32>,
     pub(super) interp: Option<String>,
+    pub(super) derivatives: Option<String>,
     pub(super) filter: Option<String>,
     pub(super) lod: Option<String>,
     pub(super) max_aniso: Option<u16>,

@@ -95,6 +95,13 @@ def test_playground(server, browser):
     seq = wait_ready(d, seq)
     ewa = image_data(d)
     assert nearest != ewa, "changing the filter from nearest to ewa changed nothing"
+    # One footprint a 2 x 2 quad instead of each pixel's own.
+    Select(d.find_element(By.ID, "derivatives")).select_by_visible_text("quad")
+    seq = wait_ready(d, seq)
+    assert image_data(d) != ewa, "quad derivatives changed nothing"
+    Select(d.find_element(By.ID, "derivatives")).select_by_visible_text("exact")
+    seq = wait_ready(d, seq)
+    assert image_data(d) == ewa, "exact derivatives are the scene's default"
     status = d.find_element(By.ID, "status").text
     assert "Rendered in" in status, status
 
