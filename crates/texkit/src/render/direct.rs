@@ -7,11 +7,12 @@
 //! has its interpolation planes re-based to the run's first sub-pixel
 //! (f64) with the channel's uv transform folded in (u' Q = m00 U + m01 V +
 //! o_u Q, a plane again); then, in f32 lanes, 1/w, uv and the exact
-//! derivatives (du/dx = (U_x - u Q_x) / Q, as `raster::interp`) go straight
-//! (or, with `derivatives = "quad"`, the 2 x 2 quad's, `RowPlanes::at`)
-//! into [`Sampler::sample_row`], four blocks of eight at a time. Everything else (lighting, detail,
-//! reflections, layers, procedural sources) takes the general path of
-//! `render_tile`; the two agree to about 1e-6 (tests compare them).
+//! derivatives (du/dx = (U_x - u Q_x) / Q, as `raster::interp`), or with
+//! `derivatives = "quad"` the 2 x 2 quad's (`RowPlanes::at`), go straight
+//! into [`Sampler::sample_row`], four blocks of eight at a time.
+//! Everything else (lighting, detail, reflections, layers, procedural
+//! sources) takes the general path of `render_tile`; the two agree to
+//! about 1e-6 (tests compare them).
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
